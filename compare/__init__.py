@@ -1,0 +1,1 @@
+"""Damping identifiers, analytic approximations and the cross-validation layer."""

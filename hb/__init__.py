@@ -1,0 +1,1 @@
+"""Multi-harmonic balance for phase-resonant orbits (paper Section 2)."""

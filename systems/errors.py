@@ -1,0 +1,68 @@
+"""Error types and argument validators shared by every package.
+
+Validation happens in Python before any solver (or jitted kernel) runs, and every message names
+the parameter, its value and the allowed range, e.g. ``mass must be positive, got -1.0``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class InputError(ValueError):
+    """A parameter is outside its physical or numerical range."""
+
+
+class ConvergenceError(RuntimeError):
+    """A solver could not produce a trustworthy result (raised only where no partial result
+    can be returned; continuation and PLL runs report a status instead)."""
+
+
+def check_finite(name: str, value) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite real number."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a finite real number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InputError(f"{name} must be finite, got {x!r}")
+    return x
+
+
+def check_positive(name: str, value) -> float:
+    """Finite and > 0."""
+    x = check_finite(name, value)
+    if x <= 0.0:
+        raise InputError(f"{name} must be positive, got {x!r}")
+    return x
+
+
+def check_nonnegative(name: str, value) -> float:
+    """Finite and >= 0."""
+    x = check_finite(name, value)
+    if x < 0.0:
+        raise InputError(f"{name} must be non-negative, got {x!r}")
+    return x
+
+
+def check_int(name: str, value, lo: int, hi: int | None = None) -> int:
+    """An integer in ``[lo, hi]`` (``hi=None``: no upper bound)."""
+    if isinstance(value, bool) or not float(value).is_integer():
+        raise InputError(f"{name} must be an integer, got {value!r}")
+    n = int(value)
+    if n < lo or (hi is not None and n > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise InputError(f"{name} must be {rng}, got {n}")
+    return n
+
+
+def check_matrix(name: str, value, n: int | None = None) -> np.ndarray:
+    """A finite square float matrix (``n x n`` when ``n`` is given)."""
+    a = np.array(value, dtype=float)
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape[0] != n):
+        want = "square" if n is None else f"{n} x {n}"
+        raise InputError(f"{name} must be a {want} matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{name} must be finite, got non-finite entries")
+    return a

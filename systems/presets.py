@@ -1,0 +1,95 @@
+"""Named systems: the paper's Table 2 oscillators and a 2-DOF extension.
+
+``make_system(name, **overrides)`` builds a preset; ``overrides`` are the preset's parameter
+names (as listed by ``nfa systems``), e.g. ``make_system("duffing", k_nl=0.3)``.
+"""
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError, check_finite, check_nonnegative, check_positive
+from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+
+
+def _sdof(name, m, c, k, element, params) -> System:
+    m = check_positive("m", m)
+    c = check_nonnegative("c", c)
+    k = check_nonnegative("k", k)
+    return System(name=name, M=[[m]], C=[[c]], K=[[k]], elements=(element,), parameters=params)
+
+
+def duffing(*, m=1.0, c=0.05, k=1.0, k_nl=0.5) -> System:
+    """Softening Duffing oscillator (Table 2): ``m x'' + c x' + k x - k_nl x^3 = f``."""
+    return _sdof("duffing", m, c, k, CubicSpring(dof=0, k_nl=k_nl), dict(m=m, c=c, k=k, k_nl=k_nl))
+
+
+def contact(*, m=1.0, c=0.05, k=1.0, k_p=5.0, x_g=0.5) -> System:
+    """Contact-gap oscillator (Table 2): penalty spring ``k_p`` beyond the gap ``x_g``."""
+    return _sdof("contact", m, c, k, ContactSpring(dof=0, k_p=k_p, x_g=x_g),
+                 dict(m=m, c=c, k=k, k_p=k_p, x_g=x_g))
+
+
+def jenkins(*, m=1.0, c_1=0.01, k_1=1.0, k_2=1.0, k_N=100.0, k_T=50.0, mu=0.2, preload=-1.0) -> System:
+    """Single-mass oscillator with a Jenkins element (Table 2, Eqs. 31-35), reduced to x.
+
+    The static preload ``f_N = -1 N`` gives ``y0 = preload / (k_2 + k_N) = -1/101 m`` and the
+    slip force ``mu k_N |y0| = 0.198 N``; slip starts near 4 mm fundamental amplitude.
+    """
+    el = JenkinsElement.from_preload(dof=0, k_T=k_T, mu=mu, k_N=k_N, k_2=k_2, preload=preload)
+    return _sdof("jenkins", m, c_1, k_1, el,
+                 dict(m=m, c_1=c_1, k_1=k_1, k_2=k_2, k_N=k_N, k_T=k_T, mu=mu, preload=preload))
+
+
+def duffing2dof(*, m=1.0, k=1.0, c=0.02, k_nl=0.5) -> System:
+    """Two equal masses in a chain (ground - k - m - k - m - k - ground), damping ``C = (c/k) K``
+    (proportional), softening cubic spring on DOF 0, driven and measured at DOF 0.
+
+    Modes: ``omega_1 = sqrt(k/m)``, ``omega_2 = sqrt(3 k/m)``; the first is tracked.
+    """
+    m = check_positive("m", m)
+    k = check_positive("k", k)
+    c = check_nonnegative("c", c)
+    K = k * np.array([[2.0, -1.0], [-1.0, 2.0]])
+    return System(name="duffing2dof", M=m * np.eye(2), C=(c / k) * K, K=K,
+                  elements=(CubicSpring(dof=0, k_nl=check_finite("k_nl", k_nl)),),
+                  drive_dof=0, parameters=dict(m=m, k=k, c=c, k_nl=k_nl))
+
+
+@dataclass(frozen=True)
+class Preset:
+    build: Callable[..., System]
+    paper: bool
+
+    @property
+    def description(self) -> str:
+        return inspect.getdoc(self.build).splitlines()[0]
+
+    @property
+    def defaults(self) -> dict[str, float]:
+        return {p.name: p.default for p in inspect.signature(self.build).parameters.values()}
+
+
+PRESETS: dict[str, Preset] = {
+    "duffing": Preset(duffing, paper=True),
+    "contact": Preset(contact, paper=True),
+    "jenkins": Preset(jenkins, paper=True),
+    "duffing2dof": Preset(duffing2dof, paper=False),
+}
+
+PAPER_SYSTEMS = tuple(name for name, p in PRESETS.items() if p.paper)
+
+
+def make_system(name: str, **overrides: float) -> System:
+    """Build preset ``name``; unknown names or parameters raise ``InputError``."""
+    if name not in PRESETS:
+        raise InputError(f"unknown system {name!r}; known: {', '.join(PRESETS)}")
+    preset = PRESETS[name]
+    for key in overrides:
+        if key not in preset.defaults:
+            raise InputError(f"unknown parameter {key!r} for system {name!r}; "
+                             f"known: {', '.join(preset.defaults)}")
+    return preset.build(**overrides)

@@ -1,0 +1,46 @@
+"""Forcing scenarios (paper Sections 4-6) and the paper's amplitude ranges.
+
+- ``baseline``: phase resonance at the fundamental only; every higher force harmonic is zero.
+- ``mppr``: multi-harmonic phase resonance; each harmonic of the *resonant set* is forced in
+  quadrature with its displacement harmonic (paper Section 6: all odd harmonics for Duffing and
+  Jenkins, all harmonics for the contact gap; in general odd harmonics for odd systems).
+- ``ec``: experimental conditions; the structure is driven by a voltage-driven shaker through a
+  stinger, quadrature is enforced between the *stinger force* and the displacement at the
+  fundamental, and the higher force harmonics are whatever the interaction makes them.
+"""
+from __future__ import annotations
+
+from .errors import InputError, check_int
+from .oscillators import System
+
+SCENARIOS = ("baseline", "mppr", "ec")
+
+# Fundamental displacement amplitudes (m) the paper's figures cover, used as defaults.
+PAPER_AMPLITUDE_RANGE = {
+    "duffing": (0.01, 1.3),
+    "contact": (0.1, 3.0),
+    "jenkins": (1e-3, 0.5),
+    "duffing2dof": (0.01, 0.8),
+}
+
+
+def check_scenario(scenario: str) -> str:
+    if scenario not in SCENARIOS:
+        raise InputError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}")
+    return scenario
+
+
+def resonant_set(system: System, scenario: str, harmonics: int) -> tuple[int, ...]:
+    """Harmonic indices held in phase resonance: ``(1,)`` for baseline and EC; for MPPR the odd
+    harmonics up to N for an odd system, else all of 1..N."""
+    check_scenario(scenario)
+    check_int("harmonics", harmonics, 1)
+    if scenario != "mppr":
+        return (1,)
+    step = 2 if system.odd else 1
+    return tuple(range(1, harmonics + 1, step))
+
+
+def amplitude_range(system: System) -> tuple[float, float]:
+    """The paper's amplitude range for a preset (a generic one for other systems)."""
+    return PAPER_AMPLITUDE_RANGE.get(system.name, (0.01, 1.0))
