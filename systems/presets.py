@@ -45,8 +45,9 @@ def jenkins(*, m=1.0, c_1=0.01, k_1=1.0, k_2=1.0, k_N=100.0, k_T=50.0, mu=0.2, p
 
 
 def duffing2dof(*, m=1.0, k=1.0, c=0.02, k_nl=0.5) -> System:
-    """Two equal masses in a chain (ground - k - m - k - m - k - ground), damping ``C = (c/k) K``
-    (proportional), softening cubic spring on DOF 0, driven and measured at DOF 0.
+    """Two-DOF chain with a softening cubic spring on DOF 0 (driven and measured there).
+
+    Two equal masses, ground - k - m - k - m - k - ground, proportional damping ``C = (c/k) K``.
 
     Modes: ``omega_1 = sqrt(k/m)``, ``omega_2 = sqrt(3 k/m)``; the first is tracked.
     """
@@ -66,7 +67,7 @@ class Preset:
 
     @property
     def description(self) -> str:
-        return inspect.getdoc(self.build).splitlines()[0]
+        return inspect.getdoc(self.build).splitlines()[0].replace("``", "")
 
     @property
     def defaults(self) -> dict[str, float]:

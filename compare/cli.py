@@ -1,0 +1,290 @@
+"""The ``nfa`` command line: a public interface (see ``docs/cli.md``).
+
+Exit status: 0 success, 1 a solver did not converge (the output still says what it got),
+2 bad input (one line on stderr, never a traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import sys
+
+import numpy as np
+
+from systems import PRESETS, SHAKER_PRESETS, InputError, make_shaker, make_system
+from systems.errors import check_int, check_positive
+from systems.scenarios import SCENARIOS, amplitude_range
+
+SOLVERS = ("hb", "shooting")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise InputError(message)
+
+
+def _parse_set(pairs):
+    """``NAME=VALUE`` pairs -> (system overrides, shaker overrides); ``shaker.NAME`` goes to the shaker."""
+    system, shaker = {}, {}
+    for pair in pairs or ():
+        name, sep, value = pair.partition("=")
+        if not sep or not name:
+            raise InputError(f"--set expects NAME=VALUE, got {pair!r}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise InputError(f"--set {name}: value must be a number, got {value!r}") from None
+        if name.startswith("shaker."):
+            shaker[name[len("shaker."):]] = v
+        else:
+            system[name] = v
+    return system, shaker
+
+
+def parse_range(text: str) -> np.ndarray:
+    """``START:STOP:COUNT`` -> ``COUNT`` amplitudes from START to STOP (m), 0 < START < STOP."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise InputError(f"--amplitudes must be START:STOP:COUNT, got {text!r}")
+    try:
+        start, stop, count = float(parts[0]), float(parts[1]), float(parts[2])
+    except ValueError:
+        raise InputError(f"--amplitudes must be START:STOP:COUNT of numbers, got {text!r}") from None
+    start = check_positive("--amplitudes START", start)
+    stop = check_positive("--amplitudes STOP", stop)
+    if stop <= start:
+        raise InputError(f"--amplitudes STOP must exceed START, got {start}:{stop}")
+    return np.linspace(start, stop, check_int("--amplitudes COUNT", count, 2))
+
+
+def _build(args):
+    sys_over, shaker_over = _parse_set(args.set)
+    system = make_system(args.system, **sys_over)
+    shaker = None
+    if getattr(args, "scenario", "baseline") == "ec" or shaker_over or getattr(args, "shaker", None):
+        shaker = make_shaker(getattr(args, "shaker", None) or "sandia_50lbf", **shaker_over)
+    return system, shaker
+
+
+def _series(cos, sin, dof):
+    return {"mean": float(cos[0, dof]), "cos": cos[1:, dof].tolist(), "sin": sin[1:, dof].tolist()}
+
+
+def solution_record(sol, system) -> dict:
+    """The ``--json`` object of one solution (documented in docs/cli.md)."""
+    from compare.identifiers import identify
+
+    d = sol.drive_dof
+    zeta = identify(sol, system) if sol.amplitude > 0 and sol.omega > 0 else {}
+    rec = {
+        "system": sol.system, "solver": sol.solver, "scenario": sol.scenario,
+        "harmonics": sol.harmonics, "omega": sol.omega, "amplitude": sol.amplitude,
+        "force_amplitude": sol.force_amplitude,
+        "displacement": _series(sol.x_cos, sol.x_sin, d), "force": _series(sol.f_cos, sol.f_sin, d),
+        "zeta": {k: float(v) for k, v in zeta.items()},
+        "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
+        "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
+    }
+    for name, (c, s) in sol.signals.items():
+        rec.setdefault("signals", {})[name] = {"mean": float(c[0]), "cos": c[1:].tolist(), "sin": s[1:].tolist()}
+    return rec
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+
+
+def _dump(obj) -> str:
+    def clean(v):  # JSON has no NaN/inf: write null
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(json.loads(json.dumps(obj, default=_json_default))), indent=2)
+
+
+def _solver(name):
+    return importlib.import_module(name)
+
+
+def _level(args) -> dict:
+    given = {k: getattr(args, k) for k in ("amplitude", "force", "voltage") if getattr(args, k) is not None}
+    if len(given) != 1:
+        raise InputError("give exactly one of --amplitude, --force, --voltage")
+    (key, value), = given.items()
+    check_positive(f"--{key}", value)
+    if key == "voltage" and args.scenario != "ec":
+        raise InputError("--voltage is the level of the ec scenario only (use --scenario ec)")
+    return given
+
+
+def cmd_systems(args) -> int:
+    for name, p in PRESETS.items():
+        params = ", ".join(f"{k}={v:g}" for k, v in p.defaults.items())
+        tag = "paper Table 2" if p.paper else "beyond the paper"
+        print(f"{name:12s} {p.description} [{tag}]\n{'':12s} {params}")
+    print("\nshakers (--shaker NAME, override with --set shaker.NAME=VALUE):")
+    for name, s in SHAKER_PRESETS.items():
+        vals = ", ".join(f"{k}={getattr(s, k):g}" for k in ("m_a", "k_s1", "c_s1", "R", "L", "G", "k_s2", "c_s2", "G_A"))
+        print(f"{name:18s} {vals}")
+    return 0
+
+
+def cmd_analytic(args) -> int:
+    system, _ = _build(args)
+    X = check_positive("--amplitude", args.amplitude)
+    from compare.analytic import first_order
+
+    fo = first_order(system, np.array([X]))
+    rec = {"system": system.name, "approximation": "first order (paper Section 5)", "amplitude": X,
+           "omega": float(fo.omega[0]), "zeta": float(fo.zeta[0]), "force": float(fo.force[0]),
+           "valid": bool(fo.valid[0]), "parameters": dict(system.parameters)}
+    if args.json:
+        print(_dump(rec))
+    else:
+        state = "" if rec["valid"] else "  (outside the formula's range of validity)"
+        print(f"{system.name}: X1 = {X:g} m  omega = {rec['omega']:.10g} rad/s  "
+              f"zeta = {rec['zeta']:.10g}  F = {rec['force']:.10g} N{state}")
+    return 0
+
+
+def _print_solution(rec):
+    z = rec["zeta"]
+    print(f"{rec['system']} [{rec['solver']}, {rec['scenario']}, N_h={rec['harmonics']}]: "
+          f"X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} rad/s  "
+          f"F1 = {rec['force_amplitude']:.10g} N")
+    if z:
+        print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
+    print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}")
+
+
+def cmd_solve(args) -> int:
+    system, shaker = _build(args)
+    level = _level(args)
+    harmonics = check_int("--harmonics", args.harmonics, 1)
+    sol = _solver(args.solver).solve_point(system, scenario=args.scenario, harmonics=harmonics,
+                                           shaker=shaker, **level)
+    rec = solution_record(sol, system)
+    print(_dump(rec)) if args.json else _print_solution(rec)
+    return 0 if sol.converged else 1
+
+
+def _backbone(args, system, shaker, harmonics):
+    solver = _solver(args.solver)
+    progress = (lambda line: print(line, file=sys.stderr, flush=True)) if not args.quiet else None
+    if args.amplitudes is None:
+        lo, hi = amplitude_range(system)
+        return solver.continuation(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker,
+                                   start_amplitude=lo, stop_amplitude=hi, progress=progress)
+    from systems import Branch, Status
+
+    grid = parse_range(args.amplitudes)
+    sols, guess = [], None
+    for i, X in enumerate(grid):
+        sol = solver.solve_point(system, amplitude=float(X), scenario=args.scenario,
+                                 harmonics=harmonics, shaker=shaker, guess=guess)
+        if progress:
+            progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: omega = {sol.omega:.8g} rad/s, {sol.status.value}")
+        if not sol.converged:
+            return Branch(solutions=tuple(sols), stop=sol.status, message=f"point solve failed at X1 = {X:g} m")
+        sols.append(sol)
+        guess = sol
+    return Branch(solutions=tuple(sols), stop=Status.TARGET_REACHED, message="all grid amplitudes solved")
+
+
+def cmd_backbone(args) -> int:
+    system, shaker = _build(args)
+    harmonics = check_int("--harmonics", args.harmonics, 1)
+    branch = _backbone(args, system, shaker, harmonics)
+    recs = [solution_record(s, system) for s in branch]
+    if args.csv:
+        _write_csv(args.csv, recs)
+    if args.json:
+        print(_dump({"system": system.name, "solver": args.solver, "scenario": args.scenario,
+                     "stop": branch.stop.value, "message": branch.message, "points": recs}))
+    else:
+        print(f"{'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>12s} "
+              f"{'zeta modal':>12s} {'zeta FRF':>12s}  status")
+        for r in recs:
+            z = r["zeta"]
+            print(f"{r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
+                  f"{z.get('epmc', float('nan')):12.6g} {z.get('modal', float('nan')):12.6g} "
+                  f"{z.get('frf', float('nan')):12.6g}  {r['status']}")
+        print(f"stopped: {branch.stop.value}. {branch.message}")
+    return 0 if branch.stop.ok else 1
+
+
+def _write_csv(path, recs):
+    import csv
+
+    cols = ["amplitude", "omega", "force_amplitude", "zeta_epmc", "zeta_modal", "zeta_frf", "converged", "residual"]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in recs:
+            z = r["zeta"]
+            w.writerow([r["amplitude"], r["omega"], r["force_amplitude"], z.get("epmc"), z.get("modal"),
+                        z.get("frf"), r["converged"], r["residual"]])
+
+
+def _common(p, solver: bool):
+    p.add_argument("system", help=f"preset name: {', '.join(PRESETS)}")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a system parameter (shaker.NAME for the shaker); repeatable")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    if solver:
+        p.add_argument("--solver", choices=SOLVERS, default="hb")
+        p.add_argument("--scenario", choices=SCENARIOS, default="baseline")
+        p.add_argument("--harmonics", type=int, default=15, help="harmonics N_h (default 15, as in the paper)")
+        p.add_argument("--shaker", choices=sorted(SHAKER_PRESETS), help="shaker preset for --scenario ec")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="nfa", description="Nonlinear force appropriation: phase-resonant orbits, "
+                     "simulated PLL tests and damping identification.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("systems", help="list presets and their parameters").set_defaults(func=cmd_systems)
+
+    p = sub.add_parser("analytic", help="first-order approximation (paper Section 5) at one amplitude")
+    _common(p, solver=False)
+    p.add_argument("--amplitude", type=float, required=True, help="fundamental amplitude X1, m")
+    p.set_defaults(func=cmd_analytic)
+
+    p = sub.add_parser("solve", help="one phase-resonant orbit")
+    _common(p, solver=True)
+    p.add_argument("--amplitude", type=float, help="fundamental displacement amplitude X1 at the drive DOF, m")
+    p.add_argument("--force", type=float, help="fundamental force amplitude F1, N")
+    p.add_argument("--voltage", type=float, help="fundamental voltage amplitude, V (ec scenario)")
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("backbone", help="phase-resonance backbone (continuation, or a grid of amplitudes)")
+    _common(p, solver=True)
+    p.add_argument("--amplitudes", metavar="START:STOP:COUNT", help="grid of X1 values (default: continuation)")
+    p.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_backbone)
+    return parser
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except InputError as exc:
+        print(f"nfa: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
