@@ -1,0 +1,217 @@
+"""The cross-validation cases: which solver runs which system and scenario on which amplitudes.
+
+A *case* is one system (the paper's Table 2), one scenario (baseline, MPPR, EC; paper
+Sections 4-6) and one solver. The independent variable is the fundamental displacement
+amplitude ``X_1`` at the drive DOF (m), as in the paper's figures. Every solver is driven
+through the contract of ``docs/dev/solver-api.md`` (``solve_point``, ``continuation``), so a
+solver or scenario that has not landed is reported as *not available* instead of stopping the
+report.
+
+Matching along a branch: where ``X_1`` does not identify one orbit (the curve turns back in
+``X_1``, as the Jenkins phase-resonance curve can), every branch segment that brackets a grid
+amplitude gives its own match, each solved from its own branch point as the guess; the other
+solvers are then started from the hb solution of that match, so they converge to the same orbit.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from systems import Branch, InputError, PeriodicSolution, make_system
+from systems.scenarios import amplitude_range
+
+# Exceptions a solver raises when it does not (yet) support a request: the case is reported as
+# "not available". Anything else is a failure of a supported request and counts as such.
+UNSUPPORTED = (ImportError, AttributeError, NotImplementedError, TypeError, InputError)
+
+
+class NotAvailable(Exception):
+    """A solver, or a scenario of it, is not available; the message says why."""
+
+
+def load_solver(name: str, solvers=None):
+    """The solver module ``name`` ("hb" or "shooting"), or ``solvers[name]`` when given.
+
+    Raises NotAvailable when the package lacks the contract's entry points.
+    """
+    if solvers is not None and name in solvers:
+        mod = solvers[name]
+    else:
+        try:
+            mod = importlib.import_module(name)
+        except ImportError as exc:
+            raise NotAvailable(f"{name} cannot be imported ({exc})") from None
+    if not callable(getattr(mod, "solve_point", None)):
+        raise NotAvailable(f"{name}.solve_point is not available yet")
+    return mod
+
+
+def amplitude_grid(system_name: str, n: int) -> np.ndarray:
+    """``n`` geometrically spaced amplitudes (m) over the paper's range for the system.
+
+    Geometric spacing because the paper's interesting regimes (gap closing at ``x_g``, slip
+    onset near 4 mm) sit low in ranges that span one to three decades.
+    """
+    lo, hi = amplitude_range(make_system(system_name))
+    return np.geomspace(lo, hi, n)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Point:
+    """One solved grid point: the grid amplitude (m), which branch match it is (0 for the first
+    orbit with that amplitude), and the solution (None when the solver raised)."""
+
+    amplitude: float
+    match: int
+    solution: PeriodicSolution | None
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.solution is not None and self.solution.converged
+
+
+@dataclass(frozen=True, kw_only=True)
+class CaseResult:
+    """What one solver produced for one system and scenario.
+
+    available : False when the solver or scenario is missing (``message`` says why).
+    branch : the continuation curve (hb; may be None).  points : grid points, in grid order.
+    seconds : wall time spent.
+    """
+
+    system: str
+    scenario: str
+    solver: str
+    available: bool
+    message: str = ""
+    branch: Branch | None = None
+    points: tuple = ()
+    seconds: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def solutions(self) -> list[PeriodicSolution]:
+        """The converged grid solutions, in grid order."""
+        return [p.solution for p in self.points if p.ok]
+
+    @property
+    def failures(self) -> list[Point]:
+        return [p for p in self.points if not p.ok]
+
+
+def _solve(mod, system, guess=None, **kw) -> tuple[PeriodicSolution | None, str]:
+    """One ``solve_point``; an unsupported request raises NotAvailable, a crash is a failure."""
+    try:
+        sol = mod.solve_point(system, guess=guess, **kw)
+    except UNSUPPORTED as exc:
+        raise NotAvailable(f"{type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # a supported request that crashed: a failed point, reported
+        return None, f"{type(exc).__name__}: {exc}"
+    return sol, ("" if sol.converged else sol.status.value)
+
+
+def branch_matches(branch: Branch, grid) -> list[tuple[float, int, PeriodicSolution]]:
+    """``(X, match, guess)`` for every branch segment bracketing a grid amplitude ``X``.
+
+    The guess is the segment end nearer in ``log X``; ``match`` counts the orbits found so far
+    with that amplitude (0, 1, ...), in branch order.
+    """
+    amps = branch.amplitude
+    out = []
+    for X in grid:
+        k = 0
+        for i in range(len(amps) - 1):
+            a, b = amps[i], amps[i + 1]
+            if (a - X) * (b - X) < 0.0 or a == X:  # a shared end counts once
+                near = i if abs(np.log(a / X)) <= abs(np.log(b / X)) else i + 1
+                out.append((float(X), k, branch[near]))
+                k += 1
+        if k == 0:  # beyond where the curve stopped: start from its nearest point
+            out.append((float(X), 0, branch[int(np.argmin(np.abs(np.log(amps / X))))]))
+    return sorted(out, key=lambda t: (t[1], t[0]))
+
+
+def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solvers=None,
+           progress=None, continuation: bool = True) -> CaseResult:
+    """hb on one case: the continuation curve (for figures and matching), then one
+    ``solve_point`` per grid amplitude and branch match (see the module docstring)."""
+    t0 = time.perf_counter()
+    system = make_system(system_name)
+    base = dict(system=system_name, scenario=scenario, solver="hb")
+    try:
+        mod = load_solver("hb", solvers)
+        branch = None
+        if continuation and callable(getattr(mod, "continuation", None)):
+            lo, hi = float(np.min(grid)), float(np.max(grid))
+            try:
+                branch = mod.continuation(system, scenario=scenario, harmonics=harmonics,
+                                          start_amplitude=lo, stop_amplitude=hi)
+            except UNSUPPORTED as exc:
+                raise NotAvailable(f"{type(exc).__name__}: {exc}") from None
+        if branch is not None and len(branch) >= 2:
+            matches = branch_matches(branch, grid)
+        else:
+            matches = []
+        points = []
+        if matches:
+            for X, k, guess in matches:
+                sol, msg = _solve(mod, system, guess=guess, amplitude=X, scenario=scenario,
+                                  harmonics=harmonics)
+                points.append(Point(amplitude=X, match=k, solution=sol, message=msg))
+        else:  # no usable curve: march along the grid, each point from the previous one
+            guess = None
+            for X in grid:
+                sol, msg = _solve(mod, system, guess=guess, amplitude=float(X), scenario=scenario,
+                                  harmonics=harmonics)
+                points.append(Point(amplitude=float(X), match=0, solution=sol, message=msg))
+                if sol is not None and sol.converged:
+                    guess = sol
+    except NotAvailable as exc:
+        return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
+    res = CaseResult(**base, available=True, branch=branch, points=tuple(points),
+                     seconds=time.perf_counter() - t0)
+    if progress:
+        progress(f"  hb {system_name}/{scenario}: {len(res.solutions)}/{len(points)} grid points, "
+                 f"{len(branch) if branch is not None else 0} on the curve ({res.seconds:.1f} s)")
+    return res
+
+
+def run_following(solver: str, hb_points, *, harmonics: int = 15, solvers=None,
+                  progress=None, system_name: str, scenario: str) -> CaseResult:
+    """``solver`` at the amplitudes of ``hb_points`` (Points), each started from hb's orbit.
+
+    Used for shooting, and for hb itself at a different harmonic count (truncation estimates).
+    """
+    t0 = time.perf_counter()
+    system = make_system(system_name)
+    base = dict(system=system_name, scenario=scenario, solver=solver)
+    points = []
+    try:
+        mod = load_solver(solver, solvers)
+        for p in hb_points:
+            if not p.ok:
+                continue
+            sol, msg = _solve(mod, system, guess=p.solution, amplitude=p.amplitude,
+                              scenario=scenario, harmonics=harmonics)
+            points.append(Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg))
+    except NotAvailable as exc:
+        return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
+    res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
+    if progress:
+        progress(f"  {solver} (N_h={harmonics}) {system_name}/{scenario}: {len(res.solutions)}/"
+                 f"{len(points)} points ({res.seconds:.1f} s)")
+    return res
+
+
+def subset(points, n: int) -> tuple:
+    """``n`` of the converged ``points`` spread evenly over the list (ends included)."""
+    good = [p for p in points if p.ok]
+    if n >= len(good):
+        return tuple(good)
+    idx = np.unique(np.round(np.linspace(0, len(good) - 1, n)).astype(int))
+    return tuple(good[i] for i in idx)
+

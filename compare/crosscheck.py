@@ -1,0 +1,191 @@
+"""Cross-checks of one system and scenario: solver against solver, identifier against
+identifier, solver against the analytic approximations (paper Sections 3.4, 5, 6.1).
+
+Checks (each a :class:`compare.metrics.Check`, tolerances from :mod:`compare.tolerances`):
+
+- ``hb-shooting``: omega, zeta (EPMC, Eq. 9) and F1 at matched points; per-point tolerance from
+  hb's own truncation estimate (N_h against 31) and the solvers' floor.
+- ``pll-shooting``: omega, X1 and zeta of each settled PLL level against shooting solved at the
+  PLL's force level (baseline).
+- ``identifiers``: modal power (Eq. 25) and FRF (Eq. 28) against EPMC (Eq. 9) on every hb and
+  shooting point (identical for an SDOF, Section 3.4).
+- ``first-order``: Eqs. 42-54 against hb where the response is nearly single-harmonic
+  (distortion below ``LOW_DISTORTION``): the approximation neglects exactly the harmonics, so
+  its relative error in omega and zeta is bounded by the distortion (the nonlinear share of the
+  restoring force is below one there).
+- ``second-order`` (Duffing): Eqs. 57-60 against hb; one more harmonic in the ansatz gains one
+  factor of the distortion, so its error must stay below ``distortion * first-order error``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from systems import make_system
+
+from . import analytic
+from .cases import CaseResult, amplitude_grid, run_following, run_hb, subset
+from .pll import run_pll
+from .metrics import Check, make_check, point_metrics, relative
+from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SOLVER_FLOOR,
+                         identifier_tolerance, truncation_factor)
+
+# Distortion (neglected-harmonic content) below which the first-order bound is checked.
+LOW_DISTORTION = 1e-2
+
+
+@dataclass(frozen=True, kw_only=True)
+class Plan:
+    """Sizes of a run: grid points per solver, harmonics, the convergence study's N_h list."""
+
+    hb_points: int = 20
+    shooting_points: int = 7
+    pll_levels: int = 4
+    harmonics: int = 15
+    convergence_harmonics: tuple = (1, 3, 5, 7, 9, 11, 15, 21, 31)
+
+
+FULL = Plan()
+QUICK = Plan(hb_points=8, shooting_points=3, pll_levels=2, convergence_harmonics=(1, 3, 7, 15, 31))
+
+
+@dataclass(frozen=True, kw_only=True)
+class CaseSet:
+    """Everything computed for one system and scenario, and the checks on it."""
+
+    system: str
+    scenario: str
+    hb: CaseResult
+    shooting: CaseResult
+    hb_ref: CaseResult
+    pll: CaseResult | None = None
+    pll_ref: CaseResult | None = None
+    checks: tuple = ()
+    notes: tuple = ()
+    metrics: dict = field(default_factory=dict)
+
+    def metrics_of(self, which: str) -> list[dict]:
+        return self.metrics.get(which, [])
+
+
+def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=None, progress=None,
+                rate: float | None = None) -> CaseSet:
+    """Solve one system and scenario with every available solver and check the results.
+
+    rate : measured hb convergence rate for this system (sets the truncation factor).
+    """
+    grid = amplitude_grid(system_name, plan.hb_points)
+    hb = run_hb(system_name, scenario, grid, harmonics=plan.harmonics, solvers=solvers, progress=progress)
+    pts = subset(hb.points, plan.shooting_points)
+    follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
+    shooting = run_following("shooting", pts, harmonics=plan.harmonics, **follow)
+    hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS, **follow)
+    pll = pll_ref = None
+    if scenario == "baseline":  # the PLL controls the force level: no shaker, fundamental only
+        pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,
+                               harmonics=plan.harmonics, solvers=solvers, progress=progress)
+    cs = CaseSet(system=system_name, scenario=scenario, hb=hb, shooting=shooting, hb_ref=hb_ref,
+                 pll=pll, pll_ref=pll_ref)
+    return evaluate(cs, rate=rate, harmonics=plan.harmonics)
+
+
+def _metrics(res: CaseResult | None, system) -> list[dict]:
+    if res is None or not res.available:
+        return []
+    out = []
+    for p in res.points:
+        if p.ok:
+            out.append({"amplitude": p.amplitude, "match": p.match, **point_metrics(p.solution, system)})
+    return out
+
+
+def _by_key(rows):
+    return {(round(r["amplitude"], 12), r["match"]): r for r in rows}
+
+
+def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
+    """Fill in ``metrics``, ``checks`` and ``notes`` of a CaseSet from its solver results."""
+    system = make_system(cs.system)
+    m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "pll", "pll_ref")}
+    checks, notes = [], []
+    kw = dict(system=cs.system, scenario=cs.scenario)
+    for res in (cs.hb, cs.shooting, cs.pll):
+        if res is not None and not res.available:
+            notes.append(f"{res.solver} {cs.system}/{cs.scenario}: not available ({res.message})")
+        elif res is not None:
+            for p in res.failures:
+                notes.append(f"{res.solver} {cs.system}/{cs.scenario}: X1 = {p.amplitude:.4g} m "
+                             f"failed ({p.message})")
+
+    # hb against shooting, at the matched points
+    if m["hb"] and cs.shooting.available:
+        hb, ref = _by_key(m["hb"]), _by_key(m["hb_ref"])
+        pairs = [(hb[k], r, ref.get(k)) for k, r in _by_key(m["shooting"]).items() if k in hb]
+        n_asked = len(cs.shooting.points)
+        factor = truncation_factor(rate, harmonics)
+        for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
+            a = np.array([h[q] for h, _, _ in pairs])
+            b = np.array([s[q] for _, s, _ in pairs])
+            trunc = np.array([relative(h[q], r[q]) if r is not None else np.nan for h, _, r in pairs])
+            tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(trunc, nan=np.inf))
+            diffs = relative(a, b)
+            # a shooting point that did not converge counts as a failed comparison
+            diffs = np.concatenate([diffs, np.full(n_asked - len(pairs), np.nan)])
+            tol = np.concatenate([tol, np.full(n_asked - len(pairs), SOLVER_FLOOR)])
+            amps = np.concatenate([[h["amplitude"] for h, _, _ in pairs],
+                                   [p.amplitude for p in cs.shooting.points if not p.ok]])
+            checks.append(make_check(**kw, kind="hb-shooting", quantity=label, diffs=diffs,
+                                     tolerances=tol, amplitudes=amps,
+                                     rule=f"max({SOLVER_FLOOR:g}, {factor:.2f} x |hb(N_h={harmonics}) - "
+                                          f"hb(N_h={REFERENCE_HARMONICS})|)"))
+
+    # identifiers against each other
+    for which in ("hb", "shooting"):
+        rows = m[which]
+        if not rows:
+            continue
+        tol = np.array([identifier_tolerance(r["phase_error"]) for r in rows])
+        amps = [r["amplitude"] for r in rows]
+        for other in ("modal", "frf"):
+            diffs = [relative(r[f"zeta_{other}"], r["zeta_epmc"]) for r in rows]
+            checks.append(make_check(**kw, kind=f"identifiers ({which})", quantity=f"zeta {other} vs epmc",
+                                     diffs=diffs, tolerances=tol, amplitudes=amps,
+                                     rule="1e-12 + (phase error)^2"))
+
+    # PLL against shooting at the PLL's force levels
+    if cs.pll is not None and cs.pll.available and m["pll"] and m["pll_ref"]:
+        pl, sh = m["pll"], m["pll_ref"]
+        amps = [r["X1"] for r in pl]
+        for q, label, tol in (("omega", "omega", PLL_OMEGA), ("X1", "X1", PLL_X1), ("zeta_epmc", "zeta", PLL_ZETA)):
+            diffs = [relative(a[q], b[q]) for a, b in zip(pl, sh)]
+            diffs += [np.nan] * (len(cs.pll.points) - len(diffs))
+            checks.append(make_check(**kw, kind="pll-shooting", quantity=label, diffs=diffs,
+                                     tolerances=tol, amplitudes=amps + [np.nan] * (len(diffs) - len(amps)),
+                                     rule="promised by the PLL issue"))
+
+    if cs.scenario == "baseline" and m["hb"]:
+        checks += _analytic_checks(cs.system, system, m["hb"], kw)
+    return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "notes": tuple(notes), "metrics": m})
+
+
+def _analytic_checks(name, system, rows, kw) -> list[Check]:
+    X = np.array([r["amplitude"] for r in rows])
+    omega = np.array([r["omega"] for r in rows])
+    zeta = np.array([r["zeta_epmc"] for r in rows])
+    dist = np.array([r["distortion"] for r in rows])
+    fo = analytic.first_order(system, X)
+    e1w, e1z = relative(fo.omega, omega), relative(fo.zeta, zeta)
+    out = []
+    low = dist < LOW_DISTORTION
+    for q, e in (("omega", e1w), ("zeta", e1z)):
+        out.append(make_check(**kw, kind="first-order", quantity=f"{q} (distortion < {LOW_DISTORTION:g})",
+                              diffs=e[low], tolerances=dist[low] + SOLVER_FLOOR, amplitudes=X[low],
+                              rule="error <= distortion + 1e-8"))
+    if name == "duffing":
+        so = analytic.duffing_second_order(system, X, resonant=(1,))
+        e2 = relative(so.omega, omega)
+        out.append(make_check(**kw, kind="second-order", quantity="omega (Eqs. 57-60)", diffs=e2,
+                              tolerances=dist * e1w + SOLVER_FLOOR, amplitudes=X,
+                              rule="error <= distortion x first-order error + 1e-8"))
+    return out
