@@ -1,1 +1,14 @@
-"""Multi-harmonic balance for phase-resonant orbits (paper Section 2)."""
+"""Multi-harmonic balance for phase-resonant orbits (paper Section 2).
+
+Entry points per ``docs/dev/solver-api.md``: :func:`solve_point`, :func:`continuation`, options
+:class:`HBOptions` (step control in :class:`ContinuationOptions`). The pieces: :mod:`hb.basis`
+(layout, real-FFT AFT), :mod:`hb.forces` (force laws over samples), :mod:`hb.residual` (one class
+per formulation), :mod:`hb.newton`, :mod:`hb.continuation` (generic pseudo-arclength),
+:mod:`hb.firstorder` (first-order guesses, paper Section 5).
+"""
+from .api import HBOptions, continuation, solve_point
+from .continuation import ContinuationOptions, pseudo_arclength
+from .residual import PhaseResonanceResidual
+
+__all__ = ["ContinuationOptions", "HBOptions", "PhaseResonanceResidual", "continuation",
+           "pseudo_arclength", "solve_point"]

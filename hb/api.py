@@ -1,0 +1,294 @@
+"""Public entry points of ``hb`` (contract: ``docs/dev/solver-api.md``).
+
+:func:`solve_point` solves the phase-resonance residual (:mod:`hb.residual`) with one extra
+condition, ``X_{1,s} = amplitude`` or ``F_{1,c} = force`` at the drive DOF, by Newton from a
+first-order guess (:mod:`hb.firstorder`) or a given solution. :func:`continuation` follows the
+backbone by pseudo-arclength continuation (:mod:`hb.continuation`) from a point solve at the
+start amplitude.
+
+Scaling: displacement unknowns are measured relative to the current fundamental amplitude ``A``,
+force unknowns relative to ``max(F_1, 1e-3 k_ref A)``, omega relative to itself; residuals relative
+to ``k_ref A`` with ``k_ref = max(|K_0|, omega^2 |M|)``. One tolerance then serves amplitudes from
+1e-3 m to 3 m and frequencies from 7 rad/s to 1 rad/s.
+
+The number of samples defaults to :func:`hb.basis.default_samples`. As a convergence check on it,
+each returned point records in ``settings["sample_check"]`` the scaled residual of the same
+unknowns re-evaluated with twice the samples (small: the AFT at ``S`` has converged).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from systems.errors import InputError, check_int, check_positive
+from systems.oscillators import CubicSpring, System
+from systems.scenarios import amplitude_range, check_scenario, resonant_set
+from systems.solution import Branch, PeriodicSolution, Status
+
+from .basis import HBBasis, default_samples
+from .continuation import ContinuationOptions, pseudo_arclength
+from .firstorder import first_order
+from .newton import newton
+from .residual import PhaseResonanceResidual
+
+
+@dataclass(frozen=True, kw_only=True)
+class HBOptions:
+    """Options of the harmonic-balance solver.
+
+    n_samples : AFT samples per period (None: :func:`hb.basis.default_samples`).
+    odd_only : keep only odd harmonics and no mean (None: when every element is odd).
+    mode : linear mode (0-based) whose shape builds the first-order guess.
+    tol : scaled residual tolerance.  step_tol : scaled Newton step tolerance.
+    max_iterations : Newton iterations of a point solve.
+    continuation : step control of :func:`continuation`.
+    """
+
+    n_samples: int | None = None
+    odd_only: bool | None = None
+    mode: int = 0
+    tol: float = 1e-10
+    step_tol: float = 1e-8
+    max_iterations: int = 40
+    continuation: ContinuationOptions = field(default_factory=ContinuationOptions)
+
+    def __post_init__(self):
+        if self.n_samples is not None:
+            check_int("n_samples", self.n_samples, 3)
+        check_int("mode", self.mode, 0)
+        check_positive("tol", self.tol)
+        check_positive("step_tol", self.step_tol)
+        check_int("max_iterations", self.max_iterations, 1)
+        if not isinstance(self.continuation, ContinuationOptions):
+            raise InputError(f"continuation must be a ContinuationOptions, got {self.continuation!r}")
+
+
+class _Problem:
+    """A residual with its scales and the record builder, for one system and setting."""
+
+    def __init__(self, system, scenario, harmonics, resonant, options):
+        self.system, self.scenario, self.options = system, scenario, options
+        odd = system.odd if options.odd_only is None else bool(options.odd_only)
+        smooth = all(isinstance(e, CubicSpring) for e in system.elements)
+        S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
+        if S < 2 * harmonics + 1:
+            raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
+        self.basis = HBBasis(system.n_dof, harmonics, S, odd)
+        if resonant is None:
+            resonant = resonant_set(system, scenario, harmonics)
+        resonant = tuple(sorted(int(n) for n in resonant))
+        if odd:
+            even = [n for n in resonant if n % 2 == 0]
+            if even:
+                raise InputError(f"resonant harmonics {even} are even, but the basis of the odd "
+                                 f"system {system.name!r} holds odd harmonics only (set odd_only=False)")
+        self.res = PhaseResonanceResidual(system, self.basis, resonant)
+        if options.mode >= system.n_dof:
+            raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
+        self.check = PhaseResonanceResidual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
+        K0 = system.small_amplitude_stiffness()
+        self.k_abs, self.m_abs = float(np.abs(K0).max()), float(np.abs(system.M).max())
+        self.i_amp = self.res.amplitude_index()
+        self.i_force = self.res.force_index(1)
+
+    # --- scales -------------------------------------------------------------------------------
+    def _amp(self, z) -> float:
+        return max(abs(z[self.i_amp]), 1e-12)
+
+    def r_scale(self, z) -> np.ndarray:
+        k_ref = max(self.k_abs, z[-1] ** 2 * self.m_abs)
+        return np.full(self.res.n_equations, k_ref * self._amp(z))
+
+    def z_scale(self, z) -> np.ndarray:
+        A = self._amp(z)
+        s = np.full(self.res.n_unknowns, A)
+        nr = len(self.res.resonant)
+        s[self.res.n_free: self.res.n_free + nr] = max(abs(z[self.i_force]), 1e-3 * self.k_abs * A)
+        s[-1] = max(abs(z[-1]), 1e-12)
+        return s
+
+    # --- guesses and solves -------------------------------------------------------------------
+    def first_order_guess(self, X: float) -> np.ndarray:
+        psi, omega, F = first_order(self.system, X, self.options.mode)
+        q = np.zeros((self.basis.n_coef, self.system.n_dof))
+        q[self.basis.sin_index(1)] = psi
+        force = np.zeros(len(self.res.resonant))
+        force[0] = F
+        return self.res.pack(q, omega, force)
+
+    def from_solution(self, sol: PeriodicSolution) -> np.ndarray:
+        if sol.n_dof != self.system.n_dof:
+            raise InputError(f"guess has {sol.n_dof} DOFs, system {self.system.n_dof}")
+        q = self.basis.from_record(sol.x_cos, sol.x_sin)
+        d = self.system.drive_dof
+        force = [sol.f_cos[n, d] if n <= sol.harmonics else 0.0 for n in self.res.resonant]
+        return self.res.pack(q, sol.omega, force)
+
+    def solve(self, z0, index: int, value: float):
+        """Newton on ``[R(z); z[index] - value] = 0``."""
+        row = np.zeros(self.res.n_unknowns)
+        row[index] = 1.0
+
+        def fun(z):
+            R, J = self.res(z)
+            return np.append(R, z[index] - value), np.vstack([J, row])
+
+        z0 = np.array(z0, dtype=float)
+        z0[index] = value
+        o = self.options
+        s = self.z_scale(z0)
+        rs = np.append(self.r_scale(z0), s[index])
+        return newton(fun, z0, z_scale=s, r_scale=rs, tol=o.tol, step_tol=o.step_tol,
+                      max_iter=o.max_iterations)
+
+    # --- records ------------------------------------------------------------------------------
+    def record(self, z, status: Status, residual: float, iterations: int) -> PeriodicSolution:
+        q, fq, omega = self.res.unpack(z)
+        N = self.basis.harmonics
+        xc, xs = self.basis.to_record(q, N)
+        fc, fs = self.basis.to_record(fq, N)
+        R2 = self.check.linear_operator(omega) @ q.ravel() + self.check.nonlinear(q)[0] - fq.ravel()
+        o = self.options
+        settings = dict(harmonics=N, n_samples=self.basis.n_samples, odd_only=self.basis.odd_only,
+                        resonant=list(self.res.resonant), tol=o.tol, step_tol=o.step_tol,
+                        max_iterations=o.max_iterations, mode=o.mode, iterations=int(iterations),
+                        continuation=asdict(o.continuation),
+                        sample_check=float(np.max(np.abs(R2 / self.r_scale(z)))))
+        return PeriodicSolution(system=self.system.name, solver="hb", scenario=self.scenario, omega=omega,
+                                x_cos=xc, x_sin=xs, f_cos=fc, f_sin=fs, drive_dof=self.system.drive_dof,
+                                response_dof=self.system.response_dof, status=status, residual=residual,
+                                settings=settings)
+
+
+def _problem(system, scenario, harmonics, resonant, shaker, options) -> _Problem:
+    if not isinstance(system, System):
+        raise InputError(f"system must be a systems.System, got {type(system).__name__}")
+    check_scenario(scenario)
+    if scenario == "ec":
+        raise InputError("scenario 'ec' is not available in hb yet; allowed: baseline, mppr")
+    if shaker is not None:
+        raise InputError("shaker applies only to scenario 'ec'")
+    check_int("harmonics", harmonics, 1)
+    options = HBOptions() if options is None else options
+    if not isinstance(options, HBOptions):
+        raise InputError(f"options must be an hb.HBOptions, got {type(options).__name__}")
+    return _Problem(system, scenario, harmonics, resonant, options)
+
+
+def _force_guess_amplitude(system: System, force: float, mode: int) -> float:
+    """The smallest amplitude whose first-order force equals ``force`` (a scan, then bisection);
+    beyond the first-order force maximum, the amplitude of that maximum."""
+    lo, hi = amplitude_range(system)
+    X = np.geomspace(lo * 1e-3, hi * 3.0, 400)
+    F = np.array([first_order(system, x, mode)[2] for x in X])
+    above = np.flatnonzero(F >= force)
+    if above.size == 0:
+        return float(X[np.argmax(F)])
+    k = int(above[0])
+    if k == 0:
+        return float(X[0] * force / F[0])
+    a, b = X[k - 1], X[k]
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if first_order(system, m, mode)[2] < force else (a, m)
+    return float(0.5 * (a + b))
+
+
+def solve_point(system: System, *, amplitude=None, force=None, voltage=None, scenario: str = "baseline",
+                harmonics: int = 15, resonant=None, shaker=None, guess: PeriodicSolution | None = None,
+                options: HBOptions | None = None) -> PeriodicSolution:
+    """One phase-resonant orbit at a prescribed fundamental amplitude (m) or force (N).
+
+    Exactly one of ``amplitude`` (> 0, drive-DOF ``X_{1,s}``) or ``force`` (> 0, ``F_{1,c}``);
+    ``voltage`` belongs to the EC scenario, which hb does not provide yet. ``resonant`` defaults
+    to :func:`systems.scenarios.resonant_set`. The guess is ``guess`` when given, else the
+    first-order approximation at the amplitude (for a force: at the smallest first-order amplitude
+    reaching it).
+
+    Returns a :class:`PeriodicSolution` (``solver="hb"``) whose status says whether Newton
+    converged. Raises ``InputError`` for bad input.
+    """
+    given = [v is not None for v in (amplitude, force, voltage)]
+    if sum(given) != 1:
+        raise InputError("give exactly one of amplitude, force or voltage, got "
+                         f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
+    if voltage is not None:
+        raise InputError("voltage applies only to scenario 'ec', which hb does not provide yet")
+    p = _problem(system, scenario, harmonics, resonant, shaker, options)
+    if amplitude is not None:
+        target, index = check_positive("amplitude", amplitude), p.i_amp
+        X0 = target
+    else:
+        target, index = check_positive("force", force), p.i_force
+        X0 = _force_guess_amplitude(system, target, p.options.mode)
+    if guess is not None:
+        if not isinstance(guess, PeriodicSolution):
+            raise InputError(f"guess must be a PeriodicSolution, got {type(guess).__name__}")
+        z0 = p.from_solution(guess)
+    else:
+        z0 = p.first_order_guess(X0)
+    r = p.solve(z0, index, target)
+    return p.record(r.z, r.status, r.residual, r.iterations)
+
+
+def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,
+                 shaker=None, start_amplitude=None, stop_amplitude=None, max_points=None,
+                 options: HBOptions | None = None, progress=None, stop_omega=None) -> Branch:
+    """The phase-resonance backbone by pseudo-arclength continuation.
+
+    Starts with a point solve at ``start_amplitude`` (m; default: the low end of
+    :func:`systems.scenarios.amplitude_range`) from the first-order guess (the linear solution
+    at small amplitude) and moves toward ``stop_amplitude`` (default: the high end; below the
+    start, the branch is followed downward). Stops when the amplitude reaches ``stop_amplitude``
+    (the last point is solved exactly there), when omega crosses ``stop_omega`` (rad/s, optional),
+    at ``max_points``, when the step collapses, or when omega or the amplitude leaves (0, inf);
+    ``Branch.stop`` and ``message`` say which.
+
+    ``progress`` is an optional callable taking one line of text.
+    """
+    p = _problem(system, scenario, harmonics, resonant, shaker, options)
+    lo, hi = amplitude_range(system)
+    a0 = check_positive("start_amplitude", lo if start_amplitude is None else start_amplitude)
+    a1 = check_positive("stop_amplitude", hi if stop_amplitude is None else stop_amplitude)
+    if a0 == a1:
+        raise InputError(f"stop_amplitude must differ from start_amplitude, got {a1!r}")
+    copts = p.options.continuation
+    if max_points is not None:
+        copts = ContinuationOptions(**{**asdict(copts), "max_points": check_int("max_points", max_points, 1)})
+    w_stop = None if stop_omega is None else check_positive("stop_omega", stop_omega)
+    up = a1 > a0
+
+    first = p.solve(p.first_order_guess(a0), p.i_amp, a0)
+    if first.status is not Status.CONVERGED:
+        sol = p.record(first.z, first.status, first.residual, first.iterations)
+        return Branch(solutions=(sol,), stop=first.status, message="the start point did not converge")
+    w_start = first.z[-1]
+
+    def stop(z):
+        A, w = z[p.i_amp], z[-1]
+        if (A >= a1) if up else (A <= a1):
+            return Status.TARGET_REACHED, f"amplitude reached {a1:g} m"
+        if w_stop is not None and (w - w_stop) * (w_start - w_stop) <= 0.0:
+            return Status.TARGET_REACHED, f"omega reached {w_stop:g} rad/s"
+        if A <= 0.0 or w <= 0.0:
+            return Status.BOUNDARY, f"left amplitude > 0, omega > 0 (amplitude {A:g}, omega {w:g})"
+        return None
+
+    direction = np.zeros(p.res.n_unknowns)
+    direction[p.i_amp] = 1.0 if up else -1.0
+    run = pseudo_arclength(p.res, first.z, direction, z_scale=p.z_scale, r_scale=p.r_scale, stop=stop,
+                           options=copts, progress=progress, start_iterations=first.iterations,
+                           start_residual=first.residual)
+    points, iters, resids = list(run.points), list(run.iterations), list(run.residuals)
+    message = run.message
+    if run.status is Status.TARGET_REACHED and len(points) > 1 and message.startswith("amplitude"):
+        za, zb = points[-2], points[-1]
+        frac = (a1 - za[p.i_amp]) / (zb[p.i_amp] - za[p.i_amp])
+        land = p.solve(za + frac * (zb - za), p.i_amp, a1)
+        if land.status is Status.CONVERGED:
+            points[-1], iters[-1], resids[-1] = land.z, land.iterations, land.residual
+        else:
+            message += " (landing exactly on it failed; the last point lies beyond)"
+    sols = tuple(p.record(z, Status.CONVERGED, r, i) for z, r, i in zip(points, resids, iters))
+    return Branch(solutions=sols, stop=run.status, message=message)

@@ -1,0 +1,140 @@
+"""Harmonic-balance residuals: one class per formulation, each a map ``z -> (R, dR/dz)``.
+
+:class:`PhaseResonanceResidual` (paper Section 2, baseline and MPPR of Section 6). Inserting the
+series of Eqs. 2-3 (basis in :mod:`hb.basis`) into ``M x'' + C x' + K x + f_nl = f`` and
+balancing harmonics gives, per order ``n`` and with ``x = c cos + s sin``,
+
+    cos:  (K - n^2 w^2 M) c_n + n w C s_n + F^nl_{n,c} = F_{n,c}
+    sin:  (K - n^2 w^2 M) s_n - n w C c_n + F^nl_{n,s} = F_{n,s}
+    mean: K c_0 + F^nl_0 = F_0,
+
+with ``F^nl`` from the AFT (:mod:`hb.forces`). Phase resonance at each order ``n`` of the
+resonant set, in the suite's quadrature convention (``x = X sin``, ``f = F cos``, the monophase
+form of Eq. 4 used in the paper's Section 6, Eqs. 55-60): ``X_{n,c} = F_{n,s} = 0`` at the drive
+DOF; every other force coefficient is zero. ``X_{n,c}`` is eliminated, so the unknowns are
+
+    z = [x without the drive-DOF X_{n,c} (n in set) ; F_{n,c} (n in set) ; omega]
+
+and there is one more unknown than equations: the solutions form a curve (the phase-resonance
+backbone), fixed by an amplitude or force condition or followed by continuation.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from systems.errors import InputError
+from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+
+from . import forces
+from .basis import HBBasis
+
+
+def _element_law(e):
+    if isinstance(e, CubicSpring):
+        return lambda x, E: forces.cubic(x, E, e.k_nl)
+    if isinstance(e, ContactSpring):
+        return lambda x, E: forces.contact(x, E, e.k_p, e.x_g)
+    if isinstance(e, JenkinsElement):
+        return lambda x, E: forces.jenkins(x, E, e.k_T, e.slip_force)
+    raise InputError(f"no harmonic-balance force law for element {e!r}")
+
+
+class PhaseResonanceResidual:
+    """Phase-resonance residual of ``system`` in ``basis`` with resonant orders ``resonant``.
+
+    ``__call__(z)`` returns ``R`` of shape (n_x,) in N and ``J = dR/dz`` of shape
+    (n_x, n_x + 1); see the module docstring for the layout of ``z``.
+    """
+
+    def __init__(self, system: System, basis: HBBasis, resonant):
+        if basis.n_dof != system.n_dof:
+            raise InputError(f"basis has {basis.n_dof} DOFs, system {system.n_dof}")
+        resonant = tuple(int(n) for n in resonant)
+        if len(resonant) == 0 or len(set(resonant)) != len(resonant) or resonant[0] != 1:
+            raise InputError(f"resonant must be distinct harmonic orders starting with 1, got {resonant}")
+        for n in resonant:
+            if n < 1 or n > basis.harmonics or n not in basis.orders:
+                raise InputError(f"resonant harmonic {n} is not in the basis "
+                                 f"(orders {basis.orders.tolist()})")
+        self.system, self.basis, self.resonant = system, basis, resonant
+        nd, d = system.n_dof, system.drive_dof
+        I = np.eye(basis.n_coef)
+        nsq = basis.order_vector() ** 2
+        self._L0 = np.kron(I, system.K)
+        self._L1 = np.kron(basis.derivative_matrix(), system.C)
+        self._L2 = -np.kron(np.diag(nsq), system.M)
+        # drive-DOF X_{n,c} are held at zero: the free displacement unknowns are the others
+        self._fixed = np.array([basis.cos_index(n) * nd + d for n in resonant])
+        self._free = np.setdiff1d(np.arange(basis.n_x), self._fixed)
+        self._force_rows = self._fixed.copy()   # F_{n,c} enters the cos row of the drive DOF
+        self._groups = {}
+        for e in system.elements:
+            self._groups.setdefault(e.dof, []).append(_element_law(e))
+        self.n_free = self._free.size
+        self.n_unknowns = self.n_free + len(resonant) + 1
+        self.n_equations = basis.n_x
+
+    # --- layout -------------------------------------------------------------------------------
+    @property
+    def omega_index(self) -> int:
+        return self.n_unknowns - 1
+
+    def force_index(self, n: int = 1) -> int:
+        """Position of ``F_{n,c}`` in ``z``."""
+        return self.n_free + self.resonant.index(n)
+
+    def amplitude_index(self) -> int:
+        """Position of the drive-DOF ``X_{1,s}`` in ``z`` (the fundamental amplitude)."""
+        full = self.basis.sin_index(1) * self.system.n_dof + self.system.drive_dof
+        return int(np.searchsorted(self._free, full))
+
+    def unpack(self, z):
+        """``z`` -> ``(q, fq, omega)``: displacement and force coefficients (n_coef, n_dof)."""
+        x = np.zeros(self.basis.n_x)
+        x[self._free] = z[: self.n_free]
+        fvec = np.zeros(self.basis.n_x)
+        fvec[self._force_rows] = z[self.n_free: self.n_free + len(self.resonant)]
+        shape = (self.basis.n_coef, self.system.n_dof)
+        return x.reshape(shape), fvec.reshape(shape), float(z[-1])
+
+    def pack(self, q, omega, force=None) -> np.ndarray:
+        """``(q, omega[, F_{n,c} per resonant order])`` -> ``z``; the eliminated ``X_{n,c}`` are
+        dropped (a guess that violates quadrature is thereby projected onto it)."""
+        x = np.asarray(q, dtype=float).ravel()
+        if force is None:
+            force = np.zeros(len(self.resonant))
+        return np.concatenate([x[self._free], np.asarray(force, dtype=float), [omega]])
+
+    # --- evaluation ---------------------------------------------------------------------------
+    def linear_operator(self, omega: float) -> np.ndarray:
+        """``L(omega)`` (n_x, n_x): the linear part of the balance, ``L0 + w L1 + w^2 L2``."""
+        return self._L0 + omega * self._L1 + omega**2 * self._L2
+
+    def nonlinear(self, q: np.ndarray):
+        """Element force coefficients ``(n_x,)`` and their Jacobian ``(n_x, n_x)`` in ``q``."""
+        b, nd = self.basis, self.system.n_dof
+        Fnl = np.zeros((b.n_coef, nd))
+        Jnl = np.zeros((b.n_coef, nd, b.n_coef, nd))
+        if self._groups:
+            samples = b.to_samples(q)
+            for dof, laws in self._groups.items():
+                for law in laws:
+                    f, G = law(samples[:, dof], b.E)
+                    Fnl[:, dof] += b.from_samples(f)
+                    Jnl[:, dof, :, dof] += b.from_samples(G)
+        return Fnl.ravel(), Jnl.reshape(b.n_x, b.n_x)
+
+    def __call__(self, z):
+        z = np.asarray(z, dtype=float)
+        q, fq, omega = self.unpack(z)
+        x = q.ravel()
+        L = self.linear_operator(omega)
+        Fnl, Jnl = self.nonlinear(q)
+        R = L @ x + Fnl - fq.ravel()
+        Jx = L + Jnl
+        J = np.empty((self.n_equations, self.n_unknowns))
+        J[:, : self.n_free] = Jx[:, self._free]
+        J[:, self.n_free: -1] = 0.0
+        J[self._force_rows, np.arange(self.n_free, self.n_unknowns - 1)] = -1.0
+        J[:, -1] = (self._L1 + 2.0 * omega * self._L2) @ x
+        return R, J
