@@ -147,19 +147,22 @@ def test_2dof_appropriated_mode_gives_modal_damping(mode):
     np.testing.assert_allclose(experimental_mass(lm.phi), sys.M, atol=ROUNDOFF)
 
 
-def test_2dof_single_point_frf_variants():
-    """``x = q phi_1 sin(w_1 t)`` with the drive-point force magnitude that Eq. 27 predicts for a
-    damping ratio zeta: the drive-point and the phi_i phi_o (output DOF 1) forms both return zeta."""
+@pytest.mark.parametrize("mode", [0, 1])
+def test_2dof_single_point_frf_variants(mode):
+    """``x = q phi_r sin(w_r t)`` with the drive-point force magnitude that Eq. 27 predicts for a
+    damping ratio zeta: the drive-point and the phi_i phi_o (output DOF 1) forms both return zeta,
+    also for mode 2 where phi_0 phi_1 < 0."""
     sys, lm = linear_2dof()
-    w, shape, zeta, q = lm.omega[0], lm.phi[:, 0], 0.04, 0.1
+    w, shape, zeta, q = lm.omega[mode], lm.phi[:, mode], 0.04, 0.1
+    assert (shape[0] * shape[1] < 0) == (mode == 1)
     z = np.zeros((2, 2))
     xs = z.copy()
     xs[1] = q * shape
     fc = z.copy()
     fc[1, 0] = 2.0 * zeta * w ** 2 * q / shape[0]  # |H_dp| = phi_0^2 / (2 zeta) from Eq. 27
     sol = record(w, z, xs, fc, z, response=1)
-    assert zeta_frf(sol, phi=lm.phi) == pytest.approx(zeta, rel=ROUNDOFF)
-    assert zeta_frf(sol, phi=lm.phi, output_dof=1) == pytest.approx(zeta, rel=ROUNDOFF)
+    assert zeta_frf(sol, phi=lm.phi, mode=mode) == pytest.approx(zeta, rel=ROUNDOFF)
+    assert zeta_frf(sol, phi=lm.phi, mode=mode, output_dof=1) == pytest.approx(zeta, rel=ROUNDOFF)
 
 
 def duffing_record(m, c, k, k_nl, omega, n_h=3, seed=1):
