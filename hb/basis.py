@@ -25,10 +25,11 @@ from systems.errors import InputError, check_int
 
 
 def default_samples(harmonics: int, smooth: bool) -> int:
-    """Power of two ``>= 4N + 1`` for a polynomial force (alias-free cubic), and ``>= 16 (N+1)``
-    when a non-smooth element is present (its ``n^-2`` coefficient tail aliases back at a level
-    ``(S/N)^-2`` below the truncation error)."""
-    need = 4 * harmonics + 1 if smooth else 16 * (harmonics + 1)
+    """Power of two ``>= 4N + 1`` for a polynomial force (alias-free cubic), and ``>= 64 (N+1)``
+    when a non-smooth element is present: its switches fall between samples and its ``n^-2``
+    coefficient tail aliases, an error measured to fall like ``S^-1.5 .. S^-2``; at N = 15 and
+    S = 1024 it is ~1e-5 relative in the force and ~1e-6 in omega (contact, Jenkins)."""
+    need = 4 * harmonics + 1 if smooth else 64 * (harmonics + 1)
     return int(2 ** int(np.ceil(np.log2(need))))
 
 

@@ -62,4 +62,4 @@ def test_indices_and_errors():
 
 def test_default_samples_rules():
     assert default_samples(15, True) == 64          # >= 4N + 1 = 61: alias-free cubic
-    assert default_samples(15, False) == 256        # >= 16 (N + 1) for non-smooth laws
+    assert default_samples(15, False) == 1024       # >= 64 (N + 1) for non-smooth laws
