@@ -1,0 +1,292 @@
+"""numba kernels of the explicit embedded Runge-Kutta integrator with event location.
+
+The integrator is generic over the right-hand side: ``integrate`` takes three first-class
+functions with fixed signatures (so one cached compilation serves every model),
+
+    rhs(t, u, fp, ip, modes, out)       out = du/dt                       (RHS_SIG)
+    events(t, u, fp, ip, modes, g)      g[k], switching functions         (RHS_SIG)
+    apply_event(t, u, fp, ip, modes, k) switch after event k; may edit u  (APPLY_SIG)
+
+``fp`` (float64) and ``ip`` (int64) carry every parameter, so a new force level or frequency
+reuses the compiled code; ``modes`` (int64) is the discrete state, constant inside a step, so
+the vector field is smooth on every step. Event ``k`` fires when ``g[k]`` goes from ``> 0`` at
+the start of an accepted step to ``<= 0`` at its end; its time is located on the step's dense
+output (Illinois regula falsi) and the step is *retaken* from its start to exactly that time, so
+the solution keeps the method's order across the switch (Hairer, Norsett, Wanner, Sec. II.6).
+``events`` may read only ``u[:n_event_state]`` (the interpolant fills just those entries).
+
+Importing this module compiles (or loads from the cache) the kernels; the orchestration code
+imports it lazily so that ``import shooting`` compiles nothing.
+"""
+import numpy as np
+from numba import njit, types
+
+F1 = types.float64[::1]
+F2 = types.float64[:, ::1]
+I1 = types.int64[::1]
+RHS_SIG = types.void(types.float64, F1, F1, I1, I1, F1)
+APPLY_SIG = types.void(types.float64, F1, F1, I1, I1, types.int64)
+RHS_TYPE = types.FunctionType(RHS_SIG)
+APPLY_TYPE = types.FunctionType(APPLY_SIG)
+
+# stats entries written by integrate()
+ST_STEPS, ST_REJECTED, ST_EVENTS, ST_FEV, ST_STATUS = 0, 1, 2, 3, 4
+STATUS_OK, STATUS_MAX_STEPS, STATUS_STEP_TOO_SMALL = 0, 1, 2
+
+_SAFETY = 0.9
+_MIN_FACTOR = 0.2
+_MAX_FACTOR = 10.0
+_EPS = 2.220446049250313e-16
+
+
+@njit(cache=True)
+def _stages(rhs, t, u, h, fp, ip, modes, a, c, K, first, last, tmp):
+    """Fill ``K[first:last]`` (``K[:first]`` known): ``K_i = f(t + c_i h, u + h sum a_ij K_j)``."""
+    n = u.shape[0]
+    for i in range(first, last):
+        for m in range(n):
+            tmp[m] = u[m]
+        for j in range(i):
+            aij = a[i, j]
+            if aij != 0.0:
+                for m in range(n):
+                    tmp[m] += h * aij * K[j, m]
+        rhs(t + c[i] * h, tmp, fp, ip, modes, K[i])
+
+
+@njit(cache=True)
+def _combine(u, h, w, K, s, out):
+    """``out = u + h sum_{i<s} w_i K_i``."""
+    n = u.shape[0]
+    for m in range(n):
+        acc = 0.0
+        for i in range(s):
+            acc += w[i] * K[i, m]
+        out[m] = u[m] + h * acc
+
+
+@njit(cache=True)
+def _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol):
+    """Scaled RMS error of the embedded estimate; DOP853's combined 5th/3rd-order form when
+    ``has_aux`` (``dop853.f``: ``err5^2 / sqrt(err5^2 + 0.01 err3^2)``)."""
+    n = u.shape[0]
+    s1 = e.shape[0]
+    sq5 = 0.0
+    sq3 = 0.0
+    for m in range(n):
+        sc = atol + rtol * max(abs(u[m]), abs(unew[m]))
+        e5 = 0.0
+        e3 = 0.0
+        for i in range(s1):
+            e5 += e[i] * K[i, m]
+            e3 += e_aux[i] * K[i, m]
+        sq5 += (e5 / sc) ** 2
+        sq3 += (e3 / sc) ** 2
+    if has_aux:
+        den = sq5 + 0.01 * sq3
+        if den == 0.0:
+            return 0.0
+        return abs(h) * sq5 / np.sqrt(den * n)
+    return abs(h) * np.sqrt(sq5 / n)
+
+
+@njit(cache=True)
+def _dense_eval(u, h, K, dense, theta, n_lead, out):
+    """``out[:n_lead] = u(t + theta h)`` from the interpolation weights ``dense``."""
+    n_st, q = dense.shape
+    for m in range(n_lead):
+        acc = 0.0
+        for i in range(n_st):
+            wi = 0.0
+            p = theta
+            for k in range(q):
+                wi += dense[i, k] * p
+                p *= theta
+            acc += wi * K[i, m]
+        out[m] = u[m] + h * acc
+
+
+@njit(cache=True)
+def _locate(events, k, t, u, h, K, dense, n_lead, g_lo, g_hi, fp, ip, modes, buf, gbuf):
+    """Smallest ``theta`` in (0, 1] with ``g_k <= 0`` on the dense output, by the Illinois
+    variant of regula falsi, to rounding. ``g_lo > 0 >= g_hi``."""
+    lo, hi = 0.0, 1.0
+    flo, fhi = g_lo, g_hi
+    side = 0
+    for _ in range(200):
+        if hi - lo <= 4.0 * _EPS:
+            break
+        th = (lo * fhi - hi * flo) / (fhi - flo)
+        if not (lo < th < hi):
+            th = 0.5 * (lo + hi)
+        _dense_eval(u, h, K, dense, th, n_lead, buf)
+        events(t + th * h, buf, fp, ip, modes, gbuf)
+        g = gbuf[k]
+        if g > 0.0:
+            lo, flo = th, g
+            if side == 1:
+                fhi *= 0.5
+            side = 1
+        else:
+            hi, fhi = th, g
+            if side == -1:
+                flo *= 0.5
+            side = -1
+            if g == 0.0:
+                break
+    return hi
+
+
+@njit(cache=True)
+def _write_outputs(t_out, u_out, io, t, h, u, K, dense, upto):
+    """Interpolate every output time in ``(t, upto]`` (inside the step ``[t, t + h]``)."""
+    n_out = t_out.shape[0]
+    nd = u_out.shape[1]
+    while io < n_out and t_out[io] <= upto:
+        _dense_eval(u, h, K, dense, (t_out[io] - t) / h, nd, u_out[io])
+        io += 1
+    return io
+
+
+@njit(types.float64[::1](RHS_TYPE, RHS_TYPE, APPLY_TYPE, types.int64, types.int64,
+                         types.float64, types.float64, F1, F1, I1, I1,
+                         F2, F1, F1, F1, F1, F2, types.float64,
+                         types.float64, types.float64, types.float64, types.float64, types.int64,
+                         F1, F2, I1), cache=True)
+def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
+              a, c, b, e, e_aux, dense, error_order,
+              rtol, atol, h0, h_fixed, max_steps, t_out, u_out, stats):
+    """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
+
+    a, c, b, e, e_aux, dense : the tableau (see ``shooting.tableaux``).  error_order : order of
+    the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed`` (the
+    error estimate is ignored; events still split steps); otherwise steps adapt to ``rtol``,
+    ``atol`` starting from ``h0``.  t_out : sorted output times in ``[t0, t1]``; ``u_out``
+    (len(t_out), n_lead) receives the leading ``n_lead`` components there (dense output).
+    modes : updated in place by the events.  stats : int64 (5,), see ``ST_*``.
+    """
+    n = u0.shape[0]
+    s = b.shape[0]
+    n_ext = a.shape[0]
+    has_aux = False
+    for i in range(e_aux.shape[0]):
+        if e_aux[i] != 0.0:
+            has_aux = True
+    expo = -1.0 / (error_order + 1.0)
+    fixed = h_fixed > 0.0
+    K = np.empty((n_ext, n))
+    tmp = np.empty(n)
+    unew = np.empty(n)
+    buf = np.zeros(n)
+    ng = max(n_events, 1)
+    g0 = np.ones(ng)
+    g1 = np.ones(ng)
+    gbuf = np.ones(ng)
+    u = u0.copy()
+    for k in range(stats.shape[0]):
+        stats[k] = 0
+    t = t0
+    rhs(t, u, fp, ip, modes, K[0])
+    nfev = 1
+    if n_events > 0:
+        events(t, u, fp, ip, modes, g0)
+    io = 0
+    while io < t_out.shape[0] and t_out[io] <= t0:
+        for m in range(u_out.shape[1]):
+            u_out[io, m] = u[m]
+        io += 1
+    h = h_fixed if fixed else min(h0, t1 - t0)
+    grid = 0
+    t_target = t1
+    attempts = 0
+    while t < t1:
+        if attempts >= max_steps:
+            stats[ST_STATUS] = STATUS_MAX_STEPS
+            break
+        attempts += 1
+        if fixed:
+            t_target = min(t0 + (grid + 1) * h_fixed, t1)
+            h = t_target - t
+        elif t + h >= t1 or t1 - (t + h) < 1e-12 * h:
+            h = t1 - t
+        _stages(rhs, t, u, h, fp, ip, modes, a, c, K, 1, s, tmp)
+        _combine(u, h, b, K, s, unew)
+        rhs(t + h, unew, fp, ip, modes, K[s])
+        nfev += s
+        err = 0.0
+        if not fixed:
+            err = _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol)
+            if not (err <= 1.0):
+                if np.isfinite(err):
+                    h *= max(_MIN_FACTOR, _SAFETY * err ** expo)
+                else:
+                    h *= _MIN_FACTOR
+                stats[ST_REJECTED] += 1
+                if h < 1e-14 * max(1.0, abs(t)):
+                    stats[ST_STATUS] = STATUS_STEP_TOO_SMALL
+                    break
+                continue
+        have_dense = False
+        k_ev = -1
+        theta = 2.0
+        if n_events > 0:
+            events(t + h, unew, fp, ip, modes, g1)
+            for k in range(n_events):
+                if g0[k] > 0.0 and g1[k] <= 0.0:
+                    if not have_dense:
+                        _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
+                        nfev += n_ext - s - 1
+                        have_dense = True
+                    th = _locate(events, k, t, u, h, K, dense, n_event_state, g0[k], g1[k],
+                                 fp, ip, modes, buf, gbuf)
+                    if th < theta:
+                        theta, k_ev = th, k
+        if k_ev >= 0:
+            h_e = theta * h
+            io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h_e)
+            if theta >= 1.0:
+                for m in range(n):
+                    u[m] = unew[m]
+                if fixed:
+                    grid += 1
+                    t = t_target
+                else:
+                    t = t + h
+            elif h_e > 4.0 * _EPS * max(1.0, abs(t)):
+                # retake the step to land on the event with the method's full order
+                _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, 1, s, tmp)
+                _combine(u, h_e, b, K, s, u)
+                nfev += s - 1
+                t = t + h_e
+            apply_event(t, u, fp, ip, modes, k_ev)
+            rhs(t, u, fp, ip, modes, K[0])
+            events(t, u, fp, ip, modes, g0)
+            nfev += 1
+            stats[ST_EVENTS] += 1
+            stats[ST_STEPS] += 1
+            continue
+        if io < t_out.shape[0] and t_out[io] <= t + h:
+            if not have_dense:
+                _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
+                nfev += n_ext - s - 1
+            io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h)
+        if fixed:
+            grid += 1
+            t = t_target
+        elif t + h >= t1:
+            t = t1
+        else:
+            t = t + h
+        for m in range(n):
+            u[m] = unew[m]
+            K[0, m] = K[s, m]
+        for k in range(ng):
+            g0[k] = g1[k]
+        stats[ST_STEPS] += 1
+        if not fixed:
+            if err == 0.0:
+                h *= _MAX_FACTOR
+            else:
+                h *= min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err ** expo))
+    stats[ST_FEV] = nfev
+    return u

@@ -1,0 +1,290 @@
+"""numba kernels of the structural model in normalized time ``tau = omega t`` (one period is
+``tau in [0, 2 pi]``), for ``shooting._rk.integrate``.
+
+State ``u = [x (n), v (n), w (n_j), Q ((2N+1) n), S ((n_b) n_p)]`` with ``v = dx/dt`` in m/s:
+
+    x' = v / omega,   v' = M^-1 (f(tau) - C v - K x - sum_e f_e u_{dof_e}) / omega,
+    w_e' = (v_{dof_e} if slipping else 0) / omega,          f(tau) = sum_k F_k cos(h_k tau) u_d
+
+(' = d/dtau; paper Eq. 1 with the elements of Table 1; Jenkins Eqs. 34-35 with the slider
+position ``w`` as a state). ``Q`` accumulates the Fourier coefficients of ``x`` in the
+convention of ``systems.fourier``: ``Q[0] = (1/2pi) int x``, ``Q[k] = (1/pi) int x cos k tau``,
+``Q[N+k] = (1/pi) int x sin k tau``. ``S`` (``n_b = 2n + n_j + (2N+1) n`` rows, row-major) holds
+the sensitivities of ``[y, Q]`` to the ``n_p = 2n + n_j + 1 + n_F`` parameters
+``[y(0), omega, F_1..F_nF]`` (the variational equations; ``S(0) = [I 0; 0 0]``).
+
+Element laws at their DOF (restoring force ``f_e``), with the discrete mode fixed inside a step:
+
+- cubic (``p = [k_nl]``): ``f = -k_nl x^3``; no events.
+- contact (``p = [k_p, x_g]``): mode 1 (closed) ``f = k_p (x - x_g)``, mode 0 ``f = 0``;
+  switching function ``g = x_g - x`` (open) or ``x - x_g`` (closed).
+- Jenkins (``p = [k_T, F_s]``): stick (mode 0) ``f = k_T (x - w)``, ``w' = 0``,
+  ``g = F_s - |k_T (x - w)|``; slip (mode +-1) ``f = +-F_s``, ``w' = x'``, ``g = +-v``.
+
+An event switches the mode and, with sensitivities, applies the saltation matrix
+``S+ = S- + (f+ - f-) (grad g . S-) / (grad g . f-)`` (the vector field jumps at stick -> slip,
+where ``w'`` jumps from 0 to ``x'``; it is continuous at the other switches).
+
+Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``.
+"""
+import numpy as np
+from numba import njit
+
+from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL,
+                      IP_NFORCE, IP_NHARM, IP_NJEN, IP_NPAR, JENKINS)
+from ._rk import APPLY_SIG, RHS_SIG
+
+_TWO_PI = 2.0 * np.pi
+
+
+@njit(cache=True)
+def layout(ip):
+    """``(n, n_el, n_j, n_y, n_b, n_p)``: DOFs, elements, sliders, dynamic states, base states
+    (dynamic plus quadratures), sensitivity columns."""
+    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
+    ny = 2 * n + nj
+    nq = (2 * ip[IP_NHARM] + 1) * n if ip[IP_NHARM] >= 0 else 0
+    return n, ne, nj, ny, ny + nq, ip[IP_NPAR]
+
+
+@njit(cache=True)
+def element_force(et, p0, p1, x, w, mode):
+    """Restoring force (N) of one element at its DOF displacement ``x`` and slider ``w``."""
+    if et == CUBIC:
+        return -p0 * x * x * x
+    if et == CONTACT:
+        return p0 * (x - p1) if mode == 1 else 0.0
+    if mode == 0:
+        return p0 * (x - w)
+    return mode * p1
+
+
+@njit(cache=True)
+def element_tangent(et, p0, p1, x, w, mode):
+    """``(df/dx, df/dw)`` of :func:`element_force`."""
+    if et == CUBIC:
+        return -3.0 * p0 * x * x, 0.0
+    if et == CONTACT:
+        return (p0, 0.0) if mode == 1 else (0.0, 0.0)
+    if mode == 0:
+        return p0, -p0
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def element_event(et, p0, p1, x, v, w, mode):
+    """Switching function of the element's current mode; positive inside the mode."""
+    if et == CUBIC:
+        return 1.0
+    if et == CONTACT:
+        return p1 - x if mode == 0 else x - p1
+    if mode == 0:
+        return p1 - abs(p0 * (x - w))
+    return mode * v
+
+
+@njit(cache=True)
+def element_event_grad(et, p0, p1, x, v, w, mode):
+    """``(dg/dx, dg/dv, dg/dw)`` of :func:`element_event`."""
+    if et == CONTACT:
+        return (-1.0, 0.0, 0.0) if mode == 0 else (1.0, 0.0, 0.0)
+    if et == JENKINS:
+        if mode == 0:
+            sg = 1.0 if x - w >= 0.0 else -1.0
+            return -sg * p0, 0.0, sg * p0
+        return 0.0, float(mode), 0.0
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def element_next_mode(et, x, w, mode):
+    """Mode after the element's event: contact toggles; Jenkins stick -> slip in the direction
+    of the spring force, slip -> stick."""
+    if et == CONTACT:
+        return 1 - mode
+    if mode == 0:
+        return 1 if x - w >= 0.0 else -1
+    return 0
+
+
+@njit(cache=True)
+def state_modes(u, fp, ip, modes):
+    """Modes implied by the state alone: contact closed iff ``x >= x_g``; Jenkins slipping iff
+    ``|k_T (x - w)| >= F_s`` and the mass moves away from the slider."""
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
+    mo = FP_HDR + 3 * n * n
+    for e in range(ne):
+        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
+        x, v = u[dof], u[n + dof]
+        if et == CONTACT:
+            modes[e] = 1 if x >= p1 else 0
+        elif et == JENKINS:
+            f = p0 * (x - u[2 * n + slot])
+            if abs(f) >= p1 and v * f > 0.0:
+                modes[e] = 1 if f > 0.0 else -1
+            else:
+                modes[e] = 0
+        else:
+            modes[e] = 0
+
+
+@njit(cache=True)
+def _force_phase(tau, ip, fp, k_force):
+    """``cos(h_k tau)`` of forced harmonic ``k``."""
+    return np.cos(ip[IP_HDR + 3 * ip[IP_NEL] + k_force] * tau)
+
+
+@njit(cache=True)
+def base_rhs(tau, u, fp, ip, modes, out):
+    """``out[:n_b]``: the equations of motion and the Fourier quadratures (module docstring)."""
+    n, ne, nj, ny, nb, npar = layout(ip)
+    om = fp[FP_OMEGA]
+    nf, nh, d = ip[IP_NFORCE], ip[IP_NHARM], ip[IP_DRIVE]
+    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
+    mo = FP_HDR + 3 * n * n
+    fo = mo + 2 * ne
+    r = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
+        r[i] = acc
+    for k in range(nf):
+        hk = ip[IP_HDR + 3 * ne + k]
+        r[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
+    for e in range(ne):
+        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        w = u[2 * n + slot] if slot >= 0 else 0.0
+        r[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        if slot >= 0:
+            out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
+    for i in range(n):
+        out[i] = u[n + i] / om
+        acc = 0.0
+        for k in range(n):
+            acc += fp[mi + i * n + k] * r[k]
+        out[n + i] = acc / om
+    if nh >= 0:
+        c1, s1 = np.cos(tau), np.sin(tau)
+        ck, sk = 1.0, 0.0
+        for i in range(n):
+            out[ny + i] = u[i] / _TWO_PI
+        for k in range(1, nh + 1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            for i in range(n):
+                out[ny + k * n + i] = u[i] * ck / np.pi
+                out[ny + (nh + k) * n + i] = u[i] * sk / np.pi
+
+
+@njit(cache=True)
+def tangent_rhs(tau, u, fp, ip, modes, out):
+    """``out[n_b:]``: the variational equations; needs ``out[:n_b]`` from :func:`base_rhs`."""
+    n, ne, nj, ny, nb, npar = layout(ip)
+    om = fp[FP_OMEGA]
+    nf, nh, d = ip[IP_NFORCE], ip[IP_NHARM], ip[IP_DRIVE]
+    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
+    mo = FP_HDR + 3 * n * n
+    ctab = np.empty(max(nh, 0) + 1)
+    stab = np.empty(max(nh, 0) + 1)
+    ctab[0], stab[0] = 1.0, 0.0
+    c1, s1 = np.cos(tau), np.sin(tau)
+    for k in range(1, nh + 1):
+        ctab[k] = ctab[k - 1] * c1 - stab[k - 1] * s1
+        stab[k] = stab[k - 1] * c1 + ctab[k - 1] * s1
+    dr = np.empty(n)
+    for j in range(npar):
+        dom = 1.0 if j == ny else 0.0
+        for i in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc -= (fp[co + i * n + k] * u[nb + (n + k) * npar + j]
+                        + fp[ko + i * n + k] * u[nb + k * npar + j])
+            dr[i] = acc
+        if j > ny:
+            dr[d] += _force_phase(tau, ip, fp, j - ny - 1)
+        for e in range(ne):
+            et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+            w = u[2 * n + slot] if slot >= 0 else 0.0
+            fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+            dx = u[nb + dof * npar + j]
+            dw = u[nb + (2 * n + slot) * npar + j] if slot >= 0 else 0.0
+            dr[dof] -= fx * dx + fw * dw
+            if slot >= 0:
+                dv = u[nb + (n + dof) * npar + j] if modes[e] != 0 else 0.0
+                out[nb + (2 * n + slot) * npar + j] = (dv - out[2 * n + slot] * dom) / om
+        for i in range(n):
+            out[nb + i * npar + j] = (u[nb + (n + i) * npar + j] - out[i] * dom) / om
+            acc = 0.0
+            for k in range(n):
+                acc += fp[mi + i * n + k] * dr[k]
+            out[nb + (n + i) * npar + j] = (acc - out[n + i] * dom) / om
+        if nh >= 0:
+            for i in range(n):
+                dx = u[nb + i * npar + j]
+                out[nb + (ny + i) * npar + j] = dx / _TWO_PI
+                for k in range(1, nh + 1):
+                    out[nb + (ny + k * n + i) * npar + j] = dx * ctab[k] / np.pi
+                    out[nb + (ny + (nh + k) * n + i) * npar + j] = dx * stab[k] / np.pi
+
+
+@njit(RHS_SIG, cache=True)
+def rhs(tau, u, fp, ip, modes, out):
+    """Equations of motion, quadratures and (when ``n_p > 0``) variational equations."""
+    base_rhs(tau, u, fp, ip, modes, out)
+    if ip[IP_NPAR] > 0:
+        tangent_rhs(tau, u, fp, ip, modes, out)
+
+
+@njit(RHS_SIG, cache=True)
+def rhs_state_modes(tau, u, fp, ip, modes, out):
+    """:func:`base_rhs` with the modes re-derived from the state at every evaluation (no event
+    location: the vector field is non-smooth inside steps). ``modes`` is left untouched."""
+    local = modes.copy()
+    state_modes(u, fp, ip, local)
+    base_rhs(tau, u, fp, ip, local, out)
+
+
+@njit(RHS_SIG, cache=True)
+def events(tau, u, fp, ip, modes, g):
+    """``g[e]``: switching function of element ``e`` in its current mode."""
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
+    mo = FP_HDR + 3 * n * n
+    for e in range(ne):
+        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        w = u[2 * n + slot] if slot >= 0 else 0.0
+        g[e] = element_event(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], u[n + dof], w,
+                             modes[e])
+
+
+@njit(APPLY_SIG, cache=True)
+def apply_event(tau, u, fp, ip, modes, k):
+    """Switch element ``k``; with sensitivities, apply the saltation matrix (module docstring)."""
+    n, ne, nj, ny, nb, npar = layout(ip)
+    mo = FP_HDR + 3 * n * n
+    et, dof, slot = ip[IP_HDR + k], ip[IP_HDR + ne + k], ip[IP_HDR + 2 * ne + k]
+    w = u[2 * n + slot] if slot >= 0 else 0.0
+    old = modes[k]
+    new = element_next_mode(et, u[dof], w, old)
+    if npar == 0:
+        modes[k] = new
+        return
+    gx, gv, gw = element_event_grad(et, fp[mo + 2 * k], fp[mo + 2 * k + 1], u[dof], u[n + dof],
+                                    w, old)
+    f_minus = np.empty(nb)
+    f_plus = np.empty(nb)
+    base_rhs(tau, u, fp, ip, modes, f_minus)
+    modes[k] = new
+    base_rhs(tau, u, fp, ip, modes, f_plus)
+    den = gx * f_minus[dof] + gv * f_minus[n + dof]
+    if slot >= 0:
+        den += gw * f_minus[2 * n + slot]
+    if den == 0.0:
+        return  # grazing contact: no transversal crossing, the jump term is undefined
+    for j in range(npar):
+        dh = gx * u[nb + dof * npar + j] + gv * u[nb + (n + dof) * npar + j]
+        if slot >= 0:
+            dh += gw * u[nb + (2 * n + slot) * npar + j]
+        fac = dh / den
+        for r in range(nb):
+            u[nb + r * npar + j] += (f_plus[r] - f_minus[r]) * fac

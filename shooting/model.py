@@ -1,0 +1,160 @@
+"""A ``systems.System`` as the float / int parameter arrays of the kernels in
+``shooting._structure`` (see its docstring for the equations and the state layout).
+
+The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
+one slider position (m) per Jenkins element. ``consistent_state`` projects a state onto the
+admissible set ``|k_T (x - w)| <= F_s`` and returns its modes; ``free_mask`` marks the
+components that are independent (a slipping slider's ``w = x -+ F_s / k_T`` is not).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from systems.errors import InputError, check_int, check_positive
+from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+
+from . import _layout as L
+
+
+@dataclass(frozen=True, kw_only=True)
+class StructureModel:
+    """Kernel view of a system. etype, edof, eslot : int arrays (n_el,) (type code, DOF, slider
+    slot or -1).  epar : float (n_el, 2) (cubic ``[k_nl, 0]``, contact ``[k_p, x_g]``, Jenkins
+    ``[k_T, F_s]``)."""
+
+    name: str
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    etype: np.ndarray
+    edof: np.ndarray
+    eslot: np.ndarray
+    epar: np.ndarray
+    drive_dof: int
+    response_dof: int
+
+    @classmethod
+    def from_system(cls, system: System) -> "StructureModel":
+        et, dof, slot, par = [], [], [], []
+        nj = 0
+        for e in system.elements:
+            dof.append(e.dof)
+            if isinstance(e, CubicSpring):
+                et.append(L.CUBIC)
+                par.append((e.k_nl, 0.0))
+                slot.append(-1)
+            elif isinstance(e, ContactSpring):
+                et.append(L.CONTACT)
+                par.append((e.k_p, e.x_g))
+                slot.append(-1)
+            elif isinstance(e, JenkinsElement):
+                et.append(L.JENKINS)
+                par.append((e.k_T, e.slip_force))
+                slot.append(nj)
+                nj += 1
+            else:  # System validates its elements; a new type must be taught to the kernels
+                raise InputError(f"shooting does not implement element {type(e).__name__}")
+        return cls(name=system.name, M=np.array(system.M), C=np.array(system.C),
+                   K=np.array(system.K), etype=np.array(et, dtype=np.int64),
+                   edof=np.array(dof, dtype=np.int64), eslot=np.array(slot, dtype=np.int64),
+                   epar=np.array(par, dtype=float).reshape(-1, 2),
+                   drive_dof=system.drive_dof, response_dof=system.response_dof)
+
+    @property
+    def n_dof(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def n_el(self) -> int:
+        return self.etype.shape[0]
+
+    @property
+    def n_jenkins(self) -> int:
+        return int(np.sum(self.etype == L.JENKINS))
+
+    @property
+    def n_y(self) -> int:
+        """Dynamic states ``2 n + n_j``."""
+        return 2 * self.n_dof + self.n_jenkins
+
+    def n_base(self, harmonics: int) -> int:
+        """Dynamic states plus the ``(2N + 1) n`` Fourier quadratures."""
+        return self.n_y + (2 * harmonics + 1) * self.n_dof
+
+    def n_par(self, n_forces: int) -> int:
+        """Sensitivity columns: ``y(0)``, omega and each forced harmonic's amplitude."""
+        return self.n_y + 1 + n_forces
+
+    def params(self, omega: float, force_harmonics, f_cos, f_sin=None, *, harmonics: int,
+               sensitivities: bool):
+        """Kernel arrays ``(fp, ip)``.
+
+        omega : rad/s (> 0).  force_harmonics : harmonic indices h_k >= 1 of the drive force
+        ``sum_k f_cos[k] cos(h_k tau) + f_sin[k] sin(h_k tau)`` (N).  harmonics : N of the
+        Fourier quadratures (>= 0; ``None``: none).  sensitivities : add the variational equations.
+        """
+        omega = check_positive("omega", omega)
+        hk = np.array([check_int("force harmonic", h, 1) for h in force_harmonics], dtype=np.int64)
+        fc = np.asarray(f_cos, dtype=float).reshape(-1)
+        fs = np.zeros_like(fc) if f_sin is None else np.asarray(f_sin, dtype=float).reshape(-1)
+        if fc.shape != hk.shape or fs.shape != hk.shape:
+            raise InputError(f"f_cos and f_sin must have one entry per forced harmonic "
+                             f"({hk.size}), got {fc.size} and {fs.size}")
+        if not (np.all(np.isfinite(fc)) and np.all(np.isfinite(fs))):
+            raise InputError("force amplitudes must be finite")
+        N = -1 if harmonics is None else check_int("harmonics", harmonics, 0)
+        n, ne = self.n_dof, self.n_el
+        ip = np.zeros(L.IP_HDR + 3 * ne + hk.size, dtype=np.int64)
+        ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_jenkins
+        ip[L.IP_DRIVE], ip[L.IP_NFORCE], ip[L.IP_NHARM] = self.drive_dof, hk.size, N
+        ip[L.IP_NPAR] = self.n_par(hk.size) if sensitivities else 0
+        ip[L.IP_HDR:L.IP_HDR + ne] = self.etype
+        ip[L.IP_HDR + ne:L.IP_HDR + 2 * ne] = self.edof
+        ip[L.IP_HDR + 2 * ne:L.IP_HDR + 3 * ne] = self.eslot
+        ip[L.IP_HDR + 3 * ne:] = hk
+        fp = np.concatenate([[omega], np.linalg.inv(self.M).ravel(), self.C.ravel(),
+                             self.K.ravel(), self.epar.ravel(), fc, fs])
+        return np.ascontiguousarray(fp), ip
+
+    def consistent_state(self, y0):
+        """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``.
+
+        Contact closed iff ``x >= x_g``; a Jenkins element slips iff its spring force is at the
+        slip limit and the mass moves away from the slider (the kernels' ``state_modes``)."""
+        y = np.array(y0, dtype=float)
+        if y.shape != (self.n_y,) or not np.all(np.isfinite(y)):
+            raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
+        n = self.n_dof
+        modes = np.zeros(self.n_el, dtype=np.int64)
+        for e in range(self.n_el):
+            x, v = y[self.edof[e]], y[n + self.edof[e]]
+            p0, p1 = self.epar[e]
+            if self.etype[e] == L.CONTACT:
+                modes[e] = 1 if x >= p1 else 0
+            elif self.etype[e] == L.JENKINS:
+                iw = 2 * n + self.eslot[e]
+                f = p0 * (x - y[iw])
+                if abs(f) >= p1:
+                    y[iw] = x - np.sign(f) * p1 / p0
+                    if v * f > 0.0:
+                        modes[e] = 1 if f > 0 else -1
+        return y, modes
+
+    def free_mask(self, modes) -> np.ndarray:
+        """Bool (n_y,): components of ``y(0)`` that are free (slipping sliders' ``w`` are not)."""
+        mask = np.ones(self.n_y, dtype=bool)
+        for e in range(self.n_el):
+            if self.etype[e] == L.JENKINS and modes[e] != 0:
+                mask[2 * self.n_dof + self.eslot[e]] = False
+        return mask
+
+    def free_to_full(self, modes) -> np.ndarray:
+        """``E`` (n_y, n_free) with ``dy(0) = E dz`` (a slipping ``w`` follows its ``x``)."""
+        mask = self.free_mask(modes)
+        E = np.eye(self.n_y)[:, mask]
+        for e in range(self.n_el):
+            if self.etype[e] == L.JENKINS and modes[e] != 0:
+                E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
+        return E
