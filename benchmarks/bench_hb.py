@@ -1,0 +1,67 @@
+"""Benchmark of hb: time per converged continuation point and per whole backbone (N_h = 15).
+
+For each system and scenario the backbone over the paper's amplitude range is computed
+``repeats`` times (after one warm-up run that compiles the numba kernel); the best time is
+reported, divided by the number of points. The baseline measured in the same run is one
+residual-and-Jacobian evaluation of the same problem, so ``ratio`` is the cost of a point in
+evaluations (Newton iterations plus tangent and bookkeeping). Target: < 1 ms per point for
+Duffing.
+
+Run: ``python -m benchmarks.bench_hb`` or ``python benchmarks/bench_hb.py``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from hb.api import _problem, continuation
+from systems import make_system
+
+CASES = [("duffing", "baseline"), ("duffing", "mppr"), ("contact", "baseline"), ("contact", "mppr"),
+         ("jenkins", "baseline"), ("jenkins", "mppr"), ("duffing2dof", "baseline")]
+DUFFING_TARGET_MS = 1.0
+
+
+def _best(fn, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def bench(repeats: int = 3) -> list[dict]:
+    rows = []
+    for name, scenario in CASES:
+        system = make_system(name)
+        continuation(system, scenario=scenario)                      # warm-up (numba compile)
+        t_branch, br = _best(lambda: continuation(system, scenario=scenario), repeats)
+        p = _problem(system, scenario, 15, None, None, None)
+        z = p.first_order_guess(0.5 * sum(br.amplitude[[0, -1]]))
+        n_eval = 200
+        t_eval, _ = _best(lambda: [p.res(z) for _ in range(n_eval)], repeats)
+        per_point = t_branch / len(br)
+        rows.append(dict(system=name, scenario=scenario, points=len(br), stop=br.stop.name,
+                         backbone_s=t_branch, point_ms=1e3 * per_point,
+                         eval_ms=1e3 * t_eval / n_eval, ratio=per_point / (t_eval / n_eval)))
+    return rows
+
+
+def main(repeats: int = 3) -> list[dict]:
+    rows = bench(repeats)
+    print(f"{'system':12s} {'scenario':9s} {'points':>6s} {'stop':15s} {'backbone s':>10s} "
+          f"{'ms/point':>9s} {'ms/eval':>8s} {'evals/point':>11s}")
+    for r in rows:
+        print(f"{r['system']:12s} {r['scenario']:9s} {r['points']:6d} {r['stop']:15s} "
+              f"{r['backbone_s']:10.3f} {r['point_ms']:9.3f} {r['eval_ms']:8.3f} {r['ratio']:11.1f}")
+    duff = next(r for r in rows if r["system"] == "duffing" and r["scenario"] == "baseline")
+    verdict = "meets" if duff["point_ms"] < DUFFING_TARGET_MS else "MISSES"
+    print(f"duffing baseline: {duff['point_ms']:.3f} ms per point, {verdict} the "
+          f"{DUFFING_TARGET_MS} ms target")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
