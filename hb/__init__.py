@@ -3,11 +3,11 @@
 Entry points per ``docs/dev/solver-api.md``: :func:`solve_point`, :func:`continuation`, options
 :class:`HBOptions` (step control in :class:`ContinuationOptions`). The pieces: :mod:`hb.basis`
 (layout, real-FFT AFT), :mod:`hb.forces` (force laws over samples), :mod:`hb.residual` (one class
-per formulation), :mod:`hb.newton`, :mod:`hb.continuation` (generic pseudo-arclength),
+per formulation), :mod:`hb.newton`, :mod:`hb.arclength` (generic pseudo-arclength),
 :mod:`hb.firstorder` (first-order guesses, paper Section 5).
 """
 from .api import HBOptions, continuation, solve_point
-from .continuation import ContinuationOptions, pseudo_arclength
+from .arclength import ContinuationOptions, pseudo_arclength
 from .residual import PhaseResonanceResidual
 
 __all__ = ["ContinuationOptions", "HBOptions", "PhaseResonanceResidual", "continuation",

@@ -3,7 +3,7 @@
 :func:`solve_point` solves the phase-resonance residual (:mod:`hb.residual`) with one extra
 condition, ``X_{1,s} = amplitude`` or ``F_{1,c} = force`` at the drive DOF, by Newton from a
 first-order guess (:mod:`hb.firstorder`) or a given solution. :func:`continuation` follows the
-backbone by pseudo-arclength continuation (:mod:`hb.continuation`) from a point solve at the
+backbone by pseudo-arclength continuation (:mod:`hb.arclength`) from a point solve at the
 start amplitude.
 
 Scaling: displacement unknowns are measured relative to the current fundamental amplitude ``A``,
@@ -27,7 +27,7 @@ from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .basis import HBBasis, default_samples
-from .continuation import ContinuationOptions, pseudo_arclength
+from .arclength import ContinuationOptions, pseudo_arclength
 from .firstorder import first_order
 from .newton import newton
 from .residual import PhaseResonanceResidual

@@ -5,7 +5,7 @@ import pytest
 from scipy.optimize import brentq
 
 from hb.api import HBOptions, continuation, solve_point
-from hb.continuation import ContinuationOptions
+from hb.arclength import ContinuationOptions
 from systems import Status, make_shaker, make_system
 from systems.errors import InputError
 

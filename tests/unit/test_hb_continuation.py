@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hb.api import HBOptions, continuation, solve_point
-from hb.continuation import ContinuationOptions
+from hb.arclength import ContinuationOptions
 from systems import Status, make_system
 
 EXACT = 1e-12       # linear regimes: exact up to round-off
