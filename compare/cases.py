@@ -71,7 +71,9 @@ class Point:
 
     @property
     def ok(self) -> bool:
-        return self.solution is not None and self.solution.converged
+        """Converged to a physical orbit (positive frequency and amplitude)."""
+        s = self.solution
+        return s is not None and s.converged and s.omega > 0.0 and s.amplitude > 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -111,6 +113,8 @@ def _solve(mod, system, guess=None, **kw) -> tuple[PeriodicSolution | None, str]
         raise NotAvailable(f"{type(exc).__name__}: {exc}") from None
     except Exception as exc:  # a supported request that crashed: a failed point, reported
         return None, f"{type(exc).__name__}: {exc}"
+    if sol.converged and not (sol.omega > 0.0 and sol.amplitude > 0.0):
+        return sol, f"converged to a non-physical orbit (omega {sol.omega:g}, X1 {sol.amplitude:g})"
     return sol, ("" if sol.converged else sol.status.value)
 
 
@@ -168,7 +172,7 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
                 sol, msg = _solve(mod, system, guess=guess, amplitude=float(X), scenario=scenario,
                                   harmonics=harmonics)
                 points.append(Point(amplitude=float(X), match=0, solution=sol, message=msg))
-                if sol is not None and sol.converged:
+                if Point(amplitude=float(X), match=0, solution=sol).ok:
                     guess = sol
     except NotAvailable as exc:
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
