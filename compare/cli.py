@@ -223,6 +223,38 @@ def cmd_backbone(args) -> int:
     return 0 if branch.stop.ok else 1
 
 
+def cmd_report(args) -> int:
+    from compare.crosscheck import FULL, QUICK
+    from compare.report import build, write
+
+    say = lambda line: print(line, flush=True)  # noqa: E731
+    report = build(QUICK if args.quick else FULL, progress=say)
+    out = write(report, args.out, progress=say)
+    print(f"report in {out}/index.html and {out}/summary.md")
+    print(report.summary_line())
+    return 0 if report.ok else 1
+
+
+def cmd_crosscheck(args) -> int:
+    from compare.crosscheck import FULL, QUICK, run_caseset
+    from compare.convergence import study
+
+    if args.system not in ("duffing", "contact", "jenkins"):
+        raise InputError(f"crosscheck covers the paper's systems duffing, contact, jenkins; got {args.system!r}")
+    plan = QUICK if args.quick else FULL
+    rate = study(args.system, plan.convergence_harmonics).algebraic_rate
+    cs = run_caseset(args.system, args.scenario, plan, rate=rate)
+    print(f"{'kind':22s} {'quantity':34s} {'max diff':>10s} {'tol':>10s} {'points':>6s}  result")
+    for c in cs.checks:
+        print(f"{c.kind:22s} {c.quantity:34s} {c.value:10.3g} {c.tolerance:10.3g} {c.n_points:6d}  "
+              f"{'pass' if c.passed else 'FAIL'}")
+    for note in cs.notes:
+        print(f"note: {note}")
+    bad = sum(not c.passed for c in cs.checks)
+    print(f"{args.system}/{args.scenario}: {len(cs.checks) - bad}/{len(cs.checks)} cross-checks passed")
+    return 0 if bad == 0 else 1
+
+
 def _write_csv(path, recs):
     import csv
 
@@ -272,6 +304,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_backbone)
+
+    p = sub.add_parser("report", help="the validation report: every case, cross-check, finding and figure")
+    p.add_argument("--out", default="report", help="output directory (replaced atomically; default ./report)")
+    p.add_argument("--quick", action="store_true", help="smaller grids")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("crosscheck", help="the cross-check table of one system and scenario")
+    p.add_argument("system", help="duffing, contact or jenkins")
+    p.add_argument("--scenario", choices=SCENARIOS, default="baseline")
+    p.add_argument("--quick", action="store_true", help="smaller grids")
+    p.set_defaults(func=cmd_crosscheck)
     return parser
 
 
