@@ -48,7 +48,11 @@ def check_nonnegative(name: str, value) -> float:
 
 def check_int(name: str, value, lo: int, hi: int | None = None) -> int:
     """An integer in ``[lo, hi]`` (``hi=None``: no upper bound)."""
-    if isinstance(value, bool) or not float(value).is_integer():
+    try:
+        integral = not isinstance(value, bool) and float(value).is_integer()
+    except (TypeError, ValueError):
+        integral = False
+    if not integral:
         raise InputError(f"{name} must be an integer, got {value!r}")
     n = int(value)
     if n < lo or (hi is not None and n > hi):
@@ -59,7 +63,10 @@ def check_int(name: str, value, lo: int, hi: int | None = None) -> int:
 
 def check_matrix(name: str, value, n: int | None = None) -> np.ndarray:
     """A finite square float matrix (``n x n`` when ``n`` is given)."""
-    a = np.array(value, dtype=float)
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a matrix of real numbers, got {value!r}") from None
     if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape[0] != n):
         want = "square" if n is None else f"{n} x {n}"
         raise InputError(f"{name} must be a {want} matrix, got shape {a.shape}")

@@ -15,10 +15,10 @@ from .errors import InputError, check_finite, check_nonnegative, check_positive
 from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
 
 
-def _sdof(name, m, c, k, element, params) -> System:
+def _sdof(name, m, c, k, element, params, c_name="c", k_name="k") -> System:
     m = check_positive("m", m)
-    c = check_nonnegative("c", c)
-    k = check_nonnegative("k", k)
+    c = check_nonnegative(c_name, c)
+    k = check_nonnegative(k_name, k)
     return System(name=name, M=[[m]], C=[[c]], K=[[k]], elements=(element,), parameters=params)
 
 
@@ -41,7 +41,8 @@ def jenkins(*, m=1.0, c_1=0.01, k_1=1.0, k_2=1.0, k_N=100.0, k_T=50.0, mu=0.2, p
     """
     el = JenkinsElement.from_preload(dof=0, k_T=k_T, mu=mu, k_N=k_N, k_2=k_2, preload=preload)
     return _sdof("jenkins", m, c_1, k_1, el,
-                 dict(m=m, c_1=c_1, k_1=k_1, k_2=k_2, k_N=k_N, k_T=k_T, mu=mu, preload=preload))
+                 dict(m=m, c_1=c_1, k_1=k_1, k_2=k_2, k_N=k_N, k_T=k_T, mu=mu, preload=preload),
+                 c_name="c_1", k_name="k_1")
 
 
 def duffing2dof(*, m=1.0, k=1.0, c=0.02, k_nl=0.5) -> System:

@@ -19,7 +19,7 @@ from typing import Iterator, Mapping
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, check_int
 
 
 class Status(str, Enum):
@@ -99,9 +99,10 @@ class PeriodicSolution:
         object.__setattr__(self, "signals", sig)
         if self.floquet is not None:
             object.__setattr__(self, "floquet", np.asarray(self.floquet, dtype=complex))
+        if self.stable is not None:  # a numpy bool would not survive the JSON of save()
+            object.__setattr__(self, "stable", bool(self.stable))
         for name in ("drive_dof", "response_dof"):
-            if not 0 <= getattr(self, name) < self.n_dof:
-                raise InputError(f"{name} must be in [0, {self.n_dof - 1}], got {getattr(self, name)}")
+            object.__setattr__(self, name, check_int(name, getattr(self, name), 0, self.n_dof - 1))
 
     @property
     def harmonics(self) -> int:
@@ -212,7 +213,9 @@ class Branch:
                              status=s.status.name, residual=s.residual, settings=dict(s.settings),
                              signals=sorted(s.signals), stable=s.stable))
         header = dict(stop=self.stop.name, message=self.message, solutions=meta)
-        np.savez_compressed(Path(path), meta=np.array(json.dumps(header)), **arrays)
+        # through a file handle: numpy would append ".npz" to a bare path, which load() then misses
+        with open(Path(path), "wb") as fh:
+            np.savez_compressed(fh, meta=np.array(json.dumps(header)), **arrays)
 
     @classmethod
     def load(cls, path) -> "Branch":
