@@ -124,3 +124,14 @@ def test_other_validation():
         ContinuationOptions(max_angle=2.0)
     with pytest.raises(InputError, match="target_iterations"):
         ContinuationOptions(target_iterations=0)
+
+
+def test_branch_settings_survive_save_load(tmp_path):
+    from systems import Branch
+
+    lines = []
+    br = continuation(make_system("contact"), max_points=4, progress=lines.append)
+    br.save(tmp_path / "b.npz")
+    back = Branch.load(tmp_path / "b.npz")
+    assert back.stop is Status.MAX_POINTS and len(lines) == 3
+    assert dict(back[1].settings) == dict(br[1].settings)
