@@ -1,0 +1,314 @@
+"""A simulated PLL force-appropriation test: step the level, settle, hold, capture, repeat.
+
+For each level of the list (force amplitudes in N, or response amplitudes in m in amplitude
+mode) the run
+
+1. ramps the level with a half-cosine over ``T_r = ramp_factor (-ln 0.05) / delta_p`` (the 5 %
+   settling time of the linear plant, reference ``shared/reference/pll.md``);
+2. waits until the period mean of the PLL's own phase error stays under ``settle_tol`` and the
+   period mean of ``Omega`` drifts by less than ``drift_tol * omega_0`` per period, for
+   ``settle_periods`` consecutive periods (time budget ``T_r + budget_factor / delta_p``);
+3. holds ``Omega`` (its last period mean) and the force level, lets the open-loop response become
+   periodic (the per-period change of its Fourier coefficients, divided by ``1 - rho``,
+   ``rho = exp(-delta_p 2 pi / Omega)``, under ``hold_tol`` relative), then captures
+   ``capture_periods`` periods at S uniform phase samples and takes their exact Fourier
+   coefficients (measured, i.e. noisy, force and response);
+4. releases the loops without a bump and moves to the next level.
+
+A settled level becomes a ``PeriodicSolution`` (``solver="pll"``, ``residual`` = the captured
+orbit's lag error from 90 degrees, rad); one that does not settle in its budget is reported
+``NOT_SETTLED``; a frequency at the band edge ends the run ``OUT_OF_BAND``. A settled level that
+is not the continuation of the previous ones (the PLL lost lock on the way, or the amplitude or
+frequency left the trend of the last two points by more than ``jump_ratio`` times the last
+increment) is recorded with status ``JUMPED``, as a real test shows a jump.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from systems import Branch, InputError, PeriodicSolution, Status, System
+from systems.errors import check_finite, check_int, check_nonnegative, check_positive
+from systems.fourier import from_samples
+
+from .pll import ClosedLoop, PLLOptions
+from .pll_design import LN_FIVE_PERCENT
+
+MODES = ("force", "amplitude")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExperimentOptions:
+    """Experiment settings (see the module docstring for their roles).
+
+    settle_tol : rad.  settle_periods : consecutive periods.  drift_tol : relative per period.
+    ramp_factor, budget_factor : multiples of the plant's time scales.  hold_tol : relative
+    predicted distance from periodicity.  max_hold_factor : hold budget in units of
+    ``1/delta_p``.  capture_periods : periods averaged.  harmonics : N of the records.
+    jump_phase : |eps| (rad) during a transition that counts as loss of lock.  jump_ratio : see
+    module docstring.  snr_db : measurement signal-to-noise ratio in dB (None: no noise) on
+    force and response, relative to their fundamental rms.  seed : noise seed.
+    record_per_period : history samples per period (divides ``pll.steps_per_period``).
+    """
+
+    pll: PLLOptions = field(default_factory=PLLOptions)
+    settle_tol: float = 1e-6
+    settle_periods: int = 20
+    drift_tol: float = 1e-9
+    ramp_factor: float = 1.0
+    budget_factor: float = 60.0
+    hold_tol: float = 1e-8
+    max_hold_factor: float = 20.0
+    capture_periods: int = 4
+    harmonics: int = 15
+    jump_phase: float = 0.5
+    jump_ratio: float = 3.0
+    snr_db: float | None = None
+    seed: int = 0
+    record_per_period: int = 8
+
+    def __post_init__(self):
+        if not isinstance(self.pll, PLLOptions):
+            raise InputError(f"pll must be a PLLOptions, got {type(self.pll).__name__}")
+        for name in ("settle_tol", "drift_tol", "ramp_factor", "budget_factor", "hold_tol",
+                     "max_hold_factor", "jump_phase", "jump_ratio"):
+            check_positive(name, getattr(self, name))
+        check_int("settle_periods", self.settle_periods, 1)
+        check_int("capture_periods", self.capture_periods, 1)
+        check_int("harmonics", self.harmonics, 1, self.pll.steps_per_period // 2 - 1)
+        check_int("seed", self.seed, 0)
+        check_int("record_per_period", self.record_per_period, 1, self.pll.steps_per_period)
+        if self.pll.steps_per_period % self.record_per_period:
+            raise InputError(f"record_per_period must divide steps_per_period="
+                             f"{self.pll.steps_per_period}, got {self.record_per_period}")
+        if self.snr_db is not None:
+            check_finite("snr_db", self.snr_db)
+
+    def as_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "pll"}
+        d["pll"] = self.pll.as_dict()
+        return d
+
+
+@dataclass(frozen=True, kw_only=True)
+class LevelResult:
+    """One level of the run: the requested ``level`` (N or m), its ``status``, the captured
+    ``solution`` (None unless settled), the time (s) and periods spent ramping and settling,
+    holding and capturing, and the largest ``|eps|`` (rad) after the ramp started."""
+
+    level: float
+    status: Status
+    solution: PeriodicSolution | None
+    t_start: float
+    t_end: float
+    settle_periods: int
+    hold_periods: int
+    max_eps: float
+    message: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PLLRun:
+    """A whole experiment: the settled points as a ``Branch`` (``solver="pll"``), every level's
+    outcome, and the time histories ``history[name]`` (``t`` s, ``omega`` rad/s, ``eps`` rad,
+    ``amplitude`` m (filter estimate), ``force`` N), sampled ``record_per_period`` times a
+    period."""
+
+    system: str
+    mode: str
+    branch: Branch
+    levels: tuple
+    history: dict
+    gains: dict
+    settings: dict
+
+    @property
+    def jumped(self) -> bool:
+        return any(lv.status is Status.JUMPED for lv in self.levels)
+
+
+def _noise(rng, n_steps, cl: ClosedLoop, snr_db):
+    if snr_db is None:
+        return None
+    scale = 10.0 ** (-snr_db / 20.0) / math.sqrt(2.0)
+    sig = np.array([cl.level(), cl.amplitude_estimate()]) * scale
+    return rng.standard_normal((2, n_steps + 2)) * sig[:, None]
+
+
+class _Runner:
+    def __init__(self, system, mode, options, progress):
+        self.system, self.mode, self.o = system, mode, options
+        self.progress = progress
+        self.cl = ClosedLoop(system, options.pll)
+        self.delta = self.cl.plant.delta_p
+        self.rng = np.random.default_rng(options.seed)
+        self.hist = {k: [] for k in ("t", "omega", "eps", "amplitude", "force")}
+
+    def _period(self, samples):
+        from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA, R_T, R_XEST
+
+        cl = self.cl
+        noise = _noise(self.rng, cl.options.steps_per_period, cl, self.o.snr_db)
+        tau, U, rec = cl.advance(1, samples, noise)
+        r = self.o.record_per_period
+        sub = rec[samples // r - 1::samples // r]
+        for key, col in (("t", R_T), ("omega", R_OMEGA), ("eps", R_EPS), ("amplitude", R_XEST),
+                         ("force", R_LEVEL)):
+            self.hist[key].append(sub[:, col])
+        return U, rec
+
+    def settle(self, target):
+        """Ramp to ``target`` and wait for lock. Returns (status, periods, max_eps, message)."""
+        from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA
+
+        cl, o = self.cl, self.o
+        t_r = o.ramp_factor * LN_FIVE_PERCENT / self.delta
+        cl.ramp_to(target, t_r, amplitude_mode=self.mode == "amplitude")
+        t_end_ramp = cl.t + t_r
+        deadline = cl.t + t_r + o.budget_factor / self.delta
+        lo, hi = (b * cl.omega0 for b in cl.options.band)
+        count, periods, max_eps, last = 0, 0, 0.0, None
+        while cl.t < deadline:
+            U, rec = self._period(o.record_per_period)
+            periods += 1
+            if not np.all(np.isfinite(cl.u)):
+                return Status.NOT_FINITE, periods, max_eps, "the simulation diverged"
+            om, eps = rec[:, R_OMEGA], rec[:, R_EPS]
+            max_eps = max(max_eps, float(np.abs(eps).max()))
+            if om.min() <= lo * (1 + 1e-12) or om.max() >= hi * (1 - 1e-12):
+                return (Status.OUT_OF_BAND, periods, max_eps,
+                        f"Omega reached the band edge ({om.min():.6g}..{om.max():.6g} rad/s)")
+            om_mean = float(om.mean())
+            ok = (cl.t >= t_end_ramp and abs(float(eps.mean())) < o.settle_tol
+                  and last is not None and abs(om_mean - last) < o.drift_tol * cl.omega0)
+            count = count + 1 if ok else 0
+            last = om_mean
+            if count >= o.settle_periods:
+                self.omega_lock = om_mean
+                self.force_lock = float(np.mean(rec[:, R_LEVEL]))
+                return Status.CONVERGED, periods, max_eps, ""
+        return (Status.NOT_SETTLED, periods, max_eps,
+                f"phase error {float(eps.mean()):.3g} rad after {periods} periods")
+
+    def capture(self, target):
+        """Hold, wait for periodicity, capture; returns (PeriodicSolution, hold periods)."""
+        from ._pll_kernels import R_FM, R_XM
+
+        cl, o = self.cl, self.o
+        S = cl.options.steps_per_period
+        N = o.harmonics
+        force = target if self.mode == "force" else self.force_lock
+        cl.hold(self.omega_lock, force)
+        n = self.system.n_dof
+        rho = math.exp(-self.delta * 2.0 * math.pi / self.omega_lock)
+        prev, holds = None, 0
+        max_hold = int(o.max_hold_factor / self.delta * self.omega_lock / (2.0 * math.pi)) + 1
+        while holds < max_hold:
+            U, rec = self._period(S)
+            holds += 1
+            c, s = from_samples(np.roll(U[:, :n], 1, axis=0), N)
+            cur = np.concatenate([c.ravel(), s.ravel()])
+            if prev is not None:
+                scale = max(np.abs(cur).max(), 1e-300)
+                if np.abs(cur - prev).max() / (1.0 - rho) < o.hold_tol * scale:
+                    break
+            prev = cur
+        xs, fs = [], []
+        for _ in range(o.capture_periods):
+            U, rec = self._period(S)
+            x = np.array(U[:, :n])
+            x[:, self.system.response_dof] = rec[:, R_XM]
+            f = np.zeros((S, n))
+            f[:, self.system.drive_dof] = rec[:, R_FM]
+            xs.append(from_samples(np.roll(x, 1, axis=0), N))
+            fs.append(from_samples(np.roll(f, 1, axis=0), N))
+        xc, xsn = (np.mean([a[i] for a in xs], axis=0) for i in (0, 1))
+        fc, fsn = (np.mean([a[i] for a in fs], axis=0) for i in (0, 1))
+        cl.release()
+        sol = PeriodicSolution(system=self.system.name, solver="pll", scenario="baseline",
+                               omega=self.omega_lock, x_cos=xc, x_sin=xsn, f_cos=fc, f_sin=fsn,
+                               drive_dof=self.system.drive_dof,
+                               response_dof=self.system.response_dof, status=Status.CONVERGED)
+        return sol, holds
+
+
+def _is_jump(points, new, ratio):
+    """True when ``new`` (level, X, Omega) leaves the trend of the last two settled points."""
+    if len(points) < 2:
+        return False
+    (l1, x1, w1), (l2, x2, w2) = points[-2], points[-1]
+    l3, x3, w3 = new
+    if l2 == l1:
+        return False
+    s = (l3 - l2) / (l2 - l1)
+    for a1, a2, a3 in ((x1, x2, x3), (w1, w2, w3)):
+        pred = a2 + s * (a2 - a1)
+        if abs(a3 - pred) > ratio * abs(s * (a2 - a1)) + 1e-9 * abs(a2):
+            return True
+    return False
+
+
+def run_experiment(system: System, levels, *, mode: str = "force",
+                   options: ExperimentOptions | None = None, progress=None) -> PLLRun:
+    """Simulate a stepped PLL test of ``system`` at ``levels`` (N in force mode, m in amplitude
+    mode; positive, finite). ``progress`` : optional callable taking one line per level.
+
+    Raises
+    ------
+    InputError
+        Unknown ``mode``, empty or non-positive ``levels``, or invalid options.
+    """
+    if mode not in MODES:
+        raise InputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    lv = np.atleast_1d(np.asarray(levels, dtype=float))
+    if lv.ndim != 1 or lv.size == 0:
+        raise InputError(f"levels must be a non-empty list of numbers, got shape {lv.shape}")
+    for x in lv:
+        check_positive("level", x)
+    o = options or ExperimentOptions()
+    run = _Runner(system, mode, o, progress)
+    results, sols, trend = [], [], []
+    stop, message = Status.TARGET_REACHED, ""
+    for i, target in enumerate(lv):
+        t0 = run.cl.t
+        status, periods, max_eps, msg = run.settle(float(target))
+        sol, holds = None, 0
+        if status is Status.CONVERGED:
+            sol, holds = run.capture(float(target))
+            level_now = sol.force_amplitude if mode == "force" else sol.amplitude
+            point = (level_now, sol.amplitude, sol.omega)
+            if i > 0 and (max_eps > o.jump_phase or _is_jump(trend, point, o.jump_ratio)):
+                status = Status.JUMPED
+                msg = (f"lost lock on the way (max |eps| {max_eps:.3g} rad)" if max_eps > o.jump_phase
+                       else "left the trend of the previous points")
+            trend.append(point)
+            lag_err = sol.phase_lag - math.pi / 2
+            settings = dict(o.as_dict(), mode=mode, level=float(target), gains=run.cl.gains.__dict__,
+                            settle_periods=periods, hold_periods=holds, t_end=run.cl.t)
+            sol = replace(sol, status=status, residual=abs(lag_err), settings=settings)
+            sols.append(sol)
+        results.append(LevelResult(level=float(target), status=status, solution=sol, t_start=t0,
+                                   t_end=run.cl.t, settle_periods=periods, hold_periods=holds,
+                                   max_eps=max_eps, message=msg))
+        if progress:
+            unit = "N" if mode == "force" else "m"
+            if sol is not None:
+                progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value}; "
+                         f"omega {sol.omega:.10g} rad/s, X1 {sol.amplitude:.8g} m, "
+                         f"F1 {sol.force_amplitude:.8g} N, lag error {sol.residual:.2e} rad, "
+                         f"{periods} + {holds} + {o.capture_periods} periods")
+            else:
+                progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value} ({msg})")
+        if status in (Status.OUT_OF_BAND, Status.NOT_FINITE):
+            stop, message = status, f"level {i + 1} ({target:.6g}): {msg}"
+            break
+    else:
+        if any(r.status is Status.NOT_SETTLED for r in results):
+            message = "some levels did not settle"
+    history = {k: np.concatenate(v) if v else np.zeros(0) for k, v in run.hist.items()}
+    return PLLRun(system=system.name, mode=mode, branch=Branch(solutions=tuple(sols), stop=stop,
+                                                                message=message),
+                  levels=tuple(results), history=history, gains=dict(run.cl.gains.__dict__),
+                  settings=o.as_dict())
