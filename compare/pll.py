@@ -7,6 +7,7 @@ equations in time, so they must agree to the PLL's settling accuracy (``compare.
 """
 from __future__ import annotations
 
+import importlib
 import time
 
 from systems import make_system
@@ -15,23 +16,24 @@ from .cases import UNSUPPORTED, CaseResult, NotAvailable, Point, load_solver, su
 
 
 def _pll_entry(solvers):
-    """The PLL backbone function of the shooting package, or NotAvailable."""
+    """``run_experiment`` of the PLL simulator (``shooting.experiment``), or NotAvailable."""
     mod = solvers.get("pll") if solvers and "pll" in solvers else None
     if mod is None:
         try:
-            import shooting as mod
+            mod = importlib.import_module("shooting.experiment")
         except ImportError as exc:
-            raise NotAvailable(f"shooting cannot be imported ({exc})") from None
-    fn = getattr(mod, "pll_backbone", None)
+            raise NotAvailable(f"the PLL simulator cannot be imported ({exc})") from None
+    fn = getattr(mod, "run_experiment", None)
     if not callable(fn):
-        raise NotAvailable("the simulated PLL test (shooting.pll_backbone) is not available yet")
+        raise NotAvailable("the simulated PLL test (shooting.experiment.run_experiment) is not available yet")
     return fn
 
 
 def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonics: int = 15,
             solvers=None, progress=None) -> tuple[CaseResult, CaseResult | None]:
     """The PLL at ``levels`` force levels (those of hb at evenly spread grid points) and
-    shooting at the force each PLL level settled to. Returns ``(pll, reference)``."""
+    shooting at the force each PLL level settled to. Returns ``(pll, reference)``; the PLL's
+    time histories are in ``pll.extra["history"]``."""
     t0 = time.perf_counter()
     base = dict(system=system_name, scenario=scenario)
     system = make_system(system_name)
@@ -39,14 +41,16 @@ def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonic
     try:
         fn = _pll_entry(solvers)
         try:
-            branch = fn(system, forces=forces, harmonics=harmonics)
+            run = fn(system, forces, mode="force")
         except UNSUPPORTED as exc:
             raise NotAvailable(f"{type(exc).__name__}: {exc}") from None
     except NotAvailable as exc:
         return CaseResult(**base, solver="pll", available=False, message=str(exc),
                           seconds=time.perf_counter() - t0), None
-    pts = tuple(Point(amplitude=s.amplitude, match=0, solution=s, message=s.status.value) for s in branch)
-    pll = CaseResult(**base, solver="pll", available=True, points=pts, seconds=time.perf_counter() - t0)
+    pts = tuple(Point(amplitude=lv.solution.amplitude if lv.solution is not None else float("nan"), match=0,
+                      solution=lv.solution, message=lv.message or lv.status.value) for lv in run.levels)
+    pll = CaseResult(**base, solver="pll", available=True, points=pts, seconds=time.perf_counter() - t0,
+                     extra={"history": run.history})
     ref_pts = []
     try:
         shoot = load_solver("shooting", solvers)

@@ -320,7 +320,7 @@ def fig_pll_history(history):
         t = np.asarray(history["t"])
         axes[0].plot(t, history["omega"], color="C2")
         axes[0].set_ylabel("$\\Omega$ [rad/s]")
-        axes[1].plot(t, np.degrees(history["phase_error"]), color="C2")
+        axes[1].plot(t, np.degrees(history["eps"]), color="C2")
         axes[1].set_ylabel("phase error [deg]")
     axes[1].set_xlabel("time [s]")
     for ax in axes:
