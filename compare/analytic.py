@@ -14,7 +14,11 @@ balance of sin and cos gives ``-m w^2 X + k X + F_s = 0`` and ``c w X + F_c = F`
 
 Every coefficient formula here was checked against an adaptive-quadrature Fourier integral of
 the force law over one cycle (tests/unit/test_analytic.py); the printed A.12, B.8-B.11 and
-Eqs. 57-60 agree with it.
+Eqs. 57-60 agree with it to roundoff. Two remarks on Appendix B: B.10 simplifies to the
+classical ``F_Tc = (4 F_slip / pi)(1 - F_slip / (k_T X))`` (loop area ``4 F_slip (X - F_slip /
+k_T)``); and for ``X > 2 F_slip / k_T`` the slip onset ``theta_1`` of B.8 is negative, so the
+five segments listed there do not apply literally, yet B.10-B.11 remain exact (the integrals
+are signed). Table 1's Jenkins row omits the absolute values of Eq. 34; Eq. 34 is used.
 
 Beyond the paper, :func:`contact_first_order_with_mean` balances the mean as well:
 ``x = X_0 + X sin(w t)``, ``k X_0 + F_0(X_0, X) = 0``. The one-sided contact force has a mean

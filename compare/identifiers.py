@@ -64,8 +64,15 @@ def _omega(s: PeriodicSolution) -> float:
     return check_positive("sol.omega", s.omega)
 
 
+def _as_float_array(name: str, value) -> np.ndarray:
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an array of real numbers, got {value!r}") from None
+
+
 def _check_phi(phi, n_dof: int | None) -> np.ndarray:
-    p = np.array(phi, dtype=float)
+    p = _as_float_array("phi", phi)
     if p.ndim == 1:
         p = p[:, None]
     if p.ndim != 2 or p.shape[1] < 1 or (n_dof is not None and p.shape[0] != n_dof):
@@ -94,7 +101,7 @@ def _mass(sol, mass, phi) -> np.ndarray:
         raise InputError("mass is required when phi is not given (EPMC needs a mass matrix)")
     if phi is not None:
         return experimental_mass(_check_phi(phi, n))
-    m = np.array(mass, dtype=float)
+    m = _as_float_array("mass", mass)
     if m.ndim == 0:
         if n not in (None, 1):
             raise InputError(f"a scalar mass only fits an SDOF record, got n_dof = {n}")
