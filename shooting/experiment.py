@@ -20,7 +20,7 @@ orbit's lag error from 90 degrees, rad); one that does not settle in its budget 
 ``NOT_SETTLED``; a frequency at the band edge ends the run ``OUT_OF_BAND``. A settled level that
 is not the continuation of the previous ones (the PLL lost lock on the way, or the amplitude or
 frequency left the trend of the last two points by more than ``jump_ratio`` times the last
-increment) is recorded with status ``JUMPED``, as a real test shows a jump.
+increment plus ``jump_floor`` relative) is recorded with status ``JUMPED``, as a real test shows a jump.
 """
 from __future__ import annotations
 
@@ -47,8 +47,9 @@ class ExperimentOptions:
     ramp_factor, budget_factor : multiples of the plant's time scales.  hold_tol : relative
     predicted distance from periodicity.  max_hold_factor : hold budget in units of
     ``1/delta_p``.  capture_periods : periods averaged.  harmonics : N of the records.
-    jump_phase : |eps| (rad) during a transition that counts as loss of lock.  jump_ratio : see
-    module docstring.  snr_db : measurement signal-to-noise ratio in dB (None: no noise) on
+    jump_phase : |eps| (rad) during a transition that counts as loss of lock.  jump_ratio,
+    jump_floor : a jump leaves the trend by more than ``jump_ratio`` increments plus
+    ``jump_floor`` relative.  snr_db : measurement signal-to-noise ratio in dB (None: no noise) on
     force and response, relative to their fundamental rms.  seed : noise seed.
     record_per_period : history samples per period (divides ``pll.steps_per_period``).
     """
@@ -63,8 +64,9 @@ class ExperimentOptions:
     max_hold_factor: float = 20.0
     capture_periods: int = 4
     harmonics: int = 15
-    jump_phase: float = 0.5
+    jump_phase: float = 0.5 * math.pi
     jump_ratio: float = 3.0
+    jump_floor: float = 0.1
     snr_db: float | None = None
     seed: int = 0
     record_per_period: int = 8
@@ -73,7 +75,7 @@ class ExperimentOptions:
         if not isinstance(self.pll, PLLOptions):
             raise InputError(f"pll must be a PLLOptions, got {type(self.pll).__name__}")
         for name in ("settle_tol", "drift_tol", "ramp_factor", "budget_factor", "hold_tol",
-                     "max_hold_factor", "jump_phase", "jump_ratio"):
+                     "max_hold_factor", "jump_phase", "jump_ratio", "jump_floor"):
             check_positive(name, getattr(self, name))
         check_int("settle_periods", self.settle_periods, 1)
         check_int("capture_periods", self.capture_periods, 1)
@@ -169,19 +171,23 @@ class _Runner:
         t_end_ramp = cl.t + t_r
         deadline = cl.t + t_r + o.budget_factor / self.delta
         lo, hi = (b * cl.omega0 for b in cl.options.band)
-        count, periods, max_eps, last = 0, 0, 0.0, None
+        count, periods, max_eps, last, eps_mean = 0, 0, 0.0, None, float("nan")
         while cl.t < deadline:
+            t0, z0 = cl.t, cl.u[cl.i_z]
             U, rec = self._period(o.record_per_period)
             periods += 1
             if not np.all(np.isfinite(cl.u)):
                 return Status.NOT_FINITE, periods, max_eps, "the simulation diverged"
-            om, eps = rec[:, R_OMEGA], rec[:, R_EPS]
-            max_eps = max(max_eps, float(np.abs(eps).max()))
+            om = rec[:, R_OMEGA]
+            max_eps = max(max_eps, float(np.abs(rec[:, R_EPS]).max()))
             if om.min() <= lo * (1 + 1e-12) or om.max() >= hi * (1 - 1e-12):
                 return (Status.OUT_OF_BAND, periods, max_eps,
                         f"Omega reached the band edge ({om.min():.6g}..{om.max():.6g} rad/s)")
-            om_mean = float(om.mean())
-            ok = (cl.t >= t_end_ramp and abs(float(eps.mean())) < o.settle_tol
+            # exact period means from the integrated states: z' = eps, t over one 2 pi of tau
+            dt = cl.t - t0
+            eps_mean = (cl.u[cl.i_z] - z0) / dt
+            om_mean = 2.0 * math.pi / dt
+            ok = (cl.t >= t_end_ramp and abs(eps_mean) < o.settle_tol
                   and last is not None and abs(om_mean - last) < o.drift_tol * cl.omega0)
             count = count + 1 if ok else 0
             last = om_mean
@@ -190,7 +196,7 @@ class _Runner:
                 self.force_lock = float(np.mean(rec[:, R_LEVEL]))
                 return Status.CONVERGED, periods, max_eps, ""
         return (Status.NOT_SETTLED, periods, max_eps,
-                f"phase error {float(eps.mean()):.3g} rad after {periods} periods")
+                f"period-mean phase error {eps_mean:.3g} rad after {periods} periods")
 
     def capture(self, target):
         """Hold, wait for periodicity, capture; returns (PeriodicSolution, hold periods)."""
@@ -234,8 +240,9 @@ class _Runner:
         return sol, holds
 
 
-def _is_jump(points, new, ratio):
-    """True when ``new`` (level, X, Omega) leaves the trend of the last two settled points."""
+def _is_jump(points, new, ratio, floor):
+    """True when ``new`` (level, X, Omega) leaves the linear trend of the last two settled
+    points by more than ``ratio`` times the trend's increment plus ``floor`` relative."""
     if len(points) < 2:
         return False
     (l1, x1, w1), (l2, x2, w2) = points[-2], points[-1]
@@ -245,7 +252,7 @@ def _is_jump(points, new, ratio):
     s = (l3 - l2) / (l2 - l1)
     for a1, a2, a3 in ((x1, x2, x3), (w1, w2, w3)):
         pred = a2 + s * (a2 - a1)
-        if abs(a3 - pred) > ratio * abs(s * (a2 - a1)) + 1e-9 * abs(a2):
+        if abs(a3 - pred) > ratio * abs(s * (a2 - a1)) + floor * abs(a2):
             return True
     return False
 
@@ -279,7 +286,9 @@ def run_experiment(system: System, levels, *, mode: str = "force",
             sol, holds = run.capture(float(target))
             level_now = sol.force_amplitude if mode == "force" else sol.amplitude
             point = (level_now, sol.amplitude, sol.omega)
-            if i > 0 and (max_eps > o.jump_phase or _is_jump(trend, point, o.jump_ratio)):
+            consecutive = i >= 2 and all(r.solution is not None for r in results[-2:])
+            if i > 0 and (max_eps > o.jump_phase
+                          or (consecutive and _is_jump(trend, point, o.jump_ratio, o.jump_floor))):
                 status = Status.JUMPED
                 msg = (f"lost lock on the way (max |eps| {max_eps:.3g} rad)" if max_eps > o.jump_phase
                        else "left the trend of the previous points")
@@ -298,7 +307,7 @@ def run_experiment(system: System, levels, *, mode: str = "force",
                 progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value}; "
                          f"omega {sol.omega:.10g} rad/s, X1 {sol.amplitude:.8g} m, "
                          f"F1 {sol.force_amplitude:.8g} N, lag error {sol.residual:.2e} rad, "
-                         f"{periods} + {holds} + {o.capture_periods} periods")
+                         f"{periods} + {holds} + {o.capture_periods} periods, max |eps| {max_eps:.2g} rad")
             else:
                 progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value} ({msg})")
         if status in (Status.OUT_OF_BAND, Status.NOT_FINITE):

@@ -41,7 +41,7 @@ class PLLOptions:
     band : allowed ``Omega / omega_0`` range; leaving it ends a level as out of band.
     """
 
-    filter_harmonics: int = 5
+    filter_harmonics: int = 9
     detector: str = "lms"
     omega_lp: float | None = None
     design: str = "optimal"
