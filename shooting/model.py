@@ -4,7 +4,7 @@
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
 one slider position (m) per Jenkins element. ``consistent_state`` projects a state onto the
 admissible set ``|k_T (x - w)| <= F_s`` and returns its modes; ``free_mask`` marks the
-components that are independent (a slipping slider's ``w = x -+ F_s / k_T`` is not).
+components that are unknowns of the periodicity problem.
 """
 from __future__ import annotations
 
@@ -16,6 +16,11 @@ from systems.errors import InputError, check_int, check_positive
 from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
 
 from . import _layout as L
+
+# A slider within this fraction of the slip force, moving outward, is taken as slipping: a
+# Newton iterate approaching an orbit that slips at tau = 0 from the stuck side would otherwise
+# converge onto the kink of the period map (stuck for an instant, w an ill-posed unknown).
+SLIP_SNAP = 1e-8
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,15 +124,16 @@ class StructureModel:
         return np.ascontiguousarray(fp), ip
 
     def consistent_state(self, y0):
-        """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``.
+        """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``
+        (``modes``: (2 n_el,), the element modes then zeroed event counters).
 
         Contact closed iff ``x >= x_g``; a Jenkins element slips iff its spring force is at the
-        slip limit and the mass moves away from the slider (the kernels' ``state_modes``)."""
+        slip limit (within ``SLIP_SNAP``) and the mass moves away from the slider."""
         y = np.array(y0, dtype=float)
         if y.shape != (self.n_y,) or not np.all(np.isfinite(y)):
             raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
         n = self.n_dof
-        modes = np.zeros(self.n_el, dtype=np.int64)
+        modes = np.zeros(2 * self.n_el, dtype=np.int64)
         for e in range(self.n_el):
             x, v = y[self.edof[e]], y[n + self.edof[e]]
             p0, p1 = self.epar[e]
@@ -136,25 +142,31 @@ class StructureModel:
             elif self.etype[e] == L.JENKINS:
                 iw = 2 * n + self.eslot[e]
                 f = p0 * (x - y[iw])
-                if abs(f) >= p1:
+                if abs(f) >= p1 or (abs(f) >= p1 * (1.0 - SLIP_SNAP) and v * f > 0.0):
                     y[iw] = x - np.sign(f) * p1 / p0
                     if v * f > 0.0:
                         modes[e] = 1 if f > 0 else -1
         return y, modes
 
-    def free_mask(self, modes) -> np.ndarray:
-        """Bool (n_y,): components of ``y(0)`` that are free (slipping sliders' ``w`` are not)."""
+    def free_mask(self, modes0, modes_end) -> np.ndarray:
+        """Bool (n_y,): components of ``y(0)`` that are unknowns of the periodicity problem.
+
+        A slipping slider's ``w(0) = x -+ F_s/k_T`` follows its ``x``; a slider stuck for the
+        whole period (no event: ``modes_end[n_el + e] == 0``) keeps any ``w``, a neutral
+        direction (Floquet multiplier 1), so it is held at its value instead.
+        """
         mask = np.ones(self.n_y, dtype=bool)
-        for e in range(self.n_el):
-            if self.etype[e] == L.JENKINS and modes[e] != 0:
+        ne = self.n_el
+        for e in range(ne):
+            if self.etype[e] == L.JENKINS and (modes0[e] != 0 or modes_end[ne + e] == 0):
                 mask[2 * self.n_dof + self.eslot[e]] = False
         return mask
 
-    def free_to_full(self, modes) -> np.ndarray:
-        """``E`` (n_y, n_free) with ``dy(0) = E dz`` (a slipping ``w`` follows its ``x``)."""
-        mask = self.free_mask(modes)
+    def free_to_full(self, modes0, modes_end) -> np.ndarray:
+        """``E`` (n_y, n_free) with ``dy(0) = E dz``: a slipping ``w`` follows its ``x``."""
+        mask = self.free_mask(modes0, modes_end)
         E = np.eye(self.n_y)[:, mask]
         for e in range(self.n_el):
-            if self.etype[e] == L.JENKINS and modes[e] != 0:
+            if self.etype[e] == L.JENKINS and modes0[e] != 0:
                 E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
         return E

@@ -32,7 +32,8 @@ def _kernels():
 class PeriodResult:
     """One period from a consistent initial state.
 
-    y0, y_end : shape (n_y,).  modes0, modes_end : int (n_el,).  x_cos, x_sin : shape (N+1, n).
+    y0, y_end : shape (n_y,).  modes0, modes_end : int (2 n_el,), modes then event counts.
+    x_cos, x_sin : shape (N+1, n).
     sens : shape (n_b, n_p) or None: d[y(2pi), Q] / d[y(0), omega, F_1..F_nF] (see
     ``shooting._structure``).  stats : integrator counters.
     """

@@ -1,0 +1,249 @@
+"""The solver API of ``docs/dev/solver-api.md`` for the time-domain shooting solver.
+
+``solve_point`` returns one phase-resonant orbit (``shooting.solve``) as a
+``systems.PeriodicSolution``; ``continuation`` returns a backbone as a ``systems.Branch``
+(``shooting.continuation``). Record convention: ``f(t) = sum_h F_h cos(h omega t)`` at the drive
+DOF, ``x_cos[h, d] = 0`` for ``h`` in the resonant set, ``x_sin[1, d] = X > 0``; coefficients as
+in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orbit.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from systems.errors import InputError, check_int, check_nonnegative, check_positive
+from systems.scenarios import amplitude_range, check_scenario, resonant_set
+from systems.solution import Branch, PeriodicSolution, Status
+
+from .continuation import march
+from .floquet import is_stable, multipliers
+from .integrator import IntegratorOptions
+from .model import StructureModel
+from .solve import NewtonResult, OrbitGuess, phase_resonance
+
+
+@dataclass(frozen=True, kw_only=True)
+class ShootingOptions:
+    """rtol, atol, tableau : integrator tolerances and method (``IntegratorOptions``).
+    newton_tol : Newton stops when every update ``|dz_i| <= newton_tol (1 + |z_i|)``.
+    max_iterations : Newton iteration cap.  stability_tol : an orbit is stable when every
+    Floquet multiplier has ``|mu| <= 1 + stability_tol``.  step, min_step, max_step : amplitude
+    steps of the continuation as fractions of the amplitude range.  max_points : branch cap.
+    """
+
+    rtol: float = 1e-12
+    atol: float = 1e-12
+    tableau: str = "DOP853"
+    newton_tol: float = 1e-10
+    max_iterations: int = 25
+    stability_tol: float = 1e-6
+    step: float = 0.02
+    min_step: float = 1e-5
+    max_step: float = 0.05
+    max_points: int = 400
+
+    def __post_init__(self):
+        self.integrator  # validates rtol, atol, tableau
+        check_positive("newton_tol", self.newton_tol)
+        check_int("max_iterations", self.max_iterations, 1)
+        check_nonnegative("stability_tol", self.stability_tol)
+        for name in ("step", "min_step", "max_step"):
+            v = check_positive(name, getattr(self, name))
+            if v > 1.0:
+                raise InputError(f"{name} must be a fraction of the amplitude range in (0, 1], got {v!r}")
+        if self.min_step > self.step:
+            raise InputError(f"min_step must not exceed step, got {self.min_step!r} > {self.step!r}")
+        check_int("max_points", self.max_points, 2)
+
+    @property
+    def integrator(self) -> IntegratorOptions:
+        return IntegratorOptions(rtol=self.rtol, atol=self.atol, tableau=self.tableau)
+
+
+def _check_common(system, scenario, harmonics, resonant, shaker, voltage, options):
+    scenario = check_scenario(scenario)
+    if scenario == "ec" or voltage is not None or shaker is not None:
+        raise InputError("shooting implements scenarios 'baseline' and 'mppr'; "
+                         f"got scenario={scenario!r}, voltage={voltage!r}, shaker={shaker!r} "
+                         "(the shaker-in-the-loop EC scenario is not available in shooting)")
+    harmonics = check_int("harmonics", harmonics, 1)
+    if resonant is None:
+        resonant = resonant_set(system, scenario, harmonics)
+    resonant = tuple(sorted({check_int("resonant harmonic", h, 1, harmonics) for h in resonant}))
+    if resonant[0] != 1:
+        raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
+    if options is None:
+        options = ShootingOptions()
+    if not isinstance(options, ShootingOptions):
+        raise InputError(f"options must be a ShootingOptions, got {type(options).__name__}")
+    return scenario, harmonics, resonant, options
+
+
+def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, force=None):
+    """Forced response of the small-amplitude linear system at its first natural frequency."""
+    omega = float(system.linear_modes().omega[0])
+    d = model.drive_dof
+    A = system.small_amplitude_stiffness() - omega**2 * system.M + 1j * omega * system.C
+    H = np.linalg.solve(A, np.eye(model.n_dof)[d].astype(complex))
+    F = force if force is not None else amplitude / abs(H[d])
+    X = F * H
+    y0 = np.concatenate([X.real, (1j * omega * X).real, np.zeros(model.n_jenkins)])
+    forces = np.zeros(len(resonant))
+    forces[0] = F
+    return OrbitGuess(y0=y0, omega=omega, forces=forces)
+
+
+def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant):
+    if not isinstance(sol, PeriodicSolution):
+        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
+    if sol.n_dof != model.n_dof:
+        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {model.n_dof}")
+    n = np.arange(sol.harmonics + 1)[:, None]
+    x0 = sol.x_cos.sum(axis=0)
+    v0 = sol.omega * (n * sol.x_sin).sum(axis=0)
+    d = model.drive_dof
+    forces = np.array([sol.f_cos[h, d] if h <= sol.harmonics else 0.0 for h in resonant])
+    return OrbitGuess(y0=np.concatenate([x0, v0, np.zeros(model.n_jenkins)]),
+                      omega=sol.omega, forces=forces)
+
+
+def _newton(model, resonant, guess, options, harmonics, *, amplitude=None) -> NewtonResult:
+    return phase_resonance(model, resonant, guess, amplitude=amplitude,
+                           integrator=options.integrator, newton_tol=options.newton_tol,
+                           max_iterations=options.max_iterations, harmonics=harmonics)
+
+
+def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -> PeriodicSolution:
+    n, d = system.n_dof, system.drive_dof
+    per = res.period
+    x_cos = per.x_cos[:harmonics + 1] if per is not None else np.full((harmonics + 1, n), np.nan)
+    x_sin = per.x_sin[:harmonics + 1] if per is not None else np.full((harmonics + 1, n), np.nan)
+    f_cos = np.zeros((harmonics + 1, n))
+    f_cos[list(resonant), d] = res.point.forces
+    mu = stable = None
+    if res.status is Status.CONVERGED and res.reduced_monodromy is not None:
+        mu = multipliers(res.reduced_monodromy)
+        stable = is_stable(mu, options.stability_tol)
+    st = per.stats if per is not None else None
+    settings = dict(asdict(options), harmonics=harmonics, resonant=list(resonant),
+                    newton_iterations=res.iterations,
+                    steps=st.steps if st else 0, rejected_steps=st.rejected if st else 0,
+                    events=st.events if st else 0, rhs_evaluations=st.fev if st else 0)
+    return PeriodicSolution(system=system.name, solver="shooting", scenario=scenario,
+                            omega=res.point.omega, x_cos=x_cos, x_sin=x_sin, f_cos=f_cos,
+                            f_sin=np.zeros_like(f_cos), drive_dof=d,
+                            response_dof=system.response_dof, status=res.status,
+                            residual=res.residual, settings=settings, stable=stable, floquet=mu)
+
+
+def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_force=None,
+              progress=None, max_points=None):
+    lo, hi = amplitude_range(system)
+    span = max(hi - lo, abs(x_hi - x_lo), 1e-300)
+    first = _newton(model, resonant, _linear_guess(system, model, resonant, amplitude=x_lo),
+                    options, harmonics, amplitude=x_lo)
+    if first.status is not Status.CONVERGED:
+        return None, first
+    solve = (lambda X, g: _newton(model, resonant, g, options, harmonics, amplitude=X))
+    out = march(solve, first, x_lo, x_hi, step=options.step * span,
+                min_step=options.min_step * span, max_step=options.max_step * span,
+                max_points=max_points or options.max_points, progress=progress,
+                stop_when=None if stop_force is None else (lambda r: r.point.forces[0] >= stop_force))
+    return out, first
+
+
+def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="baseline",
+                harmonics=15, resonant=None, shaker=None, guess=None, options=None) -> PeriodicSolution:
+    """One phase-resonant orbit at the fundamental drive amplitude ``amplitude`` (m) or the
+    fundamental force amplitude ``force`` (N); see ``docs/dev/solver-api.md``.
+
+    Without ``guess``, the orbit is reached by continuation in amplitude from the low end of
+    ``systems.scenarios.amplitude_range`` (a linear guess there).
+
+    Raises
+    ------
+    InputError
+        Not exactly one of amplitude / force, a non-positive level, the EC scenario, bad
+        harmonics / resonant set / options / guess.
+    """
+    scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
+                                                           shaker, voltage, options)
+    if (amplitude is None) == (force is None):
+        raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
+                         f"force={force!r}")
+    model = StructureModel.from_system(system)
+    if amplitude is not None:
+        amplitude = check_positive("amplitude", amplitude)
+    else:
+        force = check_positive("force", force)
+    if guess is not None:
+        g = _guess_from_solution(guess, model, resonant)
+        if force is not None:
+            g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.r_[force, g.forces[1:]])
+        res = _newton(model, resonant, g, options, harmonics, amplitude=amplitude)
+        return _record(system, scenario, resonant, harmonics, options, res)
+    x_lo = amplitude_range(system)[0]
+    if amplitude is not None:
+        if amplitude <= x_lo:
+            res = _newton(model, resonant,
+                          _linear_guess(system, model, resonant, amplitude=amplitude),
+                          options, harmonics, amplitude=amplitude)
+            return _record(system, scenario, resonant, harmonics, options, res)
+        out, first = _march_to(system, model, resonant, options, harmonics, x_lo, amplitude)
+        res = first if out is None else out.results[-1]
+        if out is not None and out.stop is not Status.TARGET_REACHED:
+            res = NewtonResult(point=res.point, status=out.stop, residual=res.residual,
+                               iterations=res.iterations, period=res.period,
+                               reduced_monodromy=res.reduced_monodromy)
+        return _record(system, scenario, resonant, harmonics, options, res)
+    lin = _linear_guess(system, model, resonant, force=force)
+    res = _newton(model, resonant, lin, options, harmonics)
+    if res.status is Status.CONVERGED:
+        return _record(system, scenario, resonant, harmonics, options, res)
+    # far from linear: continue in amplitude until F_1 passes the target, then correct in F_1
+    out, first = _march_to(system, model, resonant, options, harmonics, x_lo,
+                           10.0 * amplitude_range(system)[1], stop_force=force)
+    if out is None or out.results[-1].point.forces[0] < force:
+        last = first if out is None else out.results[-1]
+        failed = NewtonResult(point=last.point, status=Status.BOUNDARY if out else first.status,
+                              residual=float("nan"), iterations=last.iterations, period=None,
+                              reduced_monodromy=None)
+        return _record(system, scenario, resonant, harmonics, options, failed)
+    a, b = out.results[-2].point, out.results[-1].point
+    s = (force - a.forces[0]) / (b.forces[0] - a.forces[0])
+    z = a.vector() + s * (b.vector() - a.vector()) if a.vector().size == b.vector().size else b.vector()
+    g = OrbitGuess.from_vector(z, model.n_y)
+    g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.r_[force, g.forces[1:]])
+    res = _newton(model, resonant, g, options, harmonics)
+    return _record(system, scenario, resonant, harmonics, options, res)
+
+
+def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, shaker=None,
+                 start_amplitude=None, stop_amplitude=None, max_points=None, options=None,
+                 progress=None) -> Branch:
+    """Backbone of phase-resonant orbits from ``start_amplitude`` to ``stop_amplitude`` (m;
+    defaults: ``systems.scenarios.amplitude_range``); see ``docs/dev/solver-api.md``.
+
+    Raises
+    ------
+    InputError
+        Bad amplitudes, the EC scenario, bad harmonics / resonant set / options.
+    """
+    scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
+                                                           shaker, None, options)
+    lo, hi = amplitude_range(system)
+    x0 = check_positive("start_amplitude", lo if start_amplitude is None else start_amplitude)
+    x1 = check_positive("stop_amplitude", hi if stop_amplitude is None else stop_amplitude)
+    if max_points is not None:
+        max_points = check_int("max_points", max_points, 2)
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be callable, got {progress!r}")
+    model = StructureModel.from_system(system)
+    out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
+                           progress=progress, max_points=max_points)
+    if out is None:
+        return Branch(solutions=(), stop=first.status,
+                      message=f"no converged start point at X = {x0:.6g} m: {first.status.value}")
+    sols = tuple(_record(system, scenario, resonant, harmonics, options, r) for r in out.results)
+    return Branch(solutions=sols, stop=out.stop, message=out.message)
