@@ -1,0 +1,93 @@
+"""Monodromy matrix and parameter sensitivities of the period map against finite differences;
+Floquet multipliers of a linear oscillator against the closed form."""
+import numpy as np
+import pytest
+
+from shooting.floquet import is_stable, multipliers
+from shooting.integrator import IntegratorOptions
+from shooting.model import StructureModel
+from shooting.period import period_map
+from systems import make_system
+from systems.errors import InputError
+
+OPT = IntegratorOptions(rtol=1e-13, atol=1e-13)
+# central differences with step 1e-6: truncation ~1e-12 * third derivative, rounding ~1e-13/1e-6
+FD_STEP = 1e-6
+FD_TOL = 1e-7
+
+CASES = {  # a period with every kind of switching event of the system
+    "duffing": ([0.0, 0.3], 0.95, 0.02),
+    "contact": ([0.1, 1.2], 1.1, 0.1),
+    "jenkins": ([0.0, 0.3, 0.0], 3.0, 0.2),
+    "duffing2dof": ([0.0, 0.0, 0.3, 0.2], 1.0, 0.02),
+}
+
+
+def _outputs(model, p, N):
+    r = period_map(model, p[:model.n_y], p[model.n_y], (1, 3), p[model.n_y + 1:], harmonics=N,
+                   sensitivities=False, options=OPT)
+    return np.concatenate([r.y_end, r.x_cos.ravel(), r.x_sin[1:].ravel()])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_sensitivities_match_finite_differences(name):
+    y0, om, F = CASES[name]
+    model = StructureModel.from_system(make_system(name))
+    N = 3
+    r = period_map(model, y0, om, (1, 3), [F, 0.3 * F], harmonics=N, sensitivities=True,
+                   options=OPT)
+    if name != "duffing" and name != "duffing2dof":
+        assert r.stats.events >= 2
+    p0 = np.concatenate([r.y0, [om, F, 0.3 * F]])
+    J = np.empty((_outputs(model, p0, N).size, p0.size))
+    for j in range(p0.size):
+        e = np.zeros(p0.size)
+        e[j] = FD_STEP * max(1.0, abs(p0[j]))
+        J[:, j] = (_outputs(model, p0 + e, N) - _outputs(model, p0 - e, N)) / (2 * e[j])
+    dc, ds = r.dcoeff()
+    Ja = np.vstack([r.sens[:model.n_y], dc.reshape(-1, p0.size), ds[1:].reshape(-1, p0.size)])
+    assert np.abs(J - Ja).max() < FD_TOL * max(1.0, np.abs(J).max())
+
+
+def test_saltation_matters_for_jenkins():
+    # without the jump term the w-row of the monodromy would differ: the FD check above is
+    # sensitive to it (stick -> slip changes w' from 0 to x')
+    model = StructureModel.from_system(make_system("jenkins"))
+    r = period_map(model, [0.0, 0.3, 0.0], 3.0, (1,), [0.2], harmonics=1, sensitivities=True,
+                   options=OPT)
+    # a slider slipping at the end of the period follows x: dw(T) = dx(T)
+    if r.modes_end[0] != 0:
+        assert np.allclose(r.monodromy[2], r.monodromy[0], atol=1e-9)
+    else:
+        pytest.skip("slider stuck at the end of this period")
+
+
+def test_floquet_multipliers_of_linear_oscillator():
+    m, c, k = 2.0, 0.3, 5.0
+    sys_ = make_system("duffing", m=m, c=c, k=k, k_nl=0.0)
+    model = StructureModel.from_system(sys_)
+    om = 1.7
+    r = period_map(model, [0.1, 0.0], om, (1,), [1.0], harmonics=1, sensitivities=True,
+                   options=OPT)
+    wn = np.sqrt(k / m)
+    z = c / (2 * np.sqrt(k * m))
+    wd = wn * np.sqrt(1 - z**2)
+    T = 2 * np.pi / om
+    expected = np.exp((-z * wn + 1j * wd * np.array([1, -1])) * T)
+    mu = multipliers(r.monodromy)
+    assert np.allclose(np.sort_complex(mu), np.sort_complex(expected), rtol=1e-11, atol=1e-12)
+    assert is_stable(mu, 0.0)
+
+
+def test_stability_flag():
+    assert not is_stable(np.array([1.01, 0.5]), 1e-6)
+    assert is_stable(np.array([1.0 + 1e-8]), 1e-6)
+    with pytest.raises(InputError, match="tol must be non-negative"):
+        is_stable(np.array([0.5]), -1.0)
+
+
+def test_sensitivities_need_event_location():
+    model = StructureModel.from_system(make_system("contact"))
+    with pytest.raises(InputError, match="locate_events"):
+        period_map(model, [0.1, 1.2], 1.1, (1,), [0.1], harmonics=1, sensitivities=True,
+                   options=IntegratorOptions(locate_events=False))
