@@ -74,16 +74,18 @@ def _series(cos, sin, dof):
 
 def solution_record(sol, system) -> dict:
     """The ``--json`` object of one solution (documented in docs/cli.md)."""
-    from compare.identifiers import identify
+    from compare.identifiers import identify, zeta_multiharmonic
 
     d = sol.drive_dof
-    zeta = identify(sol, system) if sol.amplitude > 0 and sol.omega > 0 else {}
+    measurable = sol.amplitude > 0 and sol.omega > 0
+    zeta = identify(sol, system) if measurable else {}
     rec = {
         "system": sol.system, "solver": sol.solver, "scenario": sol.scenario,
         "harmonics": sol.harmonics, "omega": sol.omega, "amplitude": sol.amplitude,
         "force_amplitude": sol.force_amplitude,
         "displacement": _series(sol.x_cos, sol.x_sin, d), "force": _series(sol.f_cos, sol.f_sin, d),
         "zeta": {k: float(v) for k, v in zeta.items()},
+        "zeta_multiharmonic": float(zeta_multiharmonic(sol, mass=system.M)) if measurable else None,
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
         "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
     }
@@ -139,20 +141,38 @@ def cmd_systems(args) -> int:
     return 0
 
 
+APPROXIMATIONS = {
+    "first": "first order (paper Section 5)",
+    "with-mean": "first order plus mean (contact gap; beyond the paper)",
+    "second": "second order, phase resonance at harmonics 1 and 3 (Duffing, Eqs. 57-60)",
+    "second-fundamental": "second order, phase resonance at the fundamental only (Duffing, Eqs. 57-60)",
+}
+
+
 def cmd_analytic(args) -> int:
     system, _ = _build(args)
     X = check_positive("--amplitude", args.amplitude)
-    from compare.analytic import first_order
+    from compare import analytic
 
-    fo = first_order(system, np.array([X]))
-    rec = {"system": system.name, "approximation": "first order (paper Section 5)", "amplitude": X,
-           "omega": float(fo.omega[0]), "zeta": float(fo.zeta[0]), "force": float(fo.force[0]),
-           "valid": bool(fo.valid[0]), "parameters": dict(system.parameters)}
+    Xa = np.array([X])
+    rec = {"system": system.name, "approximation": APPROXIMATIONS[args.approximation], "amplitude": X}
+    if args.approximation.startswith("second"):
+        resonant = (1, 3) if args.approximation == "second" else (1,)
+        so = analytic.duffing_second_order(system, Xa, resonant=resonant)
+        rec.update(omega=float(so.omega[0]), zeta=float(so.zeta[0]), force=float(so.F1[0]),
+                   valid=bool(so.converged[0]), F3c=float(so.F3c[0]), F3s=float(so.F3s[0]),
+                   X3c=float(so.X3c[0]), X3s=float(so.X3s[0]))
+    else:
+        solve = analytic.first_order if args.approximation == "first" else analytic.contact_first_order_with_mean
+        fo = solve(system, Xa)
+        rec.update(omega=float(fo.omega[0]), zeta=float(fo.zeta[0]), force=float(fo.force[0]),
+                   valid=bool(fo.valid[0]), mean=float(fo.mean[0]))
+    rec["parameters"] = dict(system.parameters)
     if args.json:
         print(_dump(rec))
     else:
         state = "" if rec["valid"] else "  (outside the formula's range of validity)"
-        print(f"{system.name}: X1 = {X:g} m  omega = {rec['omega']:.10g} rad/s  "
+        print(f"{system.name}, {rec['approximation']}: X1 = {X:g} m  omega = {rec['omega']:.10g} rad/s  "
               f"zeta = {rec['zeta']:.10g}  F = {rec['force']:.10g} N{state}")
     return 0
 
@@ -289,6 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("analytic", help="first-order approximation (paper Section 5) at one amplitude")
     _common(p, solver=False)
     p.add_argument("--amplitude", type=float, required=True, help="fundamental amplitude X1, m")
+    p.add_argument("--approximation", choices=APPROXIMATIONS, default="first",
+                   help="first (default), with-mean (contact gap), second or second-fundamental (Duffing)")
     p.set_defaults(func=cmd_analytic)
 
     p = sub.add_parser("solve", help="one phase-resonant orbit")
