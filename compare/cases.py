@@ -184,24 +184,46 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
     return res
 
 
-def run_following(solver: str, hb_points, *, harmonics: int = 15, solvers=None,
+# Relative omega difference above which a solver started from hb's orbit is taken to have
+# converged to another orbit (the curve's neighbouring sheets differ by far more, solver error
+# by far less).
+ORBIT_MATCH = 1e-2
+
+
+def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None, solvers=None,
                   progress=None, system_name: str, scenario: str) -> CaseResult:
     """``solver`` at the amplitudes of ``hb_points`` (Points), each started from hb's orbit.
 
-    Used for shooting, and for hb itself at a different harmonic count (truncation estimates).
+    Used for shooting, and for hb itself at a different harmonic count (truncation estimates;
+    ``resonant`` then keeps the forced harmonics of the compared problem). Near a turning point
+    of the curve in X1 the amplitude does not pin the orbit down: when the solve lands on
+    another orbit (omega off by more than ORBIT_MATCH) or fails, it is repeated at hb's
+    fundamental force, which pins the orbit there (the match along the branch).
     """
     t0 = time.perf_counter()
     system = make_system(system_name)
     base = dict(system=system_name, scenario=scenario, solver=solver)
+    extra = {} if resonant is None else {"resonant": resonant}
     points = []
     try:
         mod = load_solver(solver, solvers)
         for p in hb_points:
             if not p.ok:
                 continue
-            sol, msg = _solve(mod, system, guess=p.solution, amplitude=p.amplitude,
-                              scenario=scenario, harmonics=harmonics)
-            points.append(Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg))
+            kw = dict(scenario=scenario, harmonics=harmonics, **extra)
+            sol, msg = _solve(mod, system, guess=p.solution, amplitude=p.amplitude, **kw)
+            pt = Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg)
+            if not pt.ok or abs(sol.omega - p.solution.omega) > ORBIT_MATCH * p.solution.omega:
+                alt, amsg = _solve(mod, system, guess=p.solution, force=p.solution.force_amplitude, **kw)
+                alt_pt = Point(amplitude=p.amplitude, match=p.match, solution=alt,
+                               message=amsg or "solved at hb's force (amplitude did not pin the orbit)")
+                if alt_pt.ok and abs(alt.omega - p.solution.omega) <= ORBIT_MATCH * p.solution.omega:
+                    pt = alt_pt
+                elif pt.ok:
+                    pt = Point(amplitude=p.amplitude, match=p.match, solution=None,
+                               message=f"converged to another orbit (omega {sol.omega:.6g} against "
+                                       f"hb's {p.solution.omega:.6g} rad/s), also at hb's force")
+            points.append(pt)
     except NotAvailable as exc:
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
     res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)

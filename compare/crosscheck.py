@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from systems import make_system
+from systems.scenarios import resonant_set
 
 from . import analytic
 from .cases import CaseResult, amplitude_grid, run_following, run_hb, subset
@@ -80,7 +81,9 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     pts = subset(hb.points, plan.shooting_points)
     follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
     shooting = run_following("shooting", pts, harmonics=plan.harmonics, **follow)
-    hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS, **follow)
+    # the reference keeps the compared problem's forced harmonics (MPPR forces 1..N_h only)
+    hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS,
+                           resonant=resonant_set(make_system(system_name), scenario, plan.harmonics), **follow)
     pll = pll_ref = None
     if scenario == "baseline":  # the PLL controls the force level: no shaker, fundamental only
         pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,
@@ -155,14 +158,15 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
 
     # PLL against shooting at the PLL's force levels
     if cs.pll is not None and cs.pll.available and m["pll"] and m["pll_ref"]:
-        pl, sh = m["pll"], m["pll_ref"]
+        pl, ref = m["pll"], _by_key(m["pll_ref"])
+        sh = [ref.get((round(r["amplitude"], 12), 0)) for r in pl]
         amps = [r["X1"] for r in pl]
         for q, label, tol in (("omega", "omega", PLL_OMEGA), ("X1", "X1", PLL_X1), ("zeta_epmc", "zeta", PLL_ZETA)):
-            diffs = [relative(a[q], b[q]) for a, b in zip(pl, sh)]
-            diffs += [np.nan] * (len(cs.pll.points) - len(diffs))
+            # levels that did not settle are in the notes (the PLL's own verdict); the check
+            # compares what settled, and fails when nothing did
+            diffs = [relative(a[q], b[q]) if b is not None else np.nan for a, b in zip(pl, sh)]
             checks.append(make_check(**kw, kind="pll-shooting", quantity=label, diffs=diffs,
-                                     tolerances=tol, amplitudes=amps + [np.nan] * (len(diffs) - len(amps)),
-                                     rule="promised by the PLL issue"))
+                                     tolerances=tol, amplitudes=amps, rule="promised by the PLL issue"))
 
     if cs.scenario == "baseline" and m["hb"]:
         checks += _analytic_checks(cs.system, system, m["hb"], kw)
