@@ -143,6 +143,11 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
     span = max(hi - lo, abs(x_hi - x_lo), 1e-300)
     first = _newton(model, resonant, _linear_guess(system, model, resonant, amplitude=x_lo),
                     options, harmonics, amplitude=x_lo)
+    if first.status is not Status.CONVERGED and x_lo > lo:
+        # a start far from the linear regime is reached by continuation from the low end
+        pre, _ = _march_to(system, model, resonant, options, harmonics, lo, x_lo)
+        if pre is not None and pre.stop is Status.TARGET_REACHED:
+            first = pre.results[-1]
     if first.status is not Status.CONVERGED:
         return None, first
     solve = (lambda X, g: _newton(model, resonant, g, options, harmonics, amplitude=X))

@@ -321,3 +321,40 @@ def run_experiment(system: System, levels, *, mode: str = "force",
                                                                 message=message),
                   levels=tuple(results), history=history, gains=dict(run.cl.gains.__dict__),
                   settings=o.as_dict())
+
+
+def solve_point(system: System, *, amplitude=None, force=None, voltage=None, scenario="baseline",
+                harmonics=15, resonant=None, shaker=None, guess=None,
+                options: ExperimentOptions | None = None) -> PeriodicSolution:
+    """The locked orbit of a one-level PLL test, with the signature of the solver contract
+    (``docs/dev/solver-api.md``): ``force`` steps the force from rest; ``amplitude`` runs the
+    amplitude loop to that X1. A level that does not lock returns a solution-less status as a
+    ``PeriodicSolution`` of zeros with that status.
+
+    Raises
+    ------
+    InputError
+        Not exactly one of ``amplitude``/``force``; ``voltage``, a shaker, a scenario other
+        than baseline or resonant harmonics other than (1,) (the PLL controls the fundamental
+        of an ideal exciter).
+    """
+    if voltage is not None or shaker is not None or scenario != "baseline":
+        raise InputError("the simulated PLL drives an ideal exciter: scenario must be 'baseline' "
+                         "without voltage or shaker")
+    if resonant not in (None, (1,), [1]):
+        raise InputError(f"the PLL controls the fundamental only: resonant must be (1,), got {resonant!r}")
+    if (amplitude is None) == (force is None):
+        raise InputError("give exactly one of amplitude, force")
+    o = options or ExperimentOptions()
+    o = replace(o, harmonics=check_int("harmonics", harmonics, 1, o.pll.steps_per_period // 2 - 1))
+    mode, level = ("force", force) if force is not None else ("amplitude", amplitude)
+    run = run_experiment(system, [check_positive(mode, level)], mode=mode, options=o)
+    lv = run.levels[0]
+    if lv.solution is not None:
+        return lv.solution
+    z = np.zeros((o.harmonics + 1, system.n_dof))
+    return PeriodicSolution(system=system.name, solver="pll", scenario="baseline",
+                            omega=float("nan"), x_cos=z, x_sin=z, f_cos=z, f_sin=z,
+                            drive_dof=system.drive_dof, response_dof=system.response_dof,
+                            status=lv.status, settings=dict(o.as_dict(), mode=mode,
+                                                            level=float(level), message=lv.message))

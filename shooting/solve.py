@@ -26,6 +26,9 @@ from .integrator import IntegratorOptions
 from .model import StructureModel
 from .period import PeriodResult, period_map
 
+# largest relative change of omega in one Newton step
+MAX_OMEGA_CHANGE = 0.25
+
 
 @dataclass(frozen=True, kw_only=True)
 class OrbitGuess:
@@ -46,7 +49,7 @@ class OrbitGuess:
 
 @dataclass(frozen=True, kw_only=True)
 class NewtonResult:
-    """Outcome of :func:`phase_resonance`: the solution point, its status, the residual norm
+    """Outcome of :func:`phase_resonance`: the solution point, its status, the residual max-norm
     at the returned point, the Newton iterations, the period integrated at the returned point
     (``harmonics`` quadratures, no sensitivities) and the monodromy matrix in free coordinates
     (n_free, n_free) of the last Newton iterate."""
@@ -124,6 +127,10 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
             status = Status.SINGULAR
             break
         nf = int(free.sum())
+        # far from the orbit a full step can throw omega across zero: cap its relative change
+        cap = MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300)
+        if cap < 1.0:
+            dz = dz * cap
         y_new = y0 + E @ dz[:nf]
         omega = point.omega + dz[nf]
         forces = np.array(point.forces, dtype=float)
@@ -147,7 +154,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
         R, _ = _residual(model, final, resonant, d, amplitude, None,
                          model.free_mask(final.modes0, final.modes_end), False)
-        residual = float(np.linalg.norm(R))
+        residual = float(np.max(np.abs(R)))  # max norm: no overflow on a diverged iterate
         if not final.stats.ok:
             status = Status.NOT_FINITE
     return NewtonResult(point=point, status=status, residual=residual, iterations=it,

@@ -1,0 +1,78 @@
+"""Validation errors of the shooting API and the continuation's stop statuses."""
+import pytest
+
+import shooting
+from shooting import ShootingOptions
+from systems import make_system
+from systems.errors import InputError
+from systems.solution import Status
+
+DUFFING = make_system("duffing")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(), "exactly one of amplitude or force"),
+    (dict(amplitude=0.1, force=0.1), "exactly one of amplitude or force"),
+    (dict(amplitude=-0.1), "amplitude must be positive"),
+    (dict(force=0.0), "force must be positive"),
+    (dict(amplitude=0.1, scenario="ec"), "scenarios 'baseline' and 'mppr'"),
+    (dict(amplitude=0.1, voltage=1.0), "scenarios 'baseline' and 'mppr'"),
+    (dict(amplitude=0.1, scenario="sweep"), "scenario must be one of"),
+    (dict(amplitude=0.1, harmonics=0), "harmonics must be >= 1"),
+    (dict(amplitude=0.1, resonant=(3,)), "must contain the fundamental"),
+    (dict(amplitude=0.1, resonant=(1, 20)), r"resonant harmonic must be in \[1, 15\]"),
+    (dict(amplitude=0.1, options=dict(rtol=1e-9)), "options must be a ShootingOptions"),
+    (dict(amplitude=0.1, guess=1.0), "guess must be a PeriodicSolution"),
+])
+def test_solve_point_validation(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        shooting.solve_point(DUFFING, **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rtol=-1.0), "rtol must be positive"),
+    (dict(tableau="euler"), "tableau must be one of"),
+    (dict(newton_tol=0.0), "newton_tol must be positive"),
+    (dict(max_iterations=0), "max_iterations must be >= 1"),
+    (dict(stability_tol=-1.0), "stability_tol must be non-negative"),
+    (dict(step=2.0), "step must be a fraction"),
+    (dict(min_step=0.5, step=0.1), "min_step must not exceed step"),
+    (dict(max_points=1), "max_points must be >= 2"),
+])
+def test_options_validation(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        ShootingOptions(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(start_amplitude=-1.0), "start_amplitude must be positive"),
+    (dict(stop_amplitude=0.0), "stop_amplitude must be positive"),
+    (dict(max_points=1), "max_points must be >= 2"),
+    (dict(progress="print"), "progress must be callable"),
+    (dict(scenario="ec"), "scenarios 'baseline' and 'mppr'"),
+])
+def test_continuation_validation(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        shooting.continuation(DUFFING, **kwargs)
+
+
+def test_continuation_stops_at_max_points_and_reports_progress():
+    lines = []
+    br = shooting.continuation(DUFFING, max_points=4, progress=lines.append)
+    assert br.stop is Status.MAX_POINTS and len(br) == 4 and len(lines) == 3
+    assert all(s.converged for s in br)
+
+
+def test_continuation_stops_gracefully_at_an_amplitude_fold():
+    # the Jenkins backbone turns back in amplitude near X = 0.028 m (an internal resonance):
+    # continuation in amplitude cannot pass a fold and must say so, keeping what converged
+    br = shooting.continuation(make_system("jenkins"), start_amplitude=0.02, stop_amplitude=0.05)
+    assert br.stop is Status.STEP_TOO_SMALL and "fell below" in br.message
+    assert len(br) >= 2 and all(s.converged for s in br)
+    assert br.amplitude[-1] < 0.05
+
+
+def test_guess_from_other_record_converges_fast():
+    a = shooting.solve_point(DUFFING, amplitude=0.9)
+    b = shooting.solve_point(DUFFING, amplitude=0.9, guess=a)
+    assert b.converged and b.settings["newton_iterations"] <= 3
