@@ -11,6 +11,9 @@ force unknowns relative to ``max(F_1, 1e-3 k_ref A)``, omega relative to itself;
 to ``k_ref A`` with ``k_ref = max(|K_0|, omega^2 |M|)``. One tolerance then serves amplitudes from
 1e-3 m to 3 m and frequencies from 7 rad/s to 1 rad/s.
 
+Scenario ``"ec"`` (paper Section 6) uses :class:`hb.ec.ECProblem` with the same interface, so
+point solves and continuation run unchanged on the coupled shaker residual.
+
 The number of samples defaults to :func:`hb.basis.default_samples`. As a convergence check on it,
 each returned point records in ``settings["sample_check"]`` the scaled residual of the same
 unknowns re-evaluated with twice the samples (small: the AFT at ``S`` has converged).
@@ -23,6 +26,7 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_positive
 from systems.oscillators import CubicSpring, System
+from systems.shaker import ShakerParams, make_shaker
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.solution import Branch, PeriodicSolution, Status
 
@@ -30,6 +34,7 @@ from .basis import HBBasis, default_samples
 from .arclength import ContinuationOptions, pseudo_arclength
 from .firstorder import first_order
 from .newton import newton
+from .ec import ECProblem
 from .residual import PhaseResonanceResidual
 
 
@@ -161,19 +166,37 @@ class _Problem:
                                 settings=settings)
 
 
-def _problem(system, scenario, harmonics, resonant, shaker, options) -> _Problem:
+def _problem(system, scenario, harmonics, resonant, shaker, options):
     if not isinstance(system, System):
         raise InputError(f"system must be a systems.System, got {type(system).__name__}")
     check_scenario(scenario)
-    if scenario == "ec":
-        raise InputError("scenario 'ec' is not available in hb yet; allowed: baseline, mppr")
-    if shaker is not None:
+    if scenario != "ec" and shaker is not None:
         raise InputError("shaker applies only to scenario 'ec'")
     check_int("harmonics", harmonics, 1)
     options = HBOptions() if options is None else options
     if not isinstance(options, HBOptions):
         raise InputError(f"options must be an hb.HBOptions, got {type(options).__name__}")
+    if scenario == "ec":
+        return _ec_problem(system, harmonics, resonant, shaker, options)
     return _Problem(system, scenario, harmonics, resonant, options)
+
+
+def _ec_problem(system, harmonics, resonant, shaker, options) -> ECProblem:
+    """The EC problem (:mod:`hb.ec`): phase resonance on the stinger force at the fundamental."""
+    if resonant is not None and tuple(resonant) != (1,):
+        raise InputError(f"scenario 'ec' holds the fundamental only in phase resonance; resonant "
+                         f"must be None or (1,), got {resonant!r}")
+    shaker = make_shaker() if shaker is None else shaker
+    if not isinstance(shaker, ShakerParams):
+        raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
+    odd = system.odd if options.odd_only is None else bool(options.odd_only)
+    smooth = all(isinstance(e, CubicSpring) for e in system.elements)
+    S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
+    if S < 2 * harmonics + 1:
+        raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
+    if options.mode >= system.n_dof:
+        raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
+    return ECProblem(system, "ec", HBBasis(system.n_dof, harmonics, S, odd), shaker, options)
 
 
 def _force_guess_amplitude(system: System, force: float, mode: int) -> float:
@@ -195,13 +218,40 @@ def _force_guess_amplitude(system: System, force: float, mode: int) -> float:
     return float(0.5 * (a + b))
 
 
+def _voltage_guess_amplitude(p: ECProblem, voltage: float) -> float:
+    """The smallest amplitude whose first-order EC guess needs ``voltage`` (a scan, then
+    bisection); beyond the scan's largest voltage, the amplitude of that maximum."""
+    lo, hi = amplitude_range(p.system)
+    i_v = p.res.i_v
+
+    def volts(X):
+        return float(np.hypot(*p.first_order_guess(X)[i_v:i_v + 2]))
+
+    X = np.geomspace(lo * 1e-3, hi * 3.0, 200)
+    V = np.array([volts(x) for x in X])
+    above = np.flatnonzero(V >= voltage)
+    if above.size == 0:
+        return float(X[np.argmax(V)])
+    k = int(above[0])
+    if k == 0:
+        return float(X[0] * voltage / V[0])
+    a, b = X[k - 1], X[k]
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if volts(m) < voltage else (a, m)
+    return float(0.5 * (a + b))
+
+
 def solve_point(system: System, *, amplitude=None, force=None, voltage=None, scenario: str = "baseline",
                 harmonics: int = 15, resonant=None, shaker=None, guess: PeriodicSolution | None = None,
                 options: HBOptions | None = None) -> PeriodicSolution:
     """One phase-resonant orbit at a prescribed fundamental amplitude (m) or force (N).
 
-    Exactly one of ``amplitude`` (> 0, drive-DOF ``X_{1,s}``) or ``force`` (> 0, ``F_{1,c}``);
-    ``voltage`` belongs to the EC scenario, which hb does not provide yet. ``resonant`` defaults
+    Exactly one of ``amplitude`` (> 0, drive-DOF ``X_{1,s}``), ``force`` (> 0, ``F_{1,c}``; in
+    the EC scenario the stinger-force fundamental) or ``voltage`` (> 0, V; EC only: the
+    fundamental voltage amplitude, its phase free). Scenario ``"ec"`` couples the shaker
+    ``shaker`` (default :func:`systems.make_shaker`) and returns the voltage, armature and current
+    harmonics in ``signals`` (:mod:`hb.ec`). ``resonant`` defaults
     to :func:`systems.scenarios.resonant_set`. The guess is ``guess`` when given, else the
     first-order approximation at the amplitude (for a force: at the smallest first-order amplitude
     reaching it).
@@ -213,15 +263,19 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
     if sum(given) != 1:
         raise InputError("give exactly one of amplitude, force or voltage, got "
                          f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
-    if voltage is not None:
-        raise InputError("voltage applies only to scenario 'ec', which hb does not provide yet")
+    if voltage is not None and scenario != "ec":
+        raise InputError(f"voltage applies only to scenario 'ec', got scenario {scenario!r}")
     p = _problem(system, scenario, harmonics, resonant, shaker, options)
     if amplitude is not None:
         target, index = check_positive("amplitude", amplitude), p.i_amp
         X0 = target
-    else:
-        target, index = check_positive("force", force), p.i_force
+    elif force is not None:
+        target = check_positive("force", force)
+        index = "force" if scenario == "ec" else p.i_force
         X0 = _force_guess_amplitude(system, target, p.options.mode)
+    else:
+        target, index = check_positive("voltage", voltage), "voltage"
+        X0 = _voltage_guess_amplitude(p, target)
     if guess is not None:
         if not isinstance(guess, PeriodicSolution):
             raise InputError(f"guess must be a PeriodicSolution, got {type(guess).__name__}")

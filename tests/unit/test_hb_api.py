@@ -89,7 +89,7 @@ def test_linear_2dof_phase_resonance_closed_form():
     (dict(voltage=1.0), "voltage"),
     (dict(amplitude=-0.1), "amplitude must be positive"),
     (dict(force=0.0), "force must be positive"),
-    (dict(amplitude=0.1, scenario="ec"), "ec"),
+    (dict(amplitude=0.1, scenario="ec", resonant=(1, 3)), "ec"),   # EC: the fundamental only
     (dict(amplitude=0.1, scenario="nope"), "scenario"),
     (dict(amplitude=0.1, shaker=make_shaker()), "shaker"),
     (dict(amplitude=0.1, harmonics=0), "harmonics"),
