@@ -1,0 +1,62 @@
+"""Speed of the simulated PLL: periods per second and the wall time of a 12-level experiment.
+
+Baseline measured in the same run: the shooting structure kernel alone (``shooting._rk`` with
+``shooting._structure.rhs``, same tableau and fixed steps, no controller), so the printed ratio
+is the cost of the closed loop (filters, PI, records) over the bare plant.
+
+    python benchmarks/bench_pll.py
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def _bare_plant_periods_per_second(system, periods: int) -> float:
+    from shooting import _rk, _structure
+    from shooting.model import StructureModel
+    from shooting.pll import PLLOptions
+    from shooting.tableaux import TABLEAUX
+
+    m = StructureModel.from_system(system)
+    fp, ip = m.params(1.0, [1], [0.01], harmonics=0, sensitivities=False)
+    ip[5] = -1
+    tab = TABLEAUX[PLLOptions().tableau]
+    arrs = [np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")]
+    S = PLLOptions().steps_per_period
+    h = 2 * np.pi / S
+    tau = np.arange(1, 8 * periods + 1) * (2 * np.pi / 8)
+    out = np.zeros((tau.size, m.n_y))
+    modes = np.zeros(m.n_el, dtype=np.int64)
+    args = (_structure.rhs, _structure.events, _structure.apply_event, m.n_el, m.n_y, 0.0,
+            2 * np.pi * periods, np.zeros(m.n_y), fp, ip, modes, *arrs, float(tab.error_order),
+            1e-12, 1e-12, h, h, 1 << 40, tau, out, np.zeros(5, dtype=np.int64))
+    _rk.integrate(*args)  # compile / load
+    t0 = time.perf_counter()
+    _rk.integrate(*args)
+    return periods / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    from systems import make_system
+    from shooting.experiment import run_experiment
+
+    system = make_system("duffing")
+    levels = np.linspace(0.0035, 0.042, 12)  # X1 from about 0.07 to 1.16 m
+    run_experiment(system, levels[:1])  # compile / load
+    t0 = time.perf_counter()
+    run = run_experiment(system, levels)
+    wall = time.perf_counter() - t0
+    periods = sum(lv.settle_periods + lv.hold_periods + 4 for lv in run.levels)
+    pll_rate = periods / wall
+    bare = _bare_plant_periods_per_second(system, 2000)
+    settled = sum(lv.status.ok for lv in run.levels)
+    print(f"bench_pll: 12-level Duffing experiment: {wall:.2f} s wall, {settled}/12 settled, "
+          f"{periods} periods simulated, {pll_rate:.0f} periods/s")
+    print(f"bench_pll: bare plant (same integrator and steps): {bare:.0f} periods/s; "
+          f"closed loop / bare plant time ratio {bare / pll_rate:.2f}")
+
+
+if __name__ == "__main__":
+    main()

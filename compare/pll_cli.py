@@ -1,0 +1,97 @@
+"""``nfa pll``: a simulated stepped PLL test from the command line (wired by compare.cli).
+
+``nfa pll SYSTEM --levels START:STOP:COUNT [--mode force|amplitude] [--noise SNR_DB]
+[--seed N] [--json] [--plot FILE]``: one progress line per level on stderr, then a table (or
+the JSON object ``{"system", "mode", "stop", "message", "levels": [...], "gains"}`` where each
+level has ``level``, ``status``, ``message``, ``periods`` and, when settled, the solution
+record of ``compare.cli.solution_record``). Exit status 0 when every level settled, 1 otherwise.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from systems import InputError
+from systems.errors import check_int, check_positive
+
+
+def parse_levels(text: str) -> np.ndarray:
+    """``START:STOP:COUNT`` -> COUNT levels, linear from START to STOP (> 0)."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise InputError(f"--levels must be START:STOP:COUNT, got {text!r}")
+    try:
+        start, stop, count = (float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--levels must be START:STOP:COUNT of numbers, got {text!r}") from None
+    start, stop = check_positive("--levels START", start), check_positive("--levels STOP", stop)
+    return np.linspace(start, stop, check_int("--levels COUNT", count, 1))
+
+
+def add_pll_parser(sub) -> None:
+    """Add the ``pll`` subcommand to an argparse subparsers object."""
+    from .cli import PRESETS
+
+    p = sub.add_parser("pll", help="simulated stepped PLL test (force or amplitude steps)")
+    p.add_argument("system", help=f"preset name: {', '.join(PRESETS)}")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a system parameter")
+    p.add_argument("--levels", required=True, metavar="START:STOP:COUNT",
+                   help="force levels F1 (N), or X1 (m) with --mode amplitude")
+    p.add_argument("--mode", choices=("force", "amplitude"), default="force")
+    p.add_argument("--noise", type=float, metavar="SNR_DB", help="measurement noise, dB")
+    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument("--settle-tol", type=float, help="settling tolerance on the phase error, rad")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--plot", metavar="FILE", help="write the backbone and time histories")
+    p.set_defaults(func=run_pll_cli)
+
+
+def run_pll_cli(args) -> int:
+    """Run ``nfa pll`` for parsed ``args`` (see :func:`add_pll_parser`)."""
+    from shooting.experiment import ExperimentOptions, run_experiment
+
+    from .cli import _build, _dump, solution_record
+
+    system, _ = _build(args)
+    levels = parse_levels(args.levels)
+    kw = {}
+    if args.noise is not None:
+        # a noisy phase estimate cannot settle to the noise-free default: scale the settling
+        # and drift tolerances with the noise level (relative amplitude 10^(-SNR/20))
+        rel = 10.0 ** (-args.noise / 20.0)
+        kw.update(snr_db=args.noise, settle_tol=rel, drift_tol=rel, hold_tol=rel, max_hold_factor=1.0)
+    if args.settle_tol is not None:
+        kw["settle_tol"] = check_positive("--settle-tol", args.settle_tol)
+    options = ExperimentOptions(seed=check_int("--seed", args.seed, 0), **kw)
+    run = run_experiment(system, levels, mode=args.mode, options=options,
+                         progress=lambda line: print(line, file=sys.stderr, flush=True))
+    recs = []
+    for lv in run.levels:
+        rec = {"level": lv.level, "status": lv.status.value, "message": lv.message,
+               "periods": lv.settle_periods + lv.hold_periods, "max_eps": lv.max_eps}
+        if lv.solution is not None:
+            rec["solution"] = solution_record(lv.solution, system)
+        recs.append(rec)
+    if args.json:
+        print(_dump({"system": system.name, "mode": run.mode, "stop": run.branch.stop.value,
+                     "message": run.branch.message, "jumped": run.jumped, "levels": recs,
+                     "gains": run.gains}))
+    else:
+        print(f"{'level':>12s} {'status':>10s} {'omega rad/s':>16s} {'X1 m':>14s} {'F1 N':>12s} "
+              f"{'zeta EPMC':>12s}")
+        for lv, rec in zip(run.levels, recs):
+            s = rec.get("solution")
+            if s is None:
+                print(f"{lv.level:12.6g} {lv.status.name:>10s}  {lv.message}")
+            else:
+                z = s["zeta"].get("epmc", float("nan"))
+                print(f"{lv.level:12.6g} {lv.status.name:>10s} {s['omega']:16.10g} {s['amplitude']:14.8g} "
+                      f"{s['force_amplitude']:12.6g} {z:12.6g}")
+        if run.jumped:
+            print("note: the run jumped between branches at the levels marked JUMPED")
+    if args.plot:
+        from .pll_plots import save_pll_figure
+
+        save_pll_figure(run, args.plot)
+    return 0 if all(lv.status.ok for lv in run.levels) else 1

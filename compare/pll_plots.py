@@ -1,0 +1,40 @@
+"""Figures of a simulated PLL run (``shooting.experiment.PLLRun``): the stepped backbone over a
+reference curve, and the time histories of Omega, phase error, amplitude and force."""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+
+def pll_figure(run, reference=None) -> Figure:
+    """Backbone (X1 against omega; settled points, jumps marked) over ``reference`` (a Branch,
+    e.g. shooting or hb continuation), and the four time histories of ``run.history``."""
+    fig = Figure(figsize=(11, 7), constrained_layout=True)
+    gs = fig.add_gridspec(4, 2)
+    ax = fig.add_subplot(gs[:, 0])
+    if reference is not None and len(reference):
+        ax.plot(reference.omega, reference.amplitude, "-", color="0.6", label="continuation")
+    ok = [s for s in run.branch if s.status.value == "converged"]
+    jumped = [s for s in run.branch if s.status.name == "JUMPED"]
+    ax.plot([s.omega for s in ok], [s.amplitude for s in ok], "o", label="PLL (settled)")
+    if jumped:
+        ax.plot([s.omega for s in jumped], [s.amplitude for s in jumped], "x", ms=9, label="PLL (jumped)")
+    ax.set_xlabel("omega, rad/s")
+    ax.set_ylabel("X1, m")
+    ax.set_title(f"{run.system}: stepped PLL ({run.mode} mode)")
+    ax.legend()
+    h = run.history
+    for i, (key, label) in enumerate((("omega", "Omega, rad/s"), ("eps", "phase error, rad"),
+                                      ("amplitude", "|X1| estimate, m"), ("force", "F, N"))):
+        a = fig.add_subplot(gs[i, 1])
+        a.plot(h["t"], h[key], lw=0.8)
+        a.set_ylabel(label)
+        if key == "eps":
+            a.set_yscale("symlog", linthresh=1e-6)
+    a.set_xlabel("t, s")
+    return fig
+
+
+def save_pll_figure(run, path, reference=None) -> None:
+    """Write :func:`pll_figure` to ``path`` (format from the suffix)."""
+    pll_figure(run, reference).savefig(path, dpi=120)

@@ -1,0 +1,52 @@
+"""Simulated stepped PLL tests on the paper's three systems, plotted over shooting continuation.
+
+    python examples/pll_paper_systems.py [OUTDIR]
+
+Duffing and contact gap force-stepped, Jenkins force-stepped up to 0.2 N (past that the
+phase-resonant force saturates near 4 F_s / pi), and the Duffing amplitude-controlled past its
+force maximum. Writes one PNG per run.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import shooting
+from compare.pll_plots import save_pll_figure
+from shooting.experiment import run_experiment
+from systems import make_system
+
+RUNS = [
+    ("duffing", "force", np.linspace(0.0035, 0.042, 12)),
+    ("duffing", "amplitude", np.linspace(0.1, 1.3, 12)),
+    ("contact", "force", np.linspace(0.01, 0.22, 12)),
+    ("jenkins", "force", np.linspace(0.01, 0.2, 12)),
+]
+
+
+def _reference(system):
+    """Shooting continuation, or hb's where shooting's does not get through."""
+    try:
+        return shooting.continuation(system)
+    except Exception as exc:  # an example: report and fall back, do not stop
+        print(f"  shooting continuation failed ({exc}); using hb")
+        import hb
+
+        return hb.continuation(system)
+
+
+def main(outdir="."):
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, mode, levels in RUNS:
+        system = make_system(name)
+        print(f"{name} ({mode} steps)")
+        run = run_experiment(system, levels, mode=mode, progress=lambda s: print("  " + s))
+        ref = _reference(system)
+        path = out / f"pll_{name}_{mode}.png"
+        save_pll_figure(run, path, reference=ref)
+        print(f"  wrote {path}")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
