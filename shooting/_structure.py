@@ -290,3 +290,4 @@ def apply_event(tau, u, fp, ip, modes, k):
         fac = dh / den
         for r in range(nb):
             u[nb + r * npar + j] += (f_plus[r] - f_minus[r]) * fac
+

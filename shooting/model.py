@@ -40,6 +40,11 @@ class StructureModel:
     drive_dof: int
     response_dof: int
 
+    def __post_init__(self):
+        # the constant part of the kernel's float parameters, built once
+        object.__setattr__(self, "_structure", np.concatenate(
+            [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar.ravel()]))
+
     @classmethod
     def from_system(cls, system: System) -> "StructureModel":
         et, dof, slot, par = [], [], [], []
@@ -119,9 +124,8 @@ class StructureModel:
         ip[L.IP_HDR + ne:L.IP_HDR + 2 * ne] = self.edof
         ip[L.IP_HDR + 2 * ne:L.IP_HDR + 3 * ne] = self.eslot
         ip[L.IP_HDR + 3 * ne:] = hk
-        fp = np.concatenate([[omega], np.linalg.inv(self.M).ravel(), self.C.ravel(),
-                             self.K.ravel(), self.epar.ravel(), fc, fs])
-        return np.ascontiguousarray(fp), ip
+        fp = np.concatenate([[omega], self._structure, fc, fs])
+        return fp, ip
 
     def consistent_state(self, y0):
         """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``

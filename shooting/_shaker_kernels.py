@@ -1,0 +1,109 @@
+"""numba right-hand side of the structure driven by the electrodynamic shaker (paper Section 6),
+in normalized time ``tau = omega t``, for ``shooting._rk.integrate``.
+
+State ``u = [x (n), v (n), w (n_j), s, s_v, i, Q ((2N+1) (n+3))]``: the structure's
+displacements, velocities (m/s) and sliders as in ``shooting._structure``, then the stinger
+deflection ``s = x_a - x_d`` (m), its rate ``s_v = x_a' - x_d'`` (m/s) and the coil current
+``i`` (A). ``[x, x', x_a, x_a', i]`` of the reference model is an invertible linear change of
+these; the deflection is the state because ``f_st = k_s2 s + c_s2 s_v`` then carries no
+cancellation (``k_s2 (x_a - x_d)`` with ``k_s2 = 4e6`` N/m loses ~8 digits of a 0.05 N force).
+With ``' = d/dtau``::
+
+    x' = v / omega,    v' = M^-1 (u_d f_st - C v - K x - sum_e f_e u_{dof_e}) / omega
+    f_st = k_s2 s + c_s2 s_v
+    a_a = (G i - f_st - c_s1 (s_v + v_d) - k_s1 (s + x_d)) / m_a       armature acceleration
+    s' = s_v / omega,  s_v' = (a_a - v_d') ,  i' = (G_A e(tau) - R i - G (s_v + v_d)) / (L omega)
+    e(tau) = V_c cos(tau) + V_s sin(tau)                                  DAQ voltage, V
+
+For ``L = 0`` (a coil without inductance) ``i = (G_A e - G x_a') / R`` is algebraic and the
+third shaker state is constant (not an unknown). ``Q`` accumulates the Fourier coefficients
+(``systems.fourier``) of the signals ``[x (n), f_st, x_a, i]`` as in ``shooting._structure``.
+
+Parameters: ``fp = [structure fp of shooting._layout without forces, m_a, k_s1, c_s1, R, L, G,
+k_s2, c_s2, G_A, V_c, V_s]``; ``ip = [structure ip (no forces, N = -1, no sensitivities), N]``.
+The switching functions and the event handler are those of ``shooting._structure`` (they read
+only ``x, v, w`` at the same positions).
+"""
+import numpy as np
+from numba import njit
+
+from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL, IP_NJEN
+from ._rk import RHS_SIG
+from ._structure import element_force
+
+_TWO_PI = 2.0 * np.pi
+N_SHAKER_PAR = 11
+
+
+@njit(cache=True)
+def _ec_rhs(tau, u, fp, ip, modes, out):
+    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
+    nh = ip[ip.shape[0] - 1]
+    d = ip[IP_DRIVE]
+    om = fp[FP_OMEGA]
+    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
+    mo = FP_HDR + 3 * n * n
+    so = mo + 2 * ne
+    m_a, k_s1, c_s1 = fp[so], fp[so + 1], fp[so + 2]
+    R, L, G = fp[so + 3], fp[so + 4], fp[so + 5]
+    k_s2, c_s2, G_A = fp[so + 6], fp[so + 7], fp[so + 8]
+    volt = fp[so + 9] * np.cos(tau) + fp[so + 10] * np.sin(tau)
+    ny = 2 * n + nj
+    s, sv = u[ny], u[ny + 1]
+    f_st = k_s2 * s + c_s2 * sv
+    r = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
+        r[i] = acc
+    r[d] += f_st
+    for e in range(ne):
+        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        w = u[2 * n + slot] if slot >= 0 else 0.0
+        r[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        if slot >= 0:
+            out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
+    acc_d = 0.0
+    for i in range(n):
+        out[i] = u[n + i] / om
+        acc = 0.0
+        for k in range(n):
+            acc += fp[mi + i * n + k] * r[k]
+        out[n + i] = acc / om
+        if i == d:
+            acc_d = acc
+    xa = s + u[d]
+    va = sv + u[n + d]
+    if L > 0.0:
+        cur = u[ny + 2]
+        out[ny + 2] = (G_A * volt - R * cur - G * va) / (L * om)
+    else:
+        cur = (G_A * volt - G * va) / R
+        out[ny + 2] = 0.0
+    a_a = (G * cur - f_st - c_s1 * va - k_s1 * xa) / m_a
+    out[ny] = sv / om
+    out[ny + 1] = (a_a - acc_d) / om
+    if nh >= 0:
+        ns = n + 3
+        q0 = ny + 3
+        c1, s1 = np.cos(tau), np.sin(tau)
+        sig = np.empty(ns)
+        for i in range(n):
+            sig[i] = u[i]
+        sig[n], sig[n + 1], sig[n + 2] = f_st, xa, cur
+        for j in range(ns):
+            out[q0 + j] = sig[j] / _TWO_PI
+        ck, sk = 1.0, 0.0
+        for k in range(1, nh + 1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            for j in range(ns):
+                out[q0 + k * ns + j] = sig[j] * ck / np.pi
+                out[q0 + (nh + k) * ns + j] = sig[j] * sk / np.pi
+
+
+@njit(RHS_SIG, cache=True)
+def ec_rhs(tau, u, fp, ip, modes, out):
+    """The coupled equations and the quadratures (module docstring)."""
+    _ec_rhs(tau, u, fp, ip, modes, out)
+
