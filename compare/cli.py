@@ -17,7 +17,9 @@ from systems import PRESETS, SHAKER_PRESETS, InputError, make_shaker, make_syste
 from systems.errors import check_int, check_positive
 from systems.scenarios import SCENARIOS, amplitude_range
 
-SOLVERS = ("hb", "shooting")
+SOLVERS = ("hb", "shooting", "pll")
+# the PLL's contract-style solve_point: the orbit a simulated test locks onto
+_SOLVER_MODULES = {"hb": "hb", "shooting": "shooting", "pll": "shooting.experiment"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,20 +45,22 @@ def _parse_set(pairs):
     return system, shaker
 
 
-def parse_range(text: str) -> np.ndarray:
-    """``START:STOP:COUNT`` -> ``COUNT`` amplitudes from START to STOP (m), 0 < START < STOP."""
+def parse_range(text: str, option: str = "--amplitudes", min_count: int = 2) -> np.ndarray:
+    """``START:STOP:COUNT`` -> ``COUNT`` values from START to STOP, 0 < START < STOP
+    (START alone when COUNT is 1)."""
     parts = text.split(":")
     if len(parts) != 3:
-        raise InputError(f"--amplitudes must be START:STOP:COUNT, got {text!r}")
+        raise InputError(f"{option} must be START:STOP:COUNT, got {text!r}")
     try:
         start, stop, count = float(parts[0]), float(parts[1]), float(parts[2])
     except ValueError:
-        raise InputError(f"--amplitudes must be START:STOP:COUNT of numbers, got {text!r}") from None
-    start = check_positive("--amplitudes START", start)
-    stop = check_positive("--amplitudes STOP", stop)
-    if stop <= start:
-        raise InputError(f"--amplitudes STOP must exceed START, got {start}:{stop}")
-    return np.linspace(start, stop, check_int("--amplitudes COUNT", count, 2))
+        raise InputError(f"{option} must be START:STOP:COUNT of numbers, got {text!r}") from None
+    start = check_positive(f"{option} START", start)
+    stop = check_positive(f"{option} STOP", stop)
+    count = check_int(f"{option} COUNT", count, min_count)
+    if count > 1 and stop <= start:
+        raise InputError(f"{option} STOP must exceed START, got {start}:{stop}")
+    return np.linspace(start, stop, count)
 
 
 def _build(args):
@@ -115,7 +119,7 @@ def _dump(obj) -> str:
 
 
 def _solver(name):
-    return importlib.import_module(name)
+    return importlib.import_module(_SOLVER_MODULES[name])
 
 
 def _level(args) -> dict:
@@ -326,6 +330,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_backbone)
+
+    from compare.pll_cli import add_pll_parser
+
+    add_pll_parser(sub)
 
     p = sub.add_parser("report", help="the validation report: every case, cross-check, finding and figure")
     p.add_argument("--out", default="report", help="output directory (replaced atomically; default ./report)")

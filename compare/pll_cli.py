@@ -10,23 +10,7 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
-from systems import InputError
 from systems.errors import check_int, check_positive
-
-
-def parse_levels(text: str) -> np.ndarray:
-    """``START:STOP:COUNT`` -> COUNT levels, linear from START to STOP (> 0)."""
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise InputError(f"--levels must be START:STOP:COUNT, got {text!r}")
-    try:
-        start, stop, count = (float(p) for p in parts)
-    except ValueError:
-        raise InputError(f"--levels must be START:STOP:COUNT of numbers, got {text!r}") from None
-    start, stop = check_positive("--levels START", start), check_positive("--levels STOP", stop)
-    return np.linspace(start, stop, check_int("--levels COUNT", count, 1))
 
 
 def add_pll_parser(sub) -> None:
@@ -51,10 +35,10 @@ def run_pll_cli(args) -> int:
     """Run ``nfa pll`` for parsed ``args`` (see :func:`add_pll_parser`)."""
     from shooting.experiment import ExperimentOptions, run_experiment
 
-    from .cli import _build, _dump, solution_record
+    from .cli import _build, _dump, parse_range, solution_record
 
     system, _ = _build(args)
-    levels = parse_levels(args.levels)
+    levels = parse_range(args.levels, "--levels", min_count=1)
     kw = {}
     if args.noise is not None:
         # a noisy phase estimate cannot settle to the noise-free default: scale the settling

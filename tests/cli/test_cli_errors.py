@@ -25,6 +25,10 @@ BAD = [
     (["backbone", "duffing", "--amplitudes", "0.1:0.5:1"], "COUNT must be >= 2"),
     (["backbone", "duffing", "--amplitudes", "0.1:0.5:2.5"], "COUNT must be an integer"),
     (["analytic", "duffing", "--amplitude", "0"], "--amplitude must be positive"),
+    (["pll", "duffing", "--levels", "0.01:0.02"], "--levels must be START:STOP:COUNT"),
+    (["pll", "duffing", "--levels", "0.01:0.02:0"], "--levels COUNT must be >= 1"),
+    (["pll", "duffing", "--levels", "0.01:0.02:2", "--seed", "-1"], "--seed must be >= 0"),
+    (["solve", "duffing", "--solver", "pll", "--force", "-0.01"], "--force must be positive"),
 ]
 
 

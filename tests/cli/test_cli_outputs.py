@@ -52,3 +52,12 @@ def test_backbone_csv_matches_json(tmp_path, capsys):
     rows = list(csv.DictReader(path.open()))
     assert [float(r["amplitude"]) for r in rows] == pytest.approx([0.1, 0.5, 0.9], abs=1e-12)
     assert [float(r["omega"]) for r in rows] == [p["omega"] for p in rec["points"]]
+
+
+def test_pll_json_levels_carry_solution_records(capsys):
+    rec = _json(["pll", "duffing", "--levels", "0.01:0.02:2", "--json"], capsys)
+    assert [lv["status"] for lv in rec["levels"]] == ["converged", "converged"]
+    for lv, level in zip(rec["levels"], (0.01, 0.02)):
+        sol = lv["solution"]
+        assert REQUIRED <= sol.keys() and sol["solver"] == "pll"
+        assert sol["force_amplitude"] == pytest.approx(level, rel=1e-12)
