@@ -25,8 +25,9 @@ An event switches the mode and, with sensitivities, applies the saltation matrix
 ``S+ = S- + (f+ - f-) (grad g . S-) / (grad g . f-)`` (the vector field jumps at stick -> slip,
 where ``w'`` jumps from 0 to ``x'``; it is continuous at the other switches).
 
-Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``2 n_el``
-entries: the element modes, then the number of events of each element so far.
+Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``n_el``
+entries (the element modes) or ``2 n_el``: then ``apply_event`` also counts each element's events
+in the second half.
 """
 import numpy as np
 from numba import njit
@@ -267,7 +268,8 @@ def apply_event(tau, u, fp, ip, modes, k):
     w = u[2 * n + slot] if slot >= 0 else 0.0
     old = modes[k]
     new = element_next_mode(et, u[dof], w, old)
-    modes[ne + k] += 1
+    if modes.shape[0] >= 2 * ne:  # callers with n_el modes only (no counters) are allowed
+        modes[ne + k] += 1
     if npar == 0:
         modes[k] = new
         return
