@@ -4,7 +4,8 @@
 ``systems.PeriodicSolution``; ``continuation`` returns a backbone as a ``systems.Branch``
 (``shooting.continuation``). Record convention: ``f(t) = sum_h F_h cos(h omega t)`` at the drive
 DOF, ``x_cos[h, d] = 0`` for ``h`` in the resonant set, ``x_sin[1, d] = X > 0``; coefficients as
-in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orbit.
+in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orbit. Scenario
+``"ec"`` (the shaker in the loop, paper Section 6) is solved by ``shooting.ec_api``.
 """
 from __future__ import annotations
 
@@ -14,9 +15,11 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_nonnegative, check_positive
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
+from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .continuation import march
+from .ec_api import continuation_ec, solve_point_ec
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
 from .model import StructureModel
@@ -63,10 +66,14 @@ class ShootingOptions:
 
 def _check_common(system, scenario, harmonics, resonant, shaker, voltage, options):
     scenario = check_scenario(scenario)
-    if scenario == "ec" or voltage is not None or shaker is not None:
-        raise InputError("shooting implements scenarios 'baseline' and 'mppr'; "
-                         f"got scenario={scenario!r}, voltage={voltage!r}, shaker={shaker!r} "
-                         "(the shaker-in-the-loop EC scenario is not available in shooting)")
+    if scenario != "ec" and (voltage is not None or shaker is not None):
+        raise InputError(f"voltage and shaker apply only to scenario 'ec'; got scenario={scenario!r}, "
+                         f"voltage={voltage!r}, shaker={shaker!r}")
+    if scenario == "ec" and shaker is not None and not isinstance(shaker, ShakerParams):
+        raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
+    if scenario == "ec" and resonant is not None and tuple(resonant) != (1,):
+        raise InputError(f"scenario 'ec' holds the fundamental only in phase resonance; resonant "
+                         f"must be None or (1,), got {resonant!r}")
     harmonics = check_int("harmonics", harmonics, 1)
     if resonant is None:
         resonant = resonant_set(system, scenario, harmonics)
@@ -169,11 +176,18 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     Raises
     ------
     InputError
-        Not exactly one of amplitude / force, a non-positive level, the EC scenario, bad
-        harmonics / resonant set / options / guess.
+        Not exactly one of amplitude / force (/ voltage for ``"ec"``), a non-positive level,
+        a voltage or shaker outside the EC scenario, bad harmonics / resonant set / options /
+        guess.
     """
     scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
                                                            shaker, voltage, options)
+    if scenario == "ec":
+        if sum(v is not None for v in (amplitude, force, voltage)) != 1:
+            raise InputError("give exactly one of amplitude, force or voltage, got "
+                             f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
+        return solve_point_ec(system, amplitude=amplitude, force=force, voltage=voltage,
+                              harmonics=harmonics, shaker=shaker, guess=guess, options=options)
     if (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
@@ -233,7 +247,7 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
     Raises
     ------
     InputError
-        Bad amplitudes, the EC scenario, bad harmonics / resonant set / options.
+        Bad amplitudes, a shaker outside the EC scenario, bad harmonics / resonant set / options.
     """
     scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
                                                            shaker, None, options)
@@ -244,6 +258,9 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
         max_points = check_int("max_points", max_points, 2)
     if progress is not None and not callable(progress):
         raise InputError(f"progress must be callable, got {progress!r}")
+    if scenario == "ec":
+        return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
+                               options=options, progress=progress, max_points=max_points)
     model = StructureModel.from_system(system)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
                            progress=progress, max_points=max_points)

@@ -15,8 +15,8 @@ DUFFING = make_system("duffing")
     (dict(amplitude=0.1, force=0.1), "exactly one of amplitude or force"),
     (dict(amplitude=-0.1), "amplitude must be positive"),
     (dict(force=0.0), "force must be positive"),
-    (dict(amplitude=0.1, scenario="ec"), "scenarios 'baseline' and 'mppr'"),
-    (dict(amplitude=0.1, voltage=1.0), "scenarios 'baseline' and 'mppr'"),
+    (dict(amplitude=0.1, scenario="ec", resonant=(1, 3)), "fundamental only"),
+    (dict(amplitude=0.1, voltage=1.0), "apply only to scenario 'ec'"),
     (dict(amplitude=0.1, scenario="sweep"), "scenario must be one of"),
     (dict(amplitude=0.1, harmonics=0), "harmonics must be >= 1"),
     (dict(amplitude=0.1, resonant=(3,)), "must contain the fundamental"),
@@ -49,7 +49,7 @@ def test_options_validation(kwargs, match):
     (dict(stop_amplitude=0.0), "stop_amplitude must be positive"),
     (dict(max_points=1), "max_points must be >= 2"),
     (dict(progress="print"), "progress must be callable"),
-    (dict(scenario="ec"), "scenarios 'baseline' and 'mppr'"),
+    (dict(scenario="ec", shaker="sandia_50lbf"), "shaker must be a systems.ShakerParams"),
 ])
 def test_continuation_validation(kwargs, match):
     with pytest.raises(InputError, match=match):

@@ -1,0 +1,353 @@
+"""Shooting for the experimental-conditions (EC) case, paper Section 6: the structure driven by a
+voltage-driven electrodynamic shaker through a stinger (equations and state in
+``shooting._shaker_kernels``; parameters ``systems.ShakerParams``).
+
+Unknowns ``z = [y(0) (free components), omega, V_c, V_s]``, equations
+
+    y(2 pi) - y(0) = 0                 periodicity (structure, sliders, stinger, current)
+    X_{1,c} = 0                        time origin at the drive DOF
+    F_{st,1,s} = 0                     phase resonance on the measured stinger force (Eq. 4)
+    X_{1,s} = X | F_{st,1,c} = F | hypot(V_c, V_s) = V      the level
+
+The Jacobian is a forward finite difference of the period map (one period per unknown; step
+``FD_STEP`` times each unknown's natural size): the coupled saltation would otherwise be needed
+for every event type, and Newton's quadratic rate is not needed at these sizes (the
+``~1e-8``-accurate Jacobian gives a contraction ~1e-7 per iteration).
+
+Step control. The shaker's electrical pole ``R/L`` (1.3e4 rad/s for ``sandia_50lbf``) and its
+stinger mode (~4e3 rad/s) are 3-4 decades faster than the structure (1 rad/s), and decay within
+a fraction of a period: in the periodic orbit they only follow the slow motion quasi-statically.
+An explicit adaptive integrator would sit at its stability boundary, rejecting steps as it
+probes it. Instead, fixed steps (events still split steps exactly) are sized from the
+linearized coupled system: the largest ``h`` with ``|R(h lambda_k / omega)| <= 1`` for every
+eigenvalue ``lambda_k`` (``R`` the tableau's stability function), times ``STABILITY_SAFETY``.
+The slow solution is then integrated with ``(omega h)^8`` local error, far below the adaptive
+tolerance, and the fast transients are damped as in the exact flow; the cost is set by the
+fastest eigenvalue: ``~2 pi |lambda_max| / (omega r_stab STABILITY_SAFETY)`` steps a period
+(~1.5e4 for Duffing with sandia_50lbf, 12 stages each). A step-halving check is in the tests.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from systems.errors import InputError
+from systems.oscillators import ContactSpring, JenkinsElement
+from systems.shaker import ShakerParams
+from systems.solution import Status
+
+from .floquet import is_stable, multipliers
+from .integrator import IntegrationStats, IntegratorOptions, integrate
+from .model import StructureModel
+from .solve import OrbitGuess
+from .tableaux import TABLEAUX
+
+FD_STEP = 1e-7               # relative to each unknown's natural size (forward differences)
+STABILITY_SAFETY = 0.8       # fraction of the stability-limited step (0.9 and 0.25 agree to 1e-14)
+LEVELS = ("amplitude", "force", "voltage")
+
+
+def _kernels():
+    from . import _shaker_kernels, _structure
+
+    return _shaker_kernels, _structure
+
+
+def _stability_radius(tableau, lam) -> float:
+    """Largest ``h`` with ``|R(h lam_k)| <= 1`` for all ``lam`` (a scan, then bisection);
+    ``R(z) = 1 + z b^T (I - z A)^-1 1`` over the main stages."""
+    tab = TABLEAUX[tableau]
+    s = tab.b.shape[0]
+    A, b = np.asarray(tab.a)[:s, :s], np.asarray(tab.b)
+    one = np.ones(s)
+
+    def stable(h):
+        for z in h * lam:
+            if abs(1.0 + z * b @ np.linalg.solve(np.eye(s) - z * A, one)) > 1.0 + 1e-12:
+                return False
+        return True
+
+    rho = float(np.max(np.abs(lam)))
+    hs = np.geomspace(1e-3, 20.0, 200) / rho
+    ok = [stable(h) for h in hs]
+    k = int(np.argmin(ok)) if not all(ok) else len(hs)
+    if k == 0:
+        raise InputError("no stable explicit step for this shaker (eigenvalue on the imaginary axis)")
+    lo, hi = hs[k - 1], hs[min(k, len(hs) - 1)]
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
+@dataclass(frozen=True, kw_only=True)
+class ShakerModel:
+    """A structure (``StructureModel``) with the shaker attached at its drive DOF."""
+
+    structure: StructureModel
+    shaker: ShakerParams
+    system_name: str
+
+    @classmethod
+    def from_system(cls, system, shaker: ShakerParams) -> "ShakerModel":
+        if not isinstance(shaker, ShakerParams):
+            raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
+        st = StructureModel.from_system(system)
+        return cls(structure=st, shaker=shaker, system_name=system.name)
+
+    @property
+    def n_dof(self) -> int:
+        return self.structure.n_dof
+
+    @property
+    def n_y(self) -> int:
+        """``2 n + n_j + 3`` (module docstring of ``shooting._shaker_kernels``)."""
+        return self.structure.n_y + 3
+
+    @property
+    def drive_dof(self) -> int:
+        return self.structure.drive_dof
+
+    def params(self, omega: float, v, harmonics):
+        fp, ip = self.structure.params(omega, (), (), harmonics=None, sensitivities=False)
+        sh = self.shaker
+        fp = np.concatenate([fp, [sh.m_a, sh.k_s1, sh.c_s1, sh.R, sh.L, sh.G, sh.k_s2, sh.c_s2,
+                                  sh.G_A, float(v[0]), float(v[1])]])
+        ip = np.concatenate([ip, [-1 if harmonics is None else int(harmonics)]]).astype(np.int64)
+        return np.ascontiguousarray(fp), np.ascontiguousarray(ip)
+
+    def linear_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues (1/s) of the coupled system linearized with every element at its
+        stiffest tangent (contact closed, Jenkins stuck), sliders and ``L = 0`` current omitted."""
+        st, sh = self.structure, self.shaker
+        n, d = st.n_dof, st.drive_dof
+        K = np.array(st.K, dtype=float)
+        for e in range(st.n_el):
+            K[st.edof[e], st.edof[e]] += st.epar[e, 0] if st.etype[e] != 0 else 0.0
+        Mi = np.linalg.inv(st.M)
+        m = 2 * n + (3 if sh.L > 0 else 2)
+        A = np.zeros((m, m))
+        # rows: x' = v; v' = Mi(-Kx - Cv + u_d f); s' = sv; sv' = a_a - v_d'; i' = ...
+        A[:n, n:2 * n] = np.eye(n)
+        A[n:2 * n, :n] = -Mi @ K
+        A[n:2 * n, n:2 * n] = -Mi @ st.C
+        js, jv = 2 * n, 2 * n + 1
+        A[n:2 * n, js] += Mi[:, d] * sh.k_s2
+        A[n:2 * n, jv] += Mi[:, d] * sh.c_s2
+        A[js, jv] = 1.0
+        # armature acceleration a_a = (G i - k_s2 s - c_s2 sv - c_s1 (sv + v_d) - k_s1 (s + x_d)) / m_a
+        arm = np.zeros(m)
+        arm[js] = -(sh.k_s2 + sh.k_s1) / sh.m_a
+        arm[jv] = -(sh.c_s2 + sh.c_s1) / sh.m_a
+        arm[d] -= sh.k_s1 / sh.m_a
+        arm[n + d] -= sh.c_s1 / sh.m_a
+        if sh.L > 0:
+            ji = 2 * n + 2
+            arm[ji] = sh.G / sh.m_a
+            A[ji, ji] = -sh.R / sh.L
+            A[ji, jv] = A[ji, n + d] = -sh.G / sh.L
+        else:   # i = (G_A e - G (sv + v_d)) / R: back-EMF damping G^2/R on the armature
+            arm[jv] -= sh.G**2 / (sh.R * sh.m_a)
+            arm[n + d] -= sh.G**2 / (sh.R * sh.m_a)
+        A[jv] = arm - A[n + d]
+        return np.linalg.eigvals(A)
+
+    def fixed_step(self, omega: float, tableau: str) -> float:
+        """Step in ``tau`` (module docstring): an integer number of steps per period."""
+        h = STABILITY_SAFETY * _stability_radius(tableau, self.linear_eigenvalues() / omega)
+        return 2.0 * np.pi / np.ceil(2.0 * np.pi / h)
+
+    def consistent_state(self, y0):
+        y = np.array(y0, dtype=float)
+        if y.shape != (self.n_y,) or not np.all(np.isfinite(y)):
+            raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
+        ys, modes = self.structure.consistent_state(y[: self.structure.n_y])
+        y[: self.structure.n_y] = ys
+        if self.shaker.L == 0.0:
+            y[-1] = 0.0
+        return y, modes
+
+    def free_mask(self, modes0, modes_end) -> np.ndarray:
+        """Bool (n_y,): the structure's (``StructureModel.free_mask``), then the stinger
+        deflection, its rate and the current (not an unknown when ``L = 0``)."""
+        return np.concatenate([self.structure.free_mask(modes0, modes_end),
+                               [True, True, self.shaker.L > 0]])
+
+    def free_to_full(self, modes0, modes_end) -> np.ndarray:
+        """``E`` (n_y, n_free): the structure's map (``StructureModel.free_to_full``), then the
+        stinger deflection, its rate and (``L > 0``) the current."""
+        Es = self.structure.free_to_full(modes0, modes_end)
+        k = 3 if self.shaker.L > 0 else 2
+        E = np.zeros((self.n_y, Es.shape[1] + k))
+        E[: Es.shape[0], : Es.shape[1]] = Es
+        E[Es.shape[0]:Es.shape[0] + k, Es.shape[1]:] = np.eye(k)
+        return E
+
+
+@dataclass(frozen=True, kw_only=True)
+class ECPeriod:
+    """One period. y0, y_end : (n_y,).  modes0, modes_end : int (2 n_el,).  x_cos, x_sin :
+    (N+1, n).  sig_cos, sig_sin : (N+1, 3), the stinger force (N), armature (m), current (A).
+    stats : integrator counters."""
+
+    y0: np.ndarray
+    y_end: np.ndarray
+    modes0: np.ndarray
+    modes_end: np.ndarray
+    x_cos: np.ndarray
+    x_sin: np.ndarray
+    sig_cos: np.ndarray
+    sig_sin: np.ndarray
+    stats: IntegrationStats
+
+
+def ec_period(model: ShakerModel, y0, omega: float, v, *, harmonics: int,
+              options: IntegratorOptions) -> ECPeriod:
+    """One period ``tau in [0, 2 pi]`` from ``y0`` (projected onto the admissible set) with the
+    voltage ``v = (V_c, V_s)``; ``options.fixed_step`` (tau) or adaptive steps."""
+    kk, ks = _kernels()
+    y0, modes = model.consistent_state(y0)
+    modes0 = modes.copy()
+    fp, ip = model.params(omega, v, harmonics)
+    N, n, ny = harmonics, model.n_dof, model.n_y
+    ns = n + 3
+    u0 = np.zeros(ny + (2 * N + 1) * ns)
+    u0[:ny] = y0
+    u, _, stats = integrate(kk.ec_rhs, ks.events, ks.apply_event, model.structure.n_el,
+                            model.structure.n_y, 0.0, 2.0 * np.pi, u0, fp, ip, modes,
+                            options=options)
+    q = u[ny:].reshape(2 * N + 1, ns)
+    cos = q[:N + 1]
+    sin = np.concatenate([np.zeros((1, ns)), q[N + 1:]])
+    return ECPeriod(y0=y0, y_end=u[:ny].copy(), modes0=modes0, modes_end=modes,
+                    x_cos=cos[:, :n].copy(), x_sin=sin[:, :n].copy(), sig_cos=cos[:, n:].copy(),
+                    sig_sin=sin[:, n:].copy(), stats=stats)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ECResult:
+    """Outcome of :func:`solve_ec`: ``point`` (an ``OrbitGuess`` whose ``forces`` are
+    ``[V_c, V_s]``), status, scaled residual, iterations, the period at the point, the
+    Floquet multipliers (free coordinates, from the finite-difference monodromy), the stability
+    flag and the fixed step used (tau)."""
+
+    point: OrbitGuess
+    status: Status
+    residual: float
+    iterations: int
+    period: ECPeriod | None
+    floquet: np.ndarray | None
+    stable: bool | None
+    step: float
+
+
+def _integrator(model, omega, options):
+    """Fixed stability-sized steps for ``options.tableau`` (module docstring)."""
+    h = model.fixed_step(omega, options.tableau)
+    return IntegratorOptions(rtol=options.rtol, atol=options.atol, tableau=options.tableau,
+                             fixed_step=h, max_steps=int(4 * 2 * np.pi / h) + 10_000), h
+
+
+def _scales(model, per: ECPeriod, omega, v, amplitude_ref):
+    """Natural sizes of ``[y (n_y), omega, V_c, V_s]`` at the current orbit."""
+    st, sh = model.structure, model.shaker
+    n, d = st.n_dof, st.drive_dof
+    A = max(float(np.hypot(per.x_cos[1:], per.x_sin[1:]).max()), amplitude_ref, 1e-12)
+    F = max(float(np.hypot(per.sig_cos[1:, 0], per.sig_sin[1:, 0]).max()), 1e-12)
+    # the shaker states are measured by the armature's force balance, whose terms are
+    # |D_m| A + F (N): the fast states carry the round-off of that sum, ~1e-16 of it
+    f_arm = abs(sh.k_s1 - omega**2 * sh.m_a + 1j * omega * sh.c_s1) * A + F
+    s_st = f_arm / abs(sh.k_s2 + 1j * omega * sh.c_s2)
+    y = np.concatenate([np.full(n, A), np.full(n, A * omega), np.full(st.n_jenkins, A),
+                        [s_st, s_st * omega, f_arm / sh.G]])
+    return np.concatenate([y, [omega], np.full(2, max(float(np.hypot(*v)), 1e-12))])
+
+
+def _equations(model, per: ECPeriod, v, free, level, value):
+    d = model.drive_dof
+    if level == "amplitude":
+        lv = per.x_sin[1, d]
+    elif level == "force":
+        lv = per.sig_cos[1, 0]
+    else:
+        lv = float(np.hypot(*v))
+    return np.concatenate([per.y_end[free] - per.y0[free],
+                           [per.x_cos[1, d], per.sig_sin[1, 0], lv - value]])
+
+
+def solve_ec(model: ShakerModel, start: OrbitGuess, *, level: str, value: float, harmonics: int,
+             options, newton_tol: float, max_iterations: int, stability_tol: float) -> ECResult:
+    """Newton with a finite-difference Jacobian on the EC equations (module docstring).
+
+    start.forces : ``[V_c, V_s]`` (V).  level, value : the level condition (m, N or V).
+    options : ``ShootingOptions`` (its tableau; tolerances enter only an adaptive run).
+    Convergence when every update is below ``newton_tol`` times its unknown's natural size.
+    """
+    if level not in LEVELS:
+        raise InputError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")
+    point = start
+    status, it, floq, step = Status.MAX_ITERATIONS, 0, None, float("nan")
+    for it in range(1, max_iterations + 1):
+        integ, step = _integrator(model, point.omega, options)
+        v = np.asarray(point.forces, dtype=float)
+        per = ec_period(model, point.y0, point.omega, v, harmonics=1, options=integ)
+        if not per.stats.ok:
+            status = Status.NOT_FINITE
+            break
+        E = model.free_to_full(per.modes0, per.modes_end)
+        free = model.free_mask(per.modes0, per.modes_end)
+        R0 = _equations(model, per, v, free, level, value)
+        ref = value if level == "amplitude" else 0.0
+        sc_y = _scales(model, per, point.omega, v, ref)
+        sc = np.concatenate([E.T @ sc_y[:model.n_y] / np.maximum(E.sum(axis=0), 1), sc_y[model.n_y:]])
+        nz = E.shape[1]
+        J = np.empty((R0.size, nz + 3))
+        for k in range(nz + 3):
+            h = FD_STEP * sc[k]
+            y0, om, vk = per.y0.copy(), point.omega, v.copy()
+            if k < nz:
+                y0 = y0 + h * E[:, k]
+            elif k == nz:
+                om = om + h
+            else:
+                vk[k - nz - 1] += h
+            pk = ec_period(model, y0, om, vk, harmonics=1, options=integ)
+            J[:, k] = (_equations(model, pk, vk, free, level, value) - R0) / h
+        if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(J))):
+            status = Status.NOT_FINITE
+            break
+        mono = J[:nz, :nz] + np.eye(nz)
+        try:
+            dz = np.linalg.solve(J, -R0)
+        except np.linalg.LinAlgError:
+            status = Status.SINGULAR
+            break
+        if abs(dz[nz]) > 0.25 * point.omega:   # far from the orbit: cap the frequency change
+            dz *= 0.25 * point.omega / abs(dz[nz])
+        point = OrbitGuess(y0=per.y0 + E @ dz[:nz], omega=point.omega + dz[nz], forces=v + dz[nz + 1:])
+        if not point.omega > 0.0:
+            status = Status.NOT_FINITE
+            break
+        if np.max(np.abs(dz / sc)) <= newton_tol:
+            status = Status.CONVERGED
+            floq = multipliers(mono)
+            break
+    final, residual = None, float("nan")
+    if point.omega > 0.0 and np.all(np.isfinite(point.vector())):
+        integ, step = _integrator(model, point.omega, options)
+        final = ec_period(model, point.y0, point.omega, point.forces, harmonics=harmonics,
+                          options=integ)
+        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=np.asarray(point.forces))
+        E = model.free_to_full(final.modes0, final.modes_end)
+        free = model.free_mask(final.modes0, final.modes_end)
+        R = _equations(model, final, point.forces, free, level, value)
+        sc = _scales(model, final, point.omega, point.forces, value if level == "amplitude" else 0.0)
+        F1 = max(abs(final.sig_cos[1, 0]), 1e-12)
+        rs = np.concatenate([sc[:model.n_y][free], [sc[0], F1, abs(value)]])
+        residual = float(np.max(np.abs(R / rs)))
+        if not final.stats.ok:
+            status = Status.NOT_FINITE
+    stable = None if floq is None else is_stable(floq, stability_tol)
+    return ECResult(point=point, status=status, residual=residual, iterations=it, period=final,
+                    floquet=floq, stable=stable, step=step)
