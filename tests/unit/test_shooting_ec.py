@@ -1,0 +1,100 @@
+"""shooting, experimental conditions (paper Section 6): the stability-sized fixed step, the
+linear structure on the shaker in closed form, the level forms, the record, validation."""
+import numpy as np
+import pytest
+
+import shooting
+import shooting.ec as ec
+from shooting import ShootingOptions
+from shooting.ec import ShakerModel, _stability_radius, ec_period
+from shooting.integrator import IntegratorOptions
+from systems import Status, make_shaker, make_system
+from systems.errors import InputError
+
+DP54_REAL_AXIS = 3.3066     # Dormand-Prince 5(4) stability interval [-3.3066, 0] (literature)
+CLOSED = 1e-10              # a linear orbit against its closed form (Newton tol 1e-10, scaled)
+STEP_AGREE = 1e-10          # one orbit at two stability-sized steps
+
+
+def test_stability_radius_of_dp54_on_the_real_axis():
+    assert _stability_radius("DP54", np.array([-1.0 + 0j])) == pytest.approx(DP54_REAL_AXIS, abs=1e-3)
+
+
+def test_step_beyond_the_stability_limit_blows_up():
+    """The sizing is not conservative by accident: 1.3 times the limit diverges in one period."""
+    model = ShakerModel.from_system(make_system("duffing"), make_shaker())
+    omega = 1.0
+    h = _stability_radius("DOP853", model.linear_eigenvalues() / omega)
+    y0 = np.array([0.0, 0.01, 0.0, 0.0, 0.0])
+    good = ec_period(model, y0, omega, (1.0, 0.0), harmonics=1,
+                     options=IntegratorOptions(fixed_step=0.8 * h, max_steps=10**6))
+    assert good.stats.ok and np.all(np.abs(good.y_end) < 1.0)
+    bad = ec_period(model, y0, omega, (1.0, 0.0), harmonics=1,
+                    options=IntegratorOptions(fixed_step=1.3 * h, max_steps=10**6))
+    assert not bad.stats.ok or not np.all(np.abs(bad.y_end) < 1.0)
+
+
+def _linear_closed_form(system, sh, X):
+    """Linear SDOF: quadrature of the stinger force at omega_n = sqrt(k/m), F = c omega X, and
+    V = (F + Z X_1) / T with the shaker's impedances (shaker.md)."""
+    m, c, k = system.M[0, 0], system.C[0, 0], system.K[0, 0]
+    w = np.sqrt(k / m)
+    S = sh.k_s2 + 1j * w * sh.c_s2
+    E = sh.R + 1j * w * sh.L
+    Da = -w**2 * sh.m_a + 1j * w * sh.c_s1 + sh.k_s1 + 1j * w * sh.G**2 / E
+    Z, T = S * Da / (S + Da), S * sh.G * sh.G_A / (E * (S + Da))
+    F = c * w * X
+    return w, F, (F + Z * (-1j * X)) / T
+
+
+@pytest.mark.parametrize("preset", ["sandia_50lbf", "bk4809"])
+def test_linear_structure_in_closed_form(preset):
+    system = make_system("duffing", k_nl=0.0)
+    sh = make_shaker(preset)
+    X = 0.01       # the low end of the range: solved from the linear guess, no marching
+    sol = shooting.solve_point(system, amplitude=X, scenario="ec", shaker=sh)
+    w, F, V = _linear_closed_form(system, sh, X)
+    assert sol.converged and sol.scenario == "ec"
+    assert sol.omega == pytest.approx(w, rel=CLOSED)
+    assert sol.force_amplitude == pytest.approx(F, rel=CLOSED)
+    vc, vs = sol.signals["voltage"]
+    assert vc[1] - 1j * vs[1] == pytest.approx(V, rel=CLOSED)
+    np.testing.assert_allclose(np.hypot(sol.f_cos[2:, 0], sol.f_sin[2:, 0]), 0.0, atol=CLOSED * F)
+    assert sol.x_cos[1, 0] == pytest.approx(0.0, abs=CLOSED * X)
+    assert sol.f_sin[1, 0] == pytest.approx(0.0, abs=CLOSED * F)
+    assert sol.stable is True
+
+
+def test_level_forms_and_step_halving(monkeypatch):
+    system = make_system("duffing")
+    a = shooting.solve_point(system, amplitude=0.01, scenario="ec")
+    assert a.converged and set(a.signals) == {"voltage", "armature", "current"}
+    V = float(np.hypot(a.signals["voltage"][0][1], a.signals["voltage"][1][1]))
+    b = shooting.solve_point(system, voltage=V, scenario="ec", guess=a)
+    c = shooting.solve_point(system, force=a.force_amplitude, scenario="ec", guess=a)
+    for s in (b, c):
+        assert s.converged and s.amplitude == pytest.approx(0.01, rel=1e-9)
+    monkeypatch.setattr(ec, "STABILITY_SAFETY", 0.4)
+    half = shooting.solve_point(system, amplitude=0.01, scenario="ec", guess=a)
+    assert half.settings["steps"] >= 1.9 * a.settings["steps"]
+    assert half.omega == pytest.approx(a.omega, rel=STEP_AGREE)
+    assert half.force_amplitude == pytest.approx(a.force_amplitude, rel=STEP_AGREE)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(scenario="ec"), "exactly one of amplitude, force or voltage"),
+    (dict(scenario="ec", amplitude=0.1, voltage=1.0), "exactly one"),
+    (dict(scenario="ec", voltage=-1.0), "voltage must be positive"),
+    (dict(scenario="ec", amplitude=0.1, shaker=1.0), "shaker must be a systems.ShakerParams"),
+    (dict(amplitude=0.1, shaker=make_shaker()), "apply only to scenario 'ec'"),
+])
+def test_validation(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        shooting.solve_point(make_system("duffing"), **kwargs)
+
+
+def test_continuation_records():
+    br = shooting.continuation(make_system("duffing"), scenario="ec", start_amplitude=0.01,
+                               stop_amplitude=0.05, options=ShootingOptions(step=0.01, max_step=0.02))
+    assert br.stop is Status.TARGET_REACHED and len(br) >= 3
+    assert all(s.scenario == "ec" and s.converged for s in br)
