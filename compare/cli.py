@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from systems import PRESETS, SHAKER_PRESETS, InputError, make_shaker, make_system
+from systems import DEFAULT_SHAKER, PRESETS, SHAKER_PRESETS, InputError, make_shaker, make_system
 from systems.errors import check_int, check_positive
 from systems.scenarios import SCENARIOS, amplitude_range
 
@@ -68,7 +68,7 @@ def _build(args):
     system = make_system(args.system, **sys_over)
     shaker = None
     if getattr(args, "scenario", "baseline") == "ec" or shaker_over or getattr(args, "shaker", None):
-        shaker = make_shaker(getattr(args, "shaker", None) or "sandia_50lbf", **shaker_over)
+        shaker = make_shaker(getattr(args, "shaker", None) or DEFAULT_SHAKER, **shaker_over)
     return system, shaker
 
 
