@@ -18,12 +18,20 @@ from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
 
-from .continuation import march
+from .continuation import ArcStep, arc
 from .ec_api import continuation_ec, solve_point_ec
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
 from .model import StructureModel
 from .solve import NewtonResult, OrbitGuess, phase_resonance
+
+
+# Largest residual of an accepted continuation point relative to the orbit's scale, in units of
+# the integrator tolerance: converged orbits sit at ~1e1 of it, an orbit on a kink at ~1e9
+RESIDUAL_FACTOR = 1e3
+# Force floor of the continuation's step metric, as a fraction of the stiffness force at the
+# start amplitude: force changes below it count as absolute, not relative (shooting.continuation.arc)
+FORCE_FLOOR = 1e-2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -32,7 +40,10 @@ class ShootingOptions:
     newton_tol : Newton stops when every update ``|dz_i| <= newton_tol (1 + |z_i|)``.
     max_iterations : Newton iteration cap.  stability_tol : an orbit is stable when every
     Floquet multiplier has ``|mu| <= 1 + stability_tol``.  step, min_step, max_step : amplitude
-    steps of the continuation as fractions of the amplitude range.  max_points : branch cap.
+    steps of the EC continuation as fractions of the amplitude range.  arc_step, arc_min_step,
+    arc_max_step : steps of the baseline / MPPR continuation in ``(ln X, ln omega, ln(F_1 + floor))``
+    (``shooting.continuation.arc``).  max_turn : largest turn of its secant per step (rad).
+    max_points : branch cap.
     """
 
     rtol: float = 1e-12
@@ -44,7 +55,11 @@ class ShootingOptions:
     step: float = 0.02
     min_step: float = 1e-5
     max_step: float = 0.05
-    max_points: int = 400
+    arc_step: float = 0.02
+    arc_min_step: float = 1e-6
+    arc_max_step: float = 0.1
+    max_turn: float = 0.3
+    max_points: int = 2000
 
     def __post_init__(self):
         self.integrator  # validates rtol, atol, tableau
@@ -57,6 +72,13 @@ class ShootingOptions:
                 raise InputError(f"{name} must be a fraction of the amplitude range in (0, 1], got {v!r}")
         if self.min_step > self.step:
             raise InputError(f"min_step must not exceed step, got {self.min_step!r} > {self.step!r}")
+        for name in ("arc_step", "arc_min_step", "arc_max_step"):
+            check_positive(name, getattr(self, name))
+        if not self.arc_min_step <= self.arc_step <= self.arc_max_step:
+            raise InputError(f"arc_step must be in [arc_min_step, arc_max_step] = [{self.arc_min_step!r}, "
+                             f"{self.arc_max_step!r}], got {self.arc_step!r}")
+        if not 0.0 < self.max_turn < np.pi / 2:
+            raise InputError(f"max_turn must be in (0, pi/2) rad, got {self.max_turn!r}")
         check_int("max_points", self.max_points, 2)
 
     @property
@@ -115,10 +137,12 @@ def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant)
                       omega=sol.omega, forces=forces)
 
 
-def _newton(model, resonant, guess, options, harmonics, *, amplitude=None) -> NewtonResult:
+def _newton(model, resonant, guess, options, harmonics, *, amplitude=None,
+            fixed_omega=False) -> NewtonResult:
     return phase_resonance(model, resonant, guess, amplitude=amplitude,
                            integrator=options.integrator, newton_tol=options.newton_tol,
-                           max_iterations=options.max_iterations, harmonics=harmonics)
+                           max_iterations=options.max_iterations, harmonics=harmonics,
+                           fixed_omega=fixed_omega)
 
 
 def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -> PeriodicSolution:
@@ -145,11 +169,11 @@ def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -
 
 
 def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_force=None,
-              progress=None, max_points=None):
-    lo, hi = amplitude_range(system)
-    span = max(hi - lo, abs(x_hi - x_lo), 1e-300)
-    first = _newton(model, resonant, _linear_guess(system, model, resonant, amplitude=x_lo),
-                    options, harmonics, amplitude=x_lo)
+              progress=None, max_points=None, start=None):
+    lo = amplitude_range(system)[0]
+    if start is None:
+        start = _linear_guess(system, model, resonant, amplitude=x_lo)
+    first = _newton(model, resonant, start, options, harmonics, amplitude=x_lo)
     if first.status is not Status.CONVERGED and x_lo > lo:
         # a start far from the linear regime is reached by continuation from the low end
         pre, _ = _march_to(system, model, resonant, options, harmonics, lo, x_lo)
@@ -157,11 +181,20 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
             first = pre.results[-1]
     if first.status is not Status.CONVERGED:
         return None, first
-    solve = (lambda X, g: _newton(model, resonant, g, options, harmonics, amplitude=X))
-    out = march(solve, first, x_lo, x_hi, step=options.step * span,
-                min_step=options.min_step * span, max_step=options.max_step * span,
-                max_points=max_points or options.max_points, progress=progress,
-                stop_when=None if stop_force is None else (lambda r: r.point.forces[0] >= stop_force))
+
+    def solve(kind, value, g):
+        if kind == "amplitude":
+            return _newton(model, resonant, g, options, harmonics, amplitude=value)
+        return _newton(model, resonant, g, options, harmonics, fixed_omega=kind == "omega")
+
+    k_ref = float(np.abs(system.small_amplitude_stiffness()).max())
+    control = ArcStep(step=options.arc_step, min_step=options.arc_min_step,
+                      max_step=options.arc_max_step, max_turn=options.max_turn,
+                      residual_tol=RESIDUAL_FACTOR * max(options.rtol, options.atol))
+    out = arc(solve, lambda r: r.period.x_sin[1, model.drive_dof], first, x_lo, x_hi,
+              control=control, force_floor=FORCE_FLOOR * k_ref * x_lo,
+              max_points=max_points or options.max_points, progress=progress,
+              stop_when=None if stop_force is None else (lambda r: r.point.forces[0] >= stop_force))
     return out, first
 
 
@@ -240,9 +273,14 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
 
 def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, shaker=None,
                  start_amplitude=None, stop_amplitude=None, max_points=None, options=None,
-                 progress=None) -> Branch:
+                 progress=None, guess=None) -> Branch:
     """Backbone of phase-resonant orbits from ``start_amplitude`` to ``stop_amplitude`` (m;
     defaults: ``systems.scenarios.amplitude_range``); see ``docs/dev/solver-api.md``.
+
+    Baseline and MPPR curves are followed past folds in the amplitude
+    (``shooting.continuation.arc``). ``guess`` (a ``PeriodicSolution`` of either solver, optional)
+    starts the curve from the orbit it converges to at ``start_amplitude``: a branch that
+    continuation from small amplitude does not reach (Jenkins at large slip).
 
     Raises
     ------
@@ -259,11 +297,14 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
     if progress is not None and not callable(progress):
         raise InputError(f"progress must be callable, got {progress!r}")
     if scenario == "ec":
+        if guess is not None:
+            raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
     model = StructureModel.from_system(system)
+    start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
-                           progress=progress, max_points=max_points)
+                           progress=progress, max_points=max_points, start=start)
     if out is None:
         return Branch(solutions=(), stop=first.status,
                       message=f"no converged start point at X = {x0:.6g} m: {first.status.value}")

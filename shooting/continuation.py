@@ -12,12 +12,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from systems.solution import Status
 
 from .solve import OrbitGuess
 
 GROW = 1.5
 EASY_ITERATIONS = 4
+# An arc point is accepted only when its periodicity / quadrature residual (m, m/s) is below
+# ``residual_tol`` times the orbit's scale X (1 + omega): at a kink of the period map (slip onset)
+# Newton's steps can vanish while the residual stays ~1e-3 relative.
+# A leap over a corner may change ln omega by at most max(its ln X change, LEAP_OMEGA): the
+# sheets of a winding curve lie further apart than that (Jenkins: >= 0.05)
+LEAP_OMEGA = 1e-2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,3 +83,148 @@ def march(solve: Callable, first, x_start: float, x_stop: float, *, step: float,
         if res.iterations <= EASY_ITERATIONS:
             h = min(h * GROW, max_step)
     return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=stop, message=message)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArcStep:
+    """Step control of :func:`arc`: lengths in the space ``(ln X, ln omega, ln(F_1 + floor))``,
+    ``max_turn`` the largest turn (rad) of the secant direction between two steps,
+    ``residual_tol`` the largest accepted residual relative to the orbit's scale (see ``_good``)."""
+
+    step: float
+    min_step: float
+    max_step: float
+    max_turn: float
+    residual_tol: float
+
+
+def _plane(x: float, r, f_floor: float):
+    return np.array([np.log(x), np.log(r.point.omega), np.log(abs(r.point.forces[0]) + f_floor)])
+
+
+def _turn(a, b) -> float:
+    c = a @ b / (np.linalg.norm(a) * np.linalg.norm(b))
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def _good(res, x: float, residual_tol: float) -> bool:
+    return res.status is Status.CONVERGED and res.residual <= residual_tol * x * (1.0 + res.point.omega)
+
+
+def _leap(solve, amplitude, rs, ps, control: ArcStep, force_floor: float):
+    """Past a corner where the corrector fails at every short step, try amplitude solves at
+    growing distances ``h = 4^k min_step`` (up to ``max_step``) ahead in X, in the secant's X
+    direction, from the last orbit. Such a corner is slip onset: the slip interval grows like
+    the square root of the amplitude excess, and Newton from the stuck side converges onto the
+    kink of the period map instead. Accepted: the first good orbit whose secant turns by less
+    than pi/2 and whose omega changed (relatively) less than X did, or than ``LEAP_OMEGA``; a
+    larger change is a neighbouring sheet of a winding curve. Returns ``(X, result, p)`` or None."""
+    n_y = rs[-1].point.y0.shape[0]
+    d = ps[-1] - ps[-2]
+    h = 4.0 * control.min_step
+    while h <= control.max_step:
+        x = float(np.exp(ps[-1][0] + np.sign(d[0]) * h))
+        res = solve("amplitude", x, OrbitGuess.from_vector(rs[-1].point.vector(), n_y))
+        if _good(res, x, control.residual_tol):
+            p = _plane(x, res, force_floor)
+            if _turn(p - ps[-1], d) < 0.5 * np.pi and abs(p[1] - ps[-1][1]) < max(h, LEAP_OMEGA):
+                return x, res, p
+        h *= 4.0
+    return None
+
+
+def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: float, *, control: ArcStep,
+        force_floor: float, max_points: int, progress: Callable[[str], None] | None = None,
+        stop_when: Callable | None = None) -> MarchResult:
+    """Follow the curve through the converged ``first`` (at ``x_start``) past folds in X, until
+    the amplitude crosses ``x_stop``.
+
+    Each step predicts along the secant of the last two points in ``p = (ln X, ln omega,
+    ln(F_1 + force_floor))`` by ``h`` (``force_floor`` > 0, N: below it force changes count as
+    absolute ones, so a force growing from nearly nothing, as friction damping does at slip
+    onset, does not dominate the step) and corrects with the parameter that changes most along it held at its
+    predicted value: the amplitude (``solve("amplitude", X, guess)``), omega
+    (``solve("omega", omega, guess)``) or the force (``solve("force", F_1, guess)``, the guess
+    carrying it); the curve's tangent always has a component in one of them, so folds in X are
+    passed at fixed omega or force. ``amplitude(result)`` is the orbit's X; F_1 > 0 on the curve.
+    A step is rejected and halved when the corrector fails or the secant turns by more than
+    ``max_turn``: where the curve winds, a corrector landing on a neighbouring sheet turns the
+    secant sharply, and a shorter step brings it back onto its own. An accepted step grows by
+    ``GROW`` after an easy correction; below ``min_step`` a leap over a corner is tried
+    (:func:`_leap`, noted in the message). The step crossing ``x_stop`` is replaced by an amplitude
+    solve exactly there. Returns a :class:`MarchResult` whose ``stop`` says why it ended
+    (``TARGET_REACHED``, ``MAX_POINTS``, ``STEP_TOO_SMALL``).
+    """
+    n_y = first.point.y0.shape[0]
+    xs, rs = [x_start], [first]
+    ps = [_plane(x_start, first, force_floor)]
+    notes = []
+    up = x_stop >= x_start
+    h = min(control.step, control.max_step)
+    while True:
+        if len(xs) >= max_points:
+            return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.MAX_POINTS,
+                               message=f"stopped after {max_points} points" + "".join(notes))
+        if h < control.min_step:
+            leapt = _leap(solve, amplitude, rs, ps, control, force_floor) if len(xs) > 1 else None
+            if leapt is None:
+                return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.STEP_TOO_SMALL,
+                                   message=f"step {h:.3g} fell below {control.min_step:.3g} after "
+                                           f"X = {xs[-1]:.6g} m, omega = {rs[-1].point.omega:.6g} rad/s"
+                                           + "".join(notes))
+            notes.append(f"; leapt from X = {xs[-1]:.6g} m to {leapt[0]:.6g} m over a corner")
+            xs.append(leapt[0])
+            rs.append(leapt[1])
+            ps.append(leapt[2])
+            h = control.step
+            continue
+        v = rs[-1].point.vector()
+        if len(xs) == 1:
+            d = np.array([1.0 if up else -1.0, 0.0, 0.0])
+            dv = np.zeros_like(v)
+        else:
+            d = ps[-1] - ps[-2]
+            dv = (v - rs[-2].point.vector()) / np.linalg.norm(d) if v.size == rs[-2].point.vector().size \
+                else np.zeros_like(v)
+            d = d / np.linalg.norm(d)
+        p_pred = ps[-1] + h * d
+        guess = OrbitGuess.from_vector(v + h * dv, n_y)
+        k = int(np.argmax(np.abs(d)))
+        target = float(np.exp(p_pred[k])) - (force_floor if k == 2 else 0.0)
+        if k == 0:
+            res = solve("amplitude", target, guess)
+        elif k == 1:
+            res = solve("omega", target, OrbitGuess(y0=guess.y0, omega=target, forces=guess.forces))
+        else:
+            res = solve("force", target, OrbitGuess(y0=guess.y0, omega=guess.omega,
+                                                    forces=np.r_[target, guess.forces[1:]]))
+        x_new = float(amplitude(res)) if res.status is Status.CONVERGED else np.nan
+        if not _good(res, x_new, control.residual_tol):
+            h *= 0.5
+            continue
+        p_new = _plane(x_new, res, force_floor)
+        if len(xs) > 1 and _turn(p_new - ps[-1], d) > control.max_turn:
+            h *= 0.5
+            continue
+        if (x_new - x_stop) * (xs[-1] - x_stop) <= 0.0:
+            # crossed the target: land exactly on it from the interpolated point
+            s = (x_stop - xs[-1]) / (x_new - xs[-1])
+            z = v + s * (res.point.vector() - v) if v.size == res.point.vector().size else res.point.vector()
+            land = solve("amplitude", x_stop, OrbitGuess.from_vector(z, n_y))
+            if _good(land, x_stop, control.residual_tol):
+                x_new, res = x_stop, land
+            xs.append(x_new)
+            rs.append(res)
+            return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.TARGET_REACHED,
+                               message="reached the stop amplitude" + "".join(notes))
+        xs.append(x_new)
+        rs.append(res)
+        ps.append(p_new)
+        if progress is not None:
+            progress(f"X = {x_new:.6g} m  omega = {res.point.omega:.10g} rad/s  "
+                     f"F1 = {res.point.forces[0]:.6g} N  ({res.iterations} Newton iterations)")
+        if stop_when is not None and stop_when(res):
+            return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.TARGET_REACHED,
+                               message="the stop condition was met" + "".join(notes))
+        if res.iterations <= EASY_ITERATIONS:
+            h = min(h * GROW, control.max_step)

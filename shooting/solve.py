@@ -8,11 +8,12 @@ resonant set ``R`` (``(1,)`` in the baseline scenario, more harmonics for MPPR).
     X_{h,c} = 0 for every h in R          (quadrature: x_d lags F_h cos(h tau) by pi/2, Eq. 4)
     X_{1,s} = X                           (amplitude form only)
 
-with ``F_1`` prescribed in the force form and unknown in the amplitude form. The Fourier
-coefficients are integrated alongside the orbit; the Jacobian comes from the monodromy matrix
-and the parameter sensitivities (``shooting.period``). A slipping Jenkins slider at ``tau = 0``
-has ``w = x -+ F_s/k_T``, and one stuck all period has a neutral ``w``: neither ``w`` is an
-unknown (``StructureModel.free_mask``).
+with ``F_1`` prescribed in the force form and unknown in the amplitude form; in the frequency
+form (used by continuation past folds in the amplitude) ``omega`` is prescribed and every
+``F_h`` unknown. The Fourier coefficients are integrated alongside the orbit; the Jacobian comes
+from the monodromy matrix and the parameter sensitivities (``shooting.period``). A slipping
+Jenkins slider at ``tau = 0`` has ``w = x -+ F_s/k_T``, and one stuck all period has a neutral
+``w``: neither ``w`` is an unknown (``StructureModel.free_mask``).
 """
 from __future__ import annotations
 
@@ -62,7 +63,8 @@ class NewtonResult:
     reduced_monodromy: np.ndarray | None
 
 
-def _residual(model, res: PeriodResult, resonant, d, amplitude, E, free, jac: bool):
+def _residual(model, res: PeriodResult, resonant, d, amplitude, E, free, jac: bool,
+              fixed_omega: bool = False):
     ny = model.n_y
     rows = [res.y_end[free] - res.y0[free]]
     rows += [np.array([res.x_cos[h, d] for h in resonant])]
@@ -79,7 +81,9 @@ def _residual(model, res: PeriodResult, resonant, d, amplitude, E, free, jac: bo
     Jz = Jy[:, :ny] @ E
     Jz[:free.sum(), :] -= np.eye(ny)[free] @ E
     Jp = Jy[:, ny:]
-    if amplitude is None:
+    if fixed_omega:
+        Jp = Jp[:, 1:]  # omega is prescribed, every F_h unknown
+    elif amplitude is None:
         Jp = np.delete(Jp, 1, axis=1)  # F_1 is prescribed
     return R, np.hstack([Jz, Jp])
 
@@ -91,10 +95,12 @@ def _evaluate(model, point: OrbitGuess, resonant, harmonics, opts, sens):
 
 def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, amplitude=None,
                     integrator: IntegratorOptions, newton_tol: float, max_iterations: int,
-                    harmonics: int) -> NewtonResult:
+                    harmonics: int, fixed_omega: bool = False) -> NewtonResult:
     """Newton on the phase-resonance equations (module docstring) from ``start``.
 
     amplitude : X (m) for the amplitude form, else ``start.forces[0]`` is the prescribed F_1.
+    fixed_omega : the frequency form: ``start.omega`` is prescribed and every F_h is unknown
+    (``amplitude`` must then be None).
     newton_tol : convergence when ``|dz_i| <= newton_tol (1 + |z_i|)`` for all i.
     harmonics : N of the record's coefficients (the Newton itself integrates max(R)).
     """
@@ -111,7 +117,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         y0 = res.y0
         E = model.free_to_full(res.modes0, res.modes_end)
         free = model.free_mask(res.modes0, res.modes_end)
-        R, J = _residual(model, res, resonant, d, amplitude, E, free, True)
+        R, J = _residual(model, res, resonant, d, amplitude, E, free, True, fixed_omega)
         # the last iterate's monodromy, in free coordinates, gives the Floquet multipliers;
         # the final update moves the point by less than newton_tol
         reduced = res.monodromy[free] @ E
@@ -127,6 +133,8 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
             status = Status.SINGULAR
             break
         nf = int(free.sum())
+        if fixed_omega:
+            dz = np.concatenate([dz[:nf], [0.0], dz[nf:]])
         # far from the orbit a full step can throw omega across zero: cap its relative change
         cap = MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300)
         if cap < 1.0:
@@ -134,7 +142,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         y_new = y0 + E @ dz[:nf]
         omega = point.omega + dz[nf]
         forces = np.array(point.forces, dtype=float)
-        if amplitude is None:
+        if amplitude is None and not fixed_omega:
             forces[1:] += dz[nf + 1:]
         else:
             forces += dz[nf + 1:]

@@ -38,6 +38,9 @@ def test_solve_point_validation(kwargs, match):
     (dict(step=2.0), "step must be a fraction"),
     (dict(min_step=0.5, step=0.1), "min_step must not exceed step"),
     (dict(max_points=1), "max_points must be >= 2"),
+    (dict(arc_step=0.0), "arc_step must be positive"),
+    (dict(arc_step=0.5, arc_max_step=0.1), r"arc_step must be in \[arc_min_step, arc_max_step\]"),
+    (dict(max_turn=2.0), r"max_turn must be in \(0, pi/2\)"),
 ])
 def test_options_validation(kwargs, match):
     with pytest.raises(InputError, match=match):
@@ -49,6 +52,7 @@ def test_options_validation(kwargs, match):
     (dict(stop_amplitude=0.0), "stop_amplitude must be positive"),
     (dict(max_points=1), "max_points must be >= 2"),
     (dict(progress="print"), "progress must be callable"),
+    (dict(guess=1.0), "guess must be a PeriodicSolution"),
     (dict(scenario="ec", shaker="sandia_50lbf"), "shaker must be a systems.ShakerParams"),
 ])
 def test_continuation_validation(kwargs, match):
@@ -63,13 +67,14 @@ def test_continuation_stops_at_max_points_and_reports_progress():
     assert all(s.converged for s in br)
 
 
-def test_continuation_stops_gracefully_at_an_amplitude_fold():
-    # the Jenkins backbone turns back in amplitude near X = 0.028 m (an internal resonance):
-    # continuation in amplitude cannot pass a fold and must say so, keeping what converged
-    br = shooting.continuation(make_system("jenkins"), start_amplitude=0.02, stop_amplitude=0.05)
-    assert br.stop is Status.STEP_TOO_SMALL and "fell below" in br.message
-    assert len(br) >= 2 and all(s.converged for s in br)
-    assert br.amplitude[-1] < 0.05
+def test_continuation_passes_amplitude_folds():
+    # the Jenkins backbone turns back in amplitude near X = 0.028 m (an internal resonance): the
+    # arc continuation passes it at fixed omega / force and keeps only converged orbits
+    br = shooting.continuation(make_system("jenkins"), start_amplitude=0.02, stop_amplitude=0.05,
+                               max_points=60)
+    X = br.amplitude
+    assert all(s.converged for s in br) and len(br) == 60
+    assert X.max() > 0.028 and X[-1] < X.max() - 1e-4   # went past a fold and back down
 
 
 def test_guess_from_other_record_converges_fast():

@@ -1,0 +1,75 @@
+"""The frequency form of the phase-resonance Newton and the arc continuation past folds
+(``shooting.solve.phase_resonance(fixed_omega=True)``, ``shooting.continuation.arc``)."""
+import importlib
+
+import numpy as np
+import pytest
+
+import shooting
+from shooting import ShootingOptions
+from shooting.model import StructureModel
+from shooting.solve import OrbitGuess, phase_resonance
+from systems import make_system
+from systems.solution import Status
+
+arc_module = importlib.import_module("shooting.continuation")
+
+# Newton stops at steps below 1e-10 (1 + |z|): the converged orbits agree to far better than this
+SAME_ORBIT = 1e-8
+OPTS = ShootingOptions()
+
+
+def _solve(model, guess, **kw):
+    return phase_resonance(model, (1,), guess, integrator=OPTS.integrator, newton_tol=OPTS.newton_tol,
+                           max_iterations=OPTS.max_iterations, harmonics=5, **kw)
+
+
+@pytest.mark.parametrize("name, X", [("duffing", 0.9), ("jenkins", 0.02)])
+def test_frequency_form_reproduces_the_amplitude_form(name, X):
+    system = make_system(name)
+    ref = shooting.solve_point(system, amplitude=X)
+    model = StructureModel.from_system(system)
+    # start off the orbit: 1 % off in the state and the force, omega held at the reference
+    y0 = np.concatenate([ref.x_cos.sum(axis=0), ref.omega * (np.arange(ref.harmonics + 1)[:, None]
+                                                             * ref.x_sin).sum(axis=0)])
+    y0 = np.concatenate([y0, np.zeros(model.n_y - y0.size)]) * 1.01
+    res = _solve(model, OrbitGuess(y0=y0, omega=ref.omega, forces=np.array([1.01 * ref.force_amplitude])),
+                 fixed_omega=True)
+    assert res.status is Status.CONVERGED
+    assert res.point.omega == ref.omega                       # held, not solved for
+    assert res.period.x_sin[1, 0] == pytest.approx(X, rel=SAME_ORBIT)
+    assert res.point.forces[0] == pytest.approx(ref.force_amplitude, rel=SAME_ORBIT)
+
+
+def test_arc_follows_a_monotone_backbone_to_the_target():
+    br = shooting.continuation(make_system("duffing"), start_amplitude=0.1, stop_amplitude=1.2)
+    assert br.stop is Status.TARGET_REACHED and br.amplitude[-1] == pytest.approx(1.2, rel=1e-12)
+    assert np.all(np.diff(br.amplitude) > 0) and np.all(np.diff(br.omega) < 0)
+    ref = shooting.solve_point(make_system("duffing"), amplitude=1.2, guess=br[-1])
+    assert br.omega[-1] == pytest.approx(ref.omega, rel=SAME_ORBIT)
+
+
+def test_arc_point_acceptance_needs_a_small_residual():
+    # Newton's steps can vanish on a kink of the period map with the residual still large:
+    # such a point is not an orbit and the continuation must not take it
+    class R:
+        status = Status.CONVERGED
+        residual = 1e-6
+        point = OrbitGuess(y0=np.zeros(2), omega=7.0, forces=np.array([1.0]))
+    assert not arc_module._good(R, 4e-3, 1e-9)
+    R.residual = 1e-15
+    assert arc_module._good(R, 4e-3, 1e-9)
+
+
+def test_jenkins_arc_passes_slip_onset_and_the_folds_in_amplitude():
+    # from the stuck state: slip onset at F_s / k_T, then the curve winds; the first folds in X
+    # lie at X = 0.0281 and 0.0121 m (hb and shooting agree on them to 1e-3)
+    system = make_system("jenkins")
+    br = shooting.continuation(system, stop_amplitude=0.03, max_points=120)
+    assert all(s.converged for s in br)
+    X, w = br.amplitude, br.omega
+    turns = np.flatnonzero(np.diff(np.sign(np.diff(X))) != 0) + 1
+    assert len(turns) >= 2
+    assert X[turns[0]] == pytest.approx(0.0281, rel=1e-2) and w[turns[0]] == pytest.approx(1.74, rel=1e-2)
+    assert X[turns[1]] == pytest.approx(0.0121, rel=1e-2) and w[turns[1]] == pytest.approx(1.49, rel=1e-2)
+    assert "leapt" in br.message   # over slip onset
