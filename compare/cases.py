@@ -233,6 +233,72 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
     return res
 
 
+# Shooting started from hb's orbit is taken to be on the same orbit when its omega lies within
+# MATCH_FACTOR times hb's own truncation estimate |omega(N_h) - omega(N_ref)| of the reference
+# orbit (at least MATCH_FLOOR relative): where the curve winds, neighbouring orbits at the same
+# X1 can lie 4e-4 apart, closer than ORBIT_MATCH, while hb's truncation error is ~1e-4.
+MATCH_FACTOR = 3.0
+MATCH_FLOOR = 1e-6
+# Harmonics of the extra hb guesses tried, in turn, when neither the N_h nor the N_ref orbit leads
+# shooting to the matched orbit (closer guesses converge to it; Jenkins near grazing points,
+# where X1 = 0.01435 m needed N_h = 127).
+FINE_HARMONICS = (63, 127)
+
+
+def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, progress=None,
+                 system_name: str, scenario: str) -> CaseResult:
+    """shooting at the amplitudes of ``hb_points``, matched to the orbit hb computed there.
+
+    ``ref_points`` are hb's orbits at ``REFERENCE_HARMONICS`` for the same points (from
+    :func:`run_following`). Guesses are tried in the order hb(N_ref), hb(N_h), then hb at each of
+    ``FINE_HARMONICS`` (each from the previous), each at the amplitude; the first shooting orbit whose
+    omega lies within ``max(MATCH_FACTOR |omega(N_h) - omega(N_ref)|, MATCH_FLOOR omega)`` of the
+    reference orbit is the match. Otherwise the point is reported as "converged to another orbit"
+    (a failed comparison): a neighbouring orbit is never compared as if it were the same.
+    """
+    t0 = time.perf_counter()
+    system = make_system(system_name)
+    base = dict(system=system_name, scenario=scenario, solver="shooting")
+    points = []
+    try:
+        mod = load_solver("shooting", solvers)
+        hb_mod = load_solver("hb", solvers)
+        refs = {(round(r.amplitude, 12), r.match): r for r in ref_points}
+        for p in hb_points:
+            if not p.ok:
+                continue
+            r = refs.get((round(p.amplitude, 12), p.match))
+            target = r.solution if r is not None and r.ok else p.solution
+            window = max(MATCH_FACTOR * abs(p.solution.omega - target.omega), MATCH_FLOOR * target.omega)
+            kw = dict(scenario=scenario, harmonics=harmonics, amplitude=p.amplitude)
+            tried, pt, last = [], None, target
+            for guess in (target, p.solution) + FINE_HARMONICS:
+                if isinstance(guess, int):  # a closer guess: hb at more harmonics
+                    fine, _ = _solve(hb_mod, system, guess=last, amplitude=p.amplitude, scenario=scenario,
+                                     harmonics=guess, resonant=tuple(target.settings.get("resonant", (1,))))
+                    if fine is None or not fine.converged:
+                        break
+                    guess = last = fine
+                sol, msg = _solve(mod, system, guess=guess, **kw)
+                cand = Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg)
+                if cand.ok and abs(sol.omega - target.omega) <= window:
+                    pt = cand
+                    break
+                tried.append(f"{sol.omega:.7g}" if cand.ok else (msg or "failed"))
+            if pt is None:
+                pt = Point(amplitude=p.amplitude, match=p.match, solution=None,
+                           message=f"converged to another orbit or failed (omega {', '.join(tried)} "
+                                   f"against hb's {target.omega:.7g} +- {window:.2g} rad/s)")
+            points.append(pt)
+    except NotAvailable as exc:
+        return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
+    res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
+    if progress:
+        progress(f"  shooting (N_h={harmonics}) {system_name}/{scenario}: {len(res.solutions)}/"
+                 f"{len(points)} points ({res.seconds:.1f} s)")
+    return res
+
+
 def subset(points, n: int) -> tuple:
     """``n`` of the converged ``points`` spread evenly over the list (ends included)."""
     good = [p for p in points if p.ok]

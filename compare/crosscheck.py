@@ -26,7 +26,7 @@ from systems import make_system
 from systems.scenarios import resonant_set
 
 from . import analytic
-from .cases import CaseResult, amplitude_grid, run_following, run_hb, subset
+from .cases import CaseResult, amplitude_grid, run_following, run_hb, run_shooting, subset
 from .pll import run_pll
 from .metrics import Check, make_check, point_metrics, relative
 from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SOLVER_FLOOR,
@@ -80,10 +80,11 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     hb = run_hb(system_name, scenario, grid, harmonics=plan.harmonics, solvers=solvers, progress=progress)
     pts = subset(hb.points, plan.shooting_points)
     follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
-    shooting = run_following("shooting", pts, harmonics=plan.harmonics, **follow)
     # the reference keeps the compared problem's forced harmonics (MPPR forces 1..N_h only)
     hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS,
                            resonant=resonant_set(make_system(system_name), scenario, plan.harmonics), **follow)
+    shooting = run_shooting(pts, hb_ref.points if hb_ref.available else (), harmonics=plan.harmonics,
+                            **follow)
     pll = pll_ref = None
     if scenario == "baseline":  # the PLL controls the force level: no shaker, fundamental only
         pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,
@@ -125,7 +126,6 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
     if m["hb"] and cs.shooting.available:
         hb, ref = _by_key(m["hb"]), _by_key(m["hb_ref"])
         pairs = [(hb[k], r, ref.get(k)) for k, r in _by_key(m["shooting"]).items() if k in hb]
-        n_asked = len(cs.shooting.points)
         factor = truncation_factor(rate, harmonics)
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
             a = np.array([h[q] for h, _, _ in pairs])
@@ -134,8 +134,11 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
             tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(trunc, nan=np.inf))
             diffs = relative(a, b)
             # a shooting point that did not converge counts as a failed comparison
-            diffs = np.concatenate([diffs, np.full(n_asked - len(pairs), np.nan)])
-            tol = np.concatenate([tol, np.full(n_asked - len(pairs), SOLVER_FLOOR)])
+            failed = [p for p in cs.shooting.points if not p.ok]
+            diffs = np.concatenate([diffs, np.full(len(failed), np.nan)])
+            t_failed = [relative(hb[k][q], ref[k][q]) if k in hb and k in ref else np.nan
+                        for k in ((round(p.amplitude, 12), p.match) for p in failed)]
+            tol = np.concatenate([tol, np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(t_failed, nan=0.0))])
             amps = np.concatenate([[h["amplitude"] for h, _, _ in pairs],
                                    [p.amplitude for p in cs.shooting.points if not p.ok]])
             checks.append(make_check(**kw, kind="hb-shooting", quantity=label, diffs=diffs,
