@@ -28,6 +28,8 @@ X_TARGET = 0.8
 X_GUESS = 0.78
 SAMPLES = 64
 REPEAT = 20
+# both methods converge to about 1e-10; their omegas must agree to that
+OMEGA_AGREEMENT = 1e-10
 
 
 def baseline_orbit(F, z0, m=1.0, c=0.05, k=1.0, k_nl=0.5):
@@ -85,8 +87,12 @@ def main() -> None:
           f"omega = {sol.omega:.14f}  Newton iterations {sol.settings['newton_iterations']}")
     print(f"  baseline (solve_ivp+root):  {base * 1e3:9.2f} ms per orbit   "
           f"omega = {z[2]:.14f}  function evaluations {info.nfev}")
-    print(f"  |omega difference| = {abs(sol.omega - z[2]):.2e} rad/s")
+    rel = abs(sol.omega - z[2]) / z[2]
+    print(f"  |omega difference| = {abs(sol.omega - z[2]):.2e} rad/s ({rel:.1e} relative)")
+    assert info.success and rel < OMEGA_AGREEMENT, "shooting and baseline disagree on omega"
     print(f"  speed-up (baseline / shooting): {base / ours:.0f}x  (target >= 100x)")
+    print(f"  per orbit: {sol.settings['steps']} steps in the record pass; "
+          f"rhs evaluations {sol.settings['rhs_evaluations']}")
     print(f"  numba compile, cold cache: {cold:.1f} s;  first solve in this process "
           f"(cache load + continuation from the low end): {first_call:.2f} s")
 

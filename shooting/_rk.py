@@ -1,7 +1,8 @@
 """numba kernels of the explicit embedded Runge-Kutta integrator with event location.
 
-The integrator is generic over the right-hand side: ``integrate`` takes three first-class
-functions with fixed signatures (so one cached compilation serves every model),
+The integrator is generic over the right-hand side: ``integrate_fourier`` (and ``integrate``,
+the same kernel without quadrature) takes three first-class functions with fixed signatures (so one cached compilation serves every
+model; the call through the pointer costs ~20 ns against ~100-300 ns for an evaluation),
 
     rhs(t, u, fp, ip, modes, out)       out = du/dt                       (RHS_SIG)
     events(t, u, fp, ip, modes, g)      g[k], switching functions         (RHS_SIG)
@@ -14,6 +15,17 @@ the start of an accepted step to ``<= 0`` at its end; its time is located on the
 output (Illinois regula falsi) and the step is *retaken* from its start to exactly that time, so
 the solution keeps the method's order across the switch (Hairer, Norsett, Wanner, Sec. II.6).
 ``events`` may read only ``u[:n_event_state]`` (the interpolant fills just those entries).
+
+``integrate_fourier`` also accumulates, for the components ``u[q_index]``, the integrals
+
+    I_0 = int u dt,   I_k = int u cos(k t) dt,   I_{N+k} = int u sin(k t) dt   (k = 1..N)
+
+over ``[t0, t1]``, step by step on the dense output with Gauss-Legendre panels (``n_gauss``
+nodes on ``ceil(N |h| / max_phase)`` panels per step, so each panel spans at most
+``max_phase`` radians of the highest harmonic). Unlike quadrature states integrated alongside
+``u``, they do not enter the step-size control (which they would shrink to resolve
+``cos(N t)``), and they keep the interpolant's accuracy across events, where every retaken
+step ends exactly at the switch.
 
 Importing this module compiles (or loads from the cache) the kernels; the orchestration code
 imports it lazily so that ``import shooting`` compiles nothing.
@@ -148,23 +160,69 @@ def _write_outputs(t_out, u_out, io, t, h, u, K, dense, upto):
     return io
 
 
-@njit(types.float64[::1](RHS_TYPE, RHS_TYPE, APPLY_TYPE, types.int64, types.int64,
-                         types.float64, types.float64, F1, F1, I1, I1,
-                         F2, F1, F1, F1, F1, F2, types.float64,
-                         types.float64, types.float64, types.float64, types.float64, types.int64,
-                         F1, F2, I1), cache=True)
-def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
-              a, c, b, e, e_aux, dense, error_order,
-              rtol, atol, h0, h_fixed, max_steps, t_out, u_out, stats):
-    """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
+@njit(cache=True)
+def _dense_weights(dense, th, w):
+    """``w[i] = sum_k dense[i, k] th^(k+1)``: the interpolation weights at ``theta = th``."""
+    n_st, nd = dense.shape
+    for i in range(n_st):
+        wi = 0.0
+        p = th
+        for k in range(nd):
+            wi += dense[i, k] * p
+            p *= th
+        w[i] = wi
 
-    a, c, b, e, e_aux, dense : the tableau (see ``shooting.tableaux``).  error_order : order of
-    the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed`` (the
-    error estimate is ignored; events still split steps); otherwise steps adapt to ``rtol``,
-    ``atol`` starting from ``h0``.  t_out : sorted output times in ``[t0, t1]``; ``u_out``
-    (len(t_out), n_lead) receives the leading ``n_lead`` components there (dense output).
-    modes : updated in place by the events.  stats : int64 (5,), see ``ST_*``.
-    """
+
+@njit(cache=True)
+def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, vals, W1, w):
+    """Add the step's share ``int_t^{t+h} u_q [1, cos k s, sin k s] ds`` to ``coef``
+    (2 n_harm + 1, len(q_index)); ``K`` holds every dense-output stage of the step. ``W1``
+    (n_gauss, n_ext): the interpolation weights at the nodes of a one-panel step."""
+    n_st = dense.shape[0]
+    nq = q_index.shape[0]
+    panels = max(1, int(np.ceil(n_harm * abs(h) / max_phase)))
+    hp = h / panels
+    for j in range(panels):
+        for g in range(gx.shape[0]):
+            th = (j + gx[g]) / panels
+            if panels == 1:
+                for i in range(n_st):
+                    w[i] = W1[g, i]
+            else:
+                _dense_weights(dense, th, w)
+            for q in range(nq):
+                vals[q] = 0.0
+            for i in range(n_st):
+                wi = w[i]
+                if wi != 0.0:
+                    for q in range(nq):
+                        vals[q] += wi * K[i, q_index[q]]
+            wq = gw[g] * hp
+            for q in range(nq):
+                vals[q] = (u[q_index[q]] + h * vals[q]) * wq
+                coef[0, q] += vals[q]
+            ts = t + th * h
+            c1, s1 = np.cos(ts), np.sin(ts)
+            ck, sk = 1.0, 0.0
+            for k in range(1, n_harm + 1):
+                ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+                for q in range(nq):
+                    coef[k, q] += vals[q] * ck
+                    coef[n_harm + k, q] += vals[q] * sk
+
+
+@njit(cache=True)
+def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
+        tableau, control, t_out, u_out, quadrature, stats):
+    """The integrator: arguments of :func:`integrate` with ``tableau = (a, c, b, e, e_aux,
+    dense, error_order)`` and ``control = (rtol, atol, h0, h_fixed, max_steps)`` as tuples (an
+    inlined call takes fewer than 30 arguments), plus ``quadrature = (q_index, n_harm, gx, gw,
+    max_phase, coef)``: the Fourier integrals of ``u[q_index]`` are added to ``coef``
+    (2 n_harm + 1, len(q_index)); gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
+    max_phase : radians of ``cos(n_harm t)`` per panel."""
+    a, c, b, e, e_aux, dense, error_order = tableau
+    rtol, atol, h0, h_fixed, max_steps = control
+    q_index, n_harm, gx, gw, max_phase, coef = quadrature
     n = u0.shape[0]
     s = b.shape[0]
     n_ext = a.shape[0]
@@ -183,6 +241,12 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
     g1 = np.ones(ng)
     gbuf = np.ones(ng)
     u = u0.copy()
+    quad = q_index.shape[0] > 0
+    vals = np.empty(q_index.shape[0])
+    w_node = np.empty(dense.shape[0])
+    W1 = np.empty((gx.shape[0], dense.shape[0]))
+    for g in range(gx.shape[0]):
+        _dense_weights(dense, gx[g], W1[g])
     for k in range(stats.shape[0]):
         stats[k] = 0
     t = t0
@@ -245,6 +309,9 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
             h_e = theta * h
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h_e)
             if theta >= 1.0:
+                if quad:
+                    _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef,
+                                  vals, W1, w_node)
                 for m in range(n):
                     u[m] = unew[m]
                 if fixed:
@@ -255,8 +322,16 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
             elif h_e > 4.0 * _EPS * max(1.0, abs(t)):
                 # retake the step to land on the event with the method's full order
                 _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, 1, s, tmp)
-                _combine(u, h_e, b, K, s, u)
+                _combine(u, h_e, b, K, s, unew)
                 nfev += s - 1
+                if quad:
+                    rhs(t + h_e, unew, fp, ip, modes, K[s])
+                    _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
+                    nfev += n_ext - s
+                    _fourier_step(t, h_e, u, K, dense, q_index, n_harm, gx, gw, max_phase,
+                                  coef, vals, W1, w_node)
+                for m in range(n):
+                    u[m] = unew[m]
                 t = t + h_e
             apply_event(t, u, fp, ip, modes, k_ev)
             rhs(t, u, fp, ip, modes, K[0])
@@ -265,11 +340,15 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
             stats[ST_EVENTS] += 1
             stats[ST_STEPS] += 1
             continue
-        if io < t_out.shape[0] and t_out[io] <= t + h:
-            if not have_dense:
-                _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
-                nfev += n_ext - s - 1
+        want_out = io < t_out.shape[0] and t_out[io] <= t + h
+        if (want_out or quad) and not have_dense:
+            _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
+            nfev += n_ext - s - 1
+        if want_out:
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h)
+        if quad:
+            _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, vals,
+                          W1, w_node)
         if fixed:
             grid += 1
             t = t_target
@@ -290,3 +369,48 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
                 h *= min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err ** expo))
     stats[ST_FEV] = nfev
     return u
+
+
+_SIG_COMMON = (RHS_TYPE, RHS_TYPE, APPLY_TYPE, types.int64, types.int64,
+               types.float64, types.float64, F1, F1, I1, I1,
+               F2, F1, F1, F1, F1, F2, types.float64,
+               types.float64, types.float64, types.float64, types.float64, types.int64,
+               F1, F2)
+
+
+@njit(types.float64[::1](*_SIG_COMMON, I1, types.int64, F1, F1, types.float64, F2, I1),
+      cache=True)
+def integrate_fourier(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip,
+                      modes, a, c, b, e, e_aux, dense, error_order, rtol, atol, h0, h_fixed,
+                      max_steps, t_out, u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
+    """:func:`integrate`, plus the Fourier integrals of ``u[q_index]`` (module docstring) added
+    to ``coef`` (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes and weights on
+    ``[0, 1]``; max_phase : radians of ``cos(n_harm t)`` per panel."""
+    return run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
+               (a, c, b, e, e_aux, dense, error_order), (rtol, atol, h0, h_fixed, max_steps),
+               t_out, u_out, (q_index, n_harm, gx, gw, max_phase, coef), stats)
+
+
+_NO_INDEX = np.zeros(0, dtype=np.int64)
+_NO_NODES = np.zeros(0)
+_NO_COEF = np.zeros((1, 0))
+
+
+def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
+              a, c, b, e, e_aux, dense, error_order,
+              rtol, atol, h0, h_fixed, max_steps, t_out, u_out, stats):
+    """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
+
+    a, c, b, e, e_aux, dense : the tableau (see ``shooting.tableaux``).  error_order : order of
+    the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed`` (the
+    error estimate is ignored; events still split steps); otherwise steps adapt to ``rtol``,
+    ``atol`` starting from ``h0``.  t_out : sorted output times in ``[t0, t1]``; ``u_out``
+    (len(t_out), n_lead) receives the leading ``n_lead`` components there (dense output).
+    modes : updated in place by the events.  stats : int64 (5,), see ``ST_*``.
+
+    :func:`integrate_fourier` without quadrature (one compiled kernel serves both).
+    """
+    return integrate_fourier(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
+                             ip, modes, a, c, b, e, e_aux, dense, error_order, rtol, atol, h0,
+                             h_fixed, max_steps, t_out, u_out, _NO_INDEX, 0, _NO_NODES,
+                             _NO_NODES, 1.0, _NO_COEF, stats)

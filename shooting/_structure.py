@@ -1,17 +1,17 @@
 """numba kernels of the structural model in normalized time ``tau = omega t`` (one period is
 ``tau in [0, 2 pi]``), for ``shooting._rk.integrate``.
 
-State ``u = [x (n), v (n), w (n_j), Q ((2N+1) n), S ((n_b) n_p)]`` with ``v = dx/dt`` in m/s:
+State ``u = [x (n), v (n), w (n_j), S (n_y n_p)]`` with ``v = dx/dt`` in m/s:
 
     x' = v / omega,   v' = M^-1 (f(tau) - C v - K x - sum_e f_e u_{dof_e}) / omega,
     w_e' = (v_{dof_e} if slipping else 0) / omega,          f(tau) = sum_k F_k cos(h_k tau) u_d
 
 (' = d/dtau; paper Eq. 1 with the elements of Table 1; Jenkins Eqs. 34-35 with the slider
-position ``w`` as a state). ``Q`` accumulates the Fourier coefficients of ``x`` in the
-convention of ``systems.fourier``: ``Q[0] = (1/2pi) int x``, ``Q[k] = (1/pi) int x cos k tau``,
-``Q[N+k] = (1/pi) int x sin k tau``. ``S`` (``n_b = 2n + n_j + (2N+1) n`` rows, row-major) holds
-the sensitivities of ``[y, Q]`` to the ``n_p = 2n + n_j + 1 + n_F`` parameters
-``[y(0), omega, F_1..F_nF]`` (the variational equations; ``S(0) = [I 0; 0 0]``).
+position ``w`` as a state). ``S`` (``n_b = n_y = 2n + n_j`` rows, row-major) holds the
+sensitivities of ``y`` to the ``n_p = 2n + n_j + 1 + n_F`` parameters ``[y(0), omega,
+F_1..F_nF]`` (the variational equations; ``S(0) = [I 0]``). The Fourier coefficients of ``x``
+and of its sensitivity rows are quadratures of the dense output done by the integrator
+(``shooting._rk.integrate_fourier``), not states: they stay out of the step-size control.
 
 Element laws at their DOF (restoring force ``f_e``), with the discrete mode fixed inside a step:
 
@@ -33,20 +33,17 @@ import numpy as np
 from numba import njit
 
 from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL,
-                      IP_NFORCE, IP_NHARM, IP_NJEN, IP_NPAR, JENKINS)
+                      IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
 from ._rk import APPLY_SIG, RHS_SIG
-
-_TWO_PI = 2.0 * np.pi
 
 
 @njit(cache=True)
 def layout(ip):
-    """``(n, n_el, n_j, n_y, n_b, n_p)``: DOFs, elements, sliders, dynamic states, base states
-    (dynamic plus quadratures), sensitivity columns."""
+    """``(n, n_el, n_j, n_y, n_b, n_p)``: DOFs, elements, sliders, dynamic states, rows of the
+    sensitivity matrix (``n_b = n_y``), sensitivity columns."""
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
     ny = 2 * n + nj
-    nq = (2 * ip[IP_NHARM] + 1) * n if ip[IP_NHARM] >= 0 else 0
-    return n, ne, nj, ny, ny + nq, ip[IP_NPAR]
+    return n, ne, nj, ny, ny, ip[IP_NPAR]
 
 
 @njit(cache=True)
@@ -131,70 +128,48 @@ def state_modes(u, fp, ip, modes):
             modes[e] = 0
 
 
-@njit(cache=True)
-def _force_phase(tau, ip, fp, k_force):
-    """``cos(h_k tau)`` of forced harmonic ``k``."""
-    return np.cos(ip[IP_HDR + 3 * ip[IP_NEL] + k_force] * tau)
-
-
-@njit(cache=True)
+@njit(inline="always")
 def base_rhs(tau, u, fp, ip, modes, out):
-    """``out[:n_b]``: the equations of motion and the Fourier quadratures (module docstring)."""
-    n, ne, nj, ny, nb, npar = layout(ip)
+    """``out[:n_y]``: the equations of motion (module docstring). ``out[:n]`` serves as scratch
+    for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
     om = fp[FP_OMEGA]
-    nf, nh, d = ip[IP_NFORCE], ip[IP_NHARM], ip[IP_DRIVE]
+    nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
     mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
     mo = FP_HDR + 3 * n * n
     fo = mo + 2 * ne
-    r = np.empty(n)
     for i in range(n):
         acc = 0.0
         for k in range(n):
             acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
-        r[i] = acc
+        out[i] = acc
     for k in range(nf):
         hk = ip[IP_HDR + 3 * ne + k]
-        r[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
+        out[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        r[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        out[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
         if slot >= 0:
             out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
     for i in range(n):
-        out[i] = u[n + i] / om
         acc = 0.0
         for k in range(n):
-            acc += fp[mi + i * n + k] * r[k]
+            acc += fp[mi + i * n + k] * out[k]
         out[n + i] = acc / om
-    if nh >= 0:
-        c1, s1 = np.cos(tau), np.sin(tau)
-        ck, sk = 1.0, 0.0
-        for i in range(n):
-            out[ny + i] = u[i] / _TWO_PI
-        for k in range(1, nh + 1):
-            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
-            for i in range(n):
-                out[ny + k * n + i] = u[i] * ck / np.pi
-                out[ny + (nh + k) * n + i] = u[i] * sk / np.pi
+    for i in range(n):
+        out[i] = u[n + i] / om
 
 
-@njit(cache=True)
+@njit(inline="always")
 def tangent_rhs(tau, u, fp, ip, modes, out):
-    """``out[n_b:]``: the variational equations; needs ``out[:n_b]`` from :func:`base_rhs`."""
+    """``out[n_y:]``: the variational equations; needs ``out[:n_y]`` from :func:`base_rhs`.
+    The x-rows of each column hold the net force variation until ``M^-1`` is applied."""
     n, ne, nj, ny, nb, npar = layout(ip)
     om = fp[FP_OMEGA]
-    nf, nh, d = ip[IP_NFORCE], ip[IP_NHARM], ip[IP_DRIVE]
+    d = ip[IP_DRIVE]
     mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
     mo = FP_HDR + 3 * n * n
-    ctab = np.empty(max(nh, 0) + 1)
-    stab = np.empty(max(nh, 0) + 1)
-    ctab[0], stab[0] = 1.0, 0.0
-    c1, s1 = np.cos(tau), np.sin(tau)
-    for k in range(1, nh + 1):
-        ctab[k] = ctab[k - 1] * c1 - stab[k - 1] * s1
-        stab[k] = stab[k - 1] * c1 + ctab[k - 1] * s1
-    dr = np.empty(n)
     for j in range(npar):
         dom = 1.0 if j == ny else 0.0
         for i in range(n):
@@ -202,49 +177,42 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
             for k in range(n):
                 acc -= (fp[co + i * n + k] * u[nb + (n + k) * npar + j]
                         + fp[ko + i * n + k] * u[nb + k * npar + j])
-            dr[i] = acc
+            out[nb + i * npar + j] = acc
         if j > ny:
-            dr[d] += _force_phase(tau, ip, fp, j - ny - 1)
+            out[nb + d * npar + j] += np.cos(ip[IP_HDR + 3 * ne + j - ny - 1] * tau)
         for e in range(ne):
             et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
             w = u[2 * n + slot] if slot >= 0 else 0.0
             fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
             dx = u[nb + dof * npar + j]
             dw = u[nb + (2 * n + slot) * npar + j] if slot >= 0 else 0.0
-            dr[dof] -= fx * dx + fw * dw
+            out[nb + dof * npar + j] -= fx * dx + fw * dw
             if slot >= 0:
                 dv = u[nb + (n + dof) * npar + j] if modes[e] != 0 else 0.0
                 out[nb + (2 * n + slot) * npar + j] = (dv - out[2 * n + slot] * dom) / om
         for i in range(n):
-            out[nb + i * npar + j] = (u[nb + (n + i) * npar + j] - out[i] * dom) / om
             acc = 0.0
             for k in range(n):
-                acc += fp[mi + i * n + k] * dr[k]
+                acc += fp[mi + i * n + k] * out[nb + k * npar + j]
             out[nb + (n + i) * npar + j] = (acc - out[n + i] * dom) / om
-        if nh >= 0:
-            for i in range(n):
-                dx = u[nb + i * npar + j]
-                out[nb + (ny + i) * npar + j] = dx / _TWO_PI
-                for k in range(1, nh + 1):
-                    out[nb + (ny + k * n + i) * npar + j] = dx * ctab[k] / np.pi
-                    out[nb + (ny + (nh + k) * n + i) * npar + j] = dx * stab[k] / np.pi
+        for i in range(n):
+            out[nb + i * npar + j] = (u[nb + (n + i) * npar + j] - out[i] * dom) / om
 
 
 @njit(RHS_SIG, cache=True)
 def rhs(tau, u, fp, ip, modes, out):
-    """Equations of motion, quadratures and (when ``n_p > 0``) variational equations."""
+    """Equations of motion and (when ``n_p > 0``) variational equations; with
+    ``ip[IP_STATE_MODES]`` set, the equations of motion with the modes re-derived from the state
+    at every evaluation (no event location: the vector field is non-smooth inside steps;
+    ``modes`` is left untouched)."""
+    if ip[IP_STATE_MODES] != 0:
+        local = modes.copy()
+        state_modes(u, fp, ip, local)
+        base_rhs(tau, u, fp, ip, local, out)
+        return
     base_rhs(tau, u, fp, ip, modes, out)
     if ip[IP_NPAR] > 0:
         tangent_rhs(tau, u, fp, ip, modes, out)
-
-
-@njit(RHS_SIG, cache=True)
-def rhs_state_modes(tau, u, fp, ip, modes, out):
-    """:func:`base_rhs` with the modes re-derived from the state at every evaluation (no event
-    location: the vector field is non-smooth inside steps). ``modes`` is left untouched."""
-    local = modes.copy()
-    state_modes(u, fp, ip, local)
-    base_rhs(tau, u, fp, ip, local, out)
 
 
 @njit(RHS_SIG, cache=True)

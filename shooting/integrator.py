@@ -4,7 +4,7 @@
 (right-hand side, switching functions and event handler with the signatures ``RHS_SIG`` /
 ``APPLY_SIG``, parameters in one float and one int array); ``IntegratorOptions`` holds the
 tolerances, the tableau and the fixed-step switch. Validation happens here, before any jitted
-call.
+call. :func:`gauss_panel` gives the quadrature rule of ``shooting._rk.integrate_fourier``.
 """
 from __future__ import annotations
 
@@ -16,6 +16,12 @@ import numpy as np
 from systems.errors import InputError, check_int, check_positive
 
 from .tableaux import TABLEAUX
+
+# Fourier quadrature on the dense output: a 10-point Gauss-Legendre panel integrates a degree-7
+# interpolant times cos(phi theta) to ~4e-16 relative for phi <= 3 (2e-11 with 8 points), so a
+# step gets ceil(N h / 3) panels for harmonics up to N.
+GAUSS_NODES = 10
+MAX_PANEL_PHASE = 3.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -76,6 +82,13 @@ def _tableau_arrays(name: str):
     arrays = tuple(np.array(getattr(tab, k), order="C")
                    for k in ("a", "c", "b", "e", "e_aux", "dense"))
     return arrays + (float(tab.error_order),)
+
+
+@lru_cache(maxsize=None)
+def gauss_panel():
+    """``(nodes, weights)`` of the Gauss-Legendre rule on ``[0, 1]`` (``GAUSS_NODES`` points)."""
+    x, w = np.polynomial.legendre.leggauss(GAUSS_NODES)
+    return 0.5 * (x + 1.0), 0.5 * w
 
 
 class _FunctionAddress:

@@ -44,6 +44,9 @@ class StructureModel:
         # the constant part of the kernel's float parameters, built once
         object.__setattr__(self, "_structure", np.concatenate(
             [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar.ravel()]))
+        object.__setattr__(self, "_n_jenkins", int(np.sum(self.etype == L.JENKINS)))
+        # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
+        object.__setattr__(self, "period_maps", {})
 
     @classmethod
     def from_system(cls, system: System) -> "StructureModel":
@@ -82,7 +85,7 @@ class StructureModel:
 
     @property
     def n_jenkins(self) -> int:
-        return int(np.sum(self.etype == L.JENKINS))
+        return self._n_jenkins
 
     @property
     def n_y(self) -> int:

@@ -3,10 +3,14 @@ coefficients of the orbit and their sensitivities.
 
 For a drive force ``sum_k F_k cos(h_k tau)`` at the drive DOF, one period of the equations in
 ``shooting._structure`` gives ``y(2 pi)``, the coefficients of ``x`` (convention of
-``systems.fourier``, integrated alongside the orbit, so they carry the integrator's accuracy
-even where the orbit is only piecewise smooth), and, with the variational equations and the
-saltation at switching events, the monodromy matrix ``dy(2pi)/dy(0)`` and the derivatives with
-respect to omega and every ``F_k`` of ``y(2 pi)`` and of every coefficient.
+``systems.fourier``: ``x_cos[0] = (1/2pi) int x``, ``x_cos[k] = (1/pi) int x cos k tau``,
+``x_sin[k] = (1/pi) int x sin k tau``), and, with the variational equations and the saltation at
+switching events, the monodromy matrix ``dy(2pi)/dy(0)`` and the derivatives with respect to
+omega and every ``F_k`` of ``y(2 pi)`` and of every coefficient (the same quadrature of the
+sensitivity rows of ``x``). The coefficients are Gauss quadratures of the integrator's dense
+output on every step (``shooting._rk.integrate_fourier``): each step ends at the switching
+events, so they keep the integrator's accuracy where the orbit is only piecewise smooth, and
+they do not shrink the steps.
 """
 from __future__ import annotations
 
@@ -16,7 +20,9 @@ import numpy as np
 
 from systems.errors import InputError
 
-from .integrator import IntegrationStats, IntegratorOptions, integrate
+from . import _layout as L
+from .integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions, _address,
+                         _tableau_arrays, gauss_panel, integrate)
 from .model import StructureModel
 
 TWO_PI = 2.0 * np.pi
@@ -34,8 +40,9 @@ class PeriodResult:
 
     y0, y_end : shape (n_y,).  modes0, modes_end : int (2 n_el,), modes then event counts.
     x_cos, x_sin : shape (N+1, n).
-    sens : shape (n_b, n_p) or None: d[y(2pi), Q] / d[y(0), omega, F_1..F_nF] (see
-    ``shooting._structure``).  stats : integrator counters.
+    sens : shape (n_y, n_p) or None: d y(2pi) / d[y(0), omega, F_1..F_nF] (see
+    ``shooting._structure``).  dx_cos, dx_sin : shape (N+1, n, n_p) or None: the same
+    derivatives of the coefficients.  stats : integrator counters.
     """
 
     y0: np.ndarray
@@ -45,6 +52,8 @@ class PeriodResult:
     x_cos: np.ndarray
     x_sin: np.ndarray
     sens: np.ndarray | None
+    dx_cos: np.ndarray | None
+    dx_sin: np.ndarray | None
     stats: IntegrationStats
 
     @property
@@ -54,56 +63,121 @@ class PeriodResult:
     @property
     def monodromy(self) -> np.ndarray:
         """``dy(2pi)/dy(0)``, shape (n_y, n_y)."""
-        return self.sens[:self.n_y, :self.n_y]
+        return self.sens[:, :self.n_y]
 
     @property
     def dy_dparams(self) -> np.ndarray:
         """``dy(2pi)/d[omega, F_1..]``, shape (n_y, 1 + n_F)."""
-        return self.sens[:self.n_y, self.n_y:]
+        return self.sens[:, self.n_y:]
 
     def dcoeff(self):
         """``(dx_cos, dx_sin)``, each shape (N+1, n, n_p): derivatives of the coefficients."""
-        N = self.x_cos.shape[0] - 1
-        n = self.x_cos.shape[1]
-        q = self.sens[self.n_y:].reshape(2 * N + 1, n, -1)
-        dsin = np.concatenate([np.zeros_like(q[:1]), q[N + 1:]])
-        return q[:N + 1], dsin
+        return self.dx_cos, self.dx_sin
 
 
-def _initial_u(model: StructureModel, y0, harmonics: int, n_par: int):
-    nb = model.n_base(harmonics)
-    u0 = np.zeros(nb + nb * n_par)
-    u0[:model.n_y] = y0
-    if n_par:
-        S0 = np.zeros((nb, n_par))
-        S0[:model.n_y, :model.n_y] = np.eye(model.n_y)
-        u0[nb:] = S0.ravel()
-    return u0
+def _stats(stats) -> IntegrationStats:
+    return IntegrationStats(steps=int(stats[0]), rejected=int(stats[1]), events=int(stats[2]),
+                            fev=int(stats[3]), status=int(stats[4]))
+
+
+class PeriodMap:
+    """The period map of one model, forced-harmonic set, number of coefficient harmonics and
+    sensitivity choice, prepared once (parameter arrays, kernel addresses, work arrays) for
+    repeated calls ``pm(y0, omega, f_cos) -> PeriodResult`` (a Newton iteration each).
+
+    force_harmonics : harmonic indices ``h_k >= 1`` of the drive force.  harmonics : N of the
+    coefficients (>= 0).  sensitivities : integrate the variational equations (needs
+    ``options.locate_events``: the saltation is applied at events).
+    """
+
+    def __init__(self, model: StructureModel, force_harmonics, *, harmonics: int,
+                 sensitivities: bool, options: IntegratorOptions):
+        if not options.locate_events and sensitivities:
+            raise InputError("sensitivities need locate_events=True (the saltation is applied "
+                             "at events)")
+        from . import _rk
+
+        k = _kernels()
+        self.model = model
+        self.harmonics = N = int(harmonics)
+        fp, ip = model.params(1.0, force_harmonics, np.zeros(len(force_harmonics)),
+                              harmonics=N, sensitivities=sensitivities)
+        self._fp, self._ip = fp, ip
+        self._n_force = ip[L.IP_NFORCE]
+        ny, n = model.n_y, model.n_dof
+        self.n_par = n_par = int(ip[L.IP_NPAR])
+        self._u0 = np.zeros(ny + ny * n_par)
+        if n_par:
+            self._u0[ny:].reshape(ny, n_par)[:, :ny] = np.eye(ny)
+        # x, then the x-rows of the sensitivity matrix (contiguous after y)
+        self._q_index = np.concatenate([np.arange(n), ny + np.arange(n * n_par)]).astype(np.int64)
+        self._coef = np.zeros((2 * N + 1, self._q_index.size))
+        ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
+        self._funcs = (_address(k.rhs, _rk.RHS_SIG), _address(k.events, _rk.RHS_SIG),
+                       _address(k.apply_event, _rk.APPLY_SIG))
+        self._n_ev = model.n_el if options.locate_events else 0
+        self._tab = _tableau_arrays(options.tableau)
+        self._gauss = gauss_panel()
+        self._opts = (options.rtol, options.atol,
+                      options.first_step if options.first_step is not None else TWO_PI / 100.0,
+                      options.fixed_step or 0.0, options.max_steps)
+        self._t_out = np.zeros(0)
+        self._u_out = np.zeros((0, 0))
+        self._stats = np.zeros(5, dtype=np.int64)
+        self._kernel = _rk.integrate_fourier
+
+    def __call__(self, y0, omega: float, f_cos) -> PeriodResult:
+        """One period ``tau in [0, 2 pi]`` (``T = 2 pi / omega``, omega in rad/s) from ``y0``
+        (n_y,), projected onto the admissible set first (``StructureModel.consistent_state``),
+        at the force amplitudes ``f_cos`` (N, one per forced harmonic)."""
+        model = self.model
+        y0, modes = model.consistent_state(y0)
+        modes0 = modes.copy()
+        f = np.asarray(f_cos, dtype=float).reshape(-1)
+        nf = self._n_force
+        if not omega > 0.0 or f.shape != (nf,) or not np.all(np.isfinite(f)):
+            raise InputError(f"omega must be positive and the {nf} force amplitudes finite, "
+                             f"got omega={omega!r}, f_cos={f_cos!r}")
+        fp = self._fp
+        fp[L.FP_OMEGA] = omega
+        fp[fp.size - 2 * nf:fp.size - nf] = f
+        u0 = self._u0
+        ny, n, N, n_par = model.n_y, model.n_dof, self.harmonics, self.n_par
+        u0[:ny] = y0
+        coef = self._coef
+        coef[:] = 0.0
+        stats = self._stats
+        gx, gw = self._gauss
+        u = self._kernel(*self._funcs, self._n_ev, ny, 0.0, TWO_PI, u0, fp, self._ip, modes,
+                         *self._tab, *self._opts, self._t_out, self._u_out, self._q_index, N,
+                         gx, gw, MAX_PANEL_PHASE, coef, stats)
+        scale = np.full((2 * N + 1, 1), 1.0 / np.pi)
+        scale[0] = 1.0 / TWO_PI
+        c = coef * scale
+        x_cos = c[:N + 1, :n]
+        x_sin = np.concatenate([np.zeros((1, n)), c[N + 1:, :n]])
+        sens = dc = ds = None
+        if n_par:
+            sens = u[ny:].reshape(ny, n_par)
+            q = c[:, n:].reshape(2 * N + 1, n, n_par)
+            dc = q[:N + 1]
+            ds = np.concatenate([np.zeros_like(q[:1]), q[N + 1:]])
+        st = _stats(stats)
+        return PeriodResult(y0=y0, y_end=u[:ny].copy(), modes0=modes0, modes_end=modes,
+                            x_cos=x_cos, x_sin=x_sin, sens=sens, dx_cos=dc, dx_sin=ds, stats=st)
 
 
 def period_map(model: StructureModel, y0, omega: float, force_harmonics, f_cos, *,
                harmonics: int, sensitivities: bool, options: IntegratorOptions) -> PeriodResult:
     """Integrate one period ``tau in [0, 2 pi]`` (``T = 2 pi / omega``) from ``y0`` (n_y,),
-    projected onto the admissible set first (``StructureModel.consistent_state``)."""
-    k = _kernels()
-    y0, modes = model.consistent_state(y0)
-    modes0 = modes.copy()
-    fp, ip = model.params(omega, force_harmonics, f_cos, harmonics=harmonics,
-                          sensitivities=sensitivities)
-    n_par = int(ip[6])
-    u0 = _initial_u(model, y0, harmonics, n_par)
-    rhs = k.rhs if options.locate_events else k.rhs_state_modes
-    if not options.locate_events and sensitivities:
-        raise InputError("sensitivities need locate_events=True (the saltation is applied at events)")
-    u, _, stats = integrate(rhs, k.events, k.apply_event, model.n_el, model.n_y, 0.0, TWO_PI,
-                            u0, fp, ip, modes, options=options)
-    ny, n, N = model.n_y, model.n_dof, harmonics
-    nb = model.n_base(N)
-    q = u[ny:nb].reshape(2 * N + 1, n)
-    x_sin = np.concatenate([np.zeros((1, n)), q[N + 1:]])
-    sens = u[nb:].reshape(nb, n_par) if n_par else None
-    return PeriodResult(y0=y0, y_end=u[:ny].copy(), modes0=modes0, modes_end=modes,
-                        x_cos=q[:N + 1].copy(), x_sin=x_sin, sens=sens, stats=stats)
+    projected onto the admissible set first (``StructureModel.consistent_state``), with the
+    model's :class:`PeriodMap` for these settings (prepared on first use)."""
+    key = (tuple(int(h) for h in force_harmonics), int(harmonics), bool(sensitivities), options)
+    pm = model.period_maps.get(key)
+    if pm is None:
+        pm = model.period_maps[key] = PeriodMap(model, force_harmonics, harmonics=harmonics,
+                                                sensitivities=sensitivities, options=options)
+    return pm(y0, omega, f_cos)
 
 
 def trajectory(model: StructureModel, y0, omega: float, force_harmonics, f_cos, tau, *,
@@ -114,9 +188,8 @@ def trajectory(model: StructureModel, y0, omega: float, force_harmonics, f_cos, 
     tau = np.asarray(tau, dtype=float)
     y0, modes = model.consistent_state(y0)
     fp, ip = model.params(omega, force_harmonics, f_cos, harmonics=None, sensitivities=False)
-    u0 = np.array(y0)
-    rhs = k.rhs if options.locate_events else k.rhs_state_modes
-    _, y, stats = integrate(rhs, k.events, k.apply_event, model.n_el, model.n_y, 0.0,
-                            float(tau[-1]), u0, fp, ip, modes, options=options, t_out=tau,
-                            n_lead=model.n_y)
+    ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
+    _, y, stats = integrate(k.rhs, k.events, k.apply_event, model.n_el, model.n_y, 0.0,
+                            float(tau[-1]), np.array(y0), fp, ip, modes, options=options,
+                            t_out=tau, n_lead=model.n_y)
     return y, stats
