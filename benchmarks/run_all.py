@@ -1,8 +1,8 @@
 """Run every benchmark of the suite and print its ratios.
 
 Each ``benchmarks/bench_*.py`` has a ``main()`` that measures its baseline in the same run and
-prints ratios against it; this script runs them one after another (a missing benchmark is
-reported, not fatal) and exits non-zero if any of them raised.
+prints ratios against it; this script runs every one of them in turn and exits non-zero if any
+of them raised.
 
     python benchmarks/run_all.py
 """
@@ -14,9 +14,6 @@ import time
 import traceback
 from pathlib import Path
 
-BENCHMARKS = ("bench_hb", "bench_shooting", "bench_pll")
-
-
 def _load(path: Path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
@@ -25,14 +22,11 @@ def _load(path: Path):
 
 
 def main() -> int:
-    here = Path(__file__).resolve().parent
+    paths = sorted(Path(__file__).resolve().parent.glob("bench_*.py"))
     failed = []
-    for name in BENCHMARKS:
-        path = here / f"{name}.py"
+    for path in paths:
+        name = path.stem
         print(f"== {name}", flush=True)
-        if not path.is_file():
-            print(f"   not available ({path.name} does not exist yet)")
-            continue
         t0 = time.perf_counter()
         try:
             _load(path).main()
@@ -40,7 +34,7 @@ def main() -> int:
             traceback.print_exc()
             failed.append(name)
         print(f"   ({time.perf_counter() - t0:.1f} s)", flush=True)
-    print(f"benchmarks: {len(BENCHMARKS) - len(failed)} ran or were absent, {len(failed)} failed"
+    print(f"benchmarks: {len(paths) - len(failed)} ran, {len(failed)} failed"
           + (f" ({', '.join(failed)})" if failed else ""))
     return 1 if failed else 0
 
