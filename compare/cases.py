@@ -245,16 +245,28 @@ MATCH_FLOOR = 1e-6
 FINE_HARMONICS = (63, 127)
 
 
+def _bracketing(branches, X: float, omega: float) -> list[PeriodicSolution]:
+    """Points of ``branches`` on segments that bracket ``X`` (the end nearer in log X), nearest in
+    omega to ``omega`` first."""
+    out = []
+    for b in branches:
+        for X_, k, sol in branch_matches(b, [X]) if b is not None and len(b) >= 2 else ():
+            if b.amplitude.min() <= X <= b.amplitude.max():
+                out.append(sol)
+    return sorted(out, key=lambda s: abs(s.omega - omega))
+
+
 def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, progress=None,
-                 system_name: str, scenario: str) -> CaseResult:
+                 system_name: str, scenario: str, curves=()) -> CaseResult:
     """shooting at the amplitudes of ``hb_points``, matched to the orbit hb computed there.
 
     ``ref_points`` are hb's orbits at ``REFERENCE_HARMONICS`` for the same points (from
-    :func:`run_following`). Guesses are tried in the order hb(N_ref), hb(N_h), then hb at each of
-    ``FINE_HARMONICS`` (each from the previous), each at the amplitude; the first shooting orbit whose
-    omega lies within ``max(MATCH_FACTOR |omega(N_h) - omega(N_ref)|, MATCH_FLOOR omega)`` of the
-    reference orbit is the match. Otherwise the point is reported as "converged to another orbit"
-    (a failed comparison): a neighbouring orbit is never compared as if it were the same.
+    :func:`run_following`). Guesses are tried in the order hb(N_ref), hb(N_h), the points of
+    shooting's own ``curves`` (Branches) bracketing the amplitude (nearest in omega first), then hb
+    at each of ``FINE_HARMONICS`` (each from the previous), each at the amplitude; the first
+    shooting orbit whose omega lies within ``max(MATCH_FACTOR |omega(N_h) - omega(N_ref)|,
+    MATCH_FLOOR omega)`` of the reference orbit is the match. If none does, the converged orbit
+    nearest in omega is compared (the check then judges it), and the message lists the tries.
     """
     t0 = time.perf_counter()
     system = make_system(system_name)
@@ -271,8 +283,10 @@ def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, pr
             target = r.solution if r is not None and r.ok else p.solution
             window = max(MATCH_FACTOR * abs(p.solution.omega - target.omega), MATCH_FLOOR * target.omega)
             kw = dict(scenario=scenario, harmonics=harmonics, amplitude=p.amplitude)
-            tried, pt, last = [], None, target
-            for guess in (target, p.solution) + FINE_HARMONICS:
+            tried, best, last = [], None, target
+            guesses = (target, p.solution) + tuple(_bracketing(curves, p.amplitude, target.omega)[:3]) \
+                + FINE_HARMONICS
+            for guess in guesses:
                 if isinstance(guess, int):  # a closer guess: hb at more harmonics
                     fine, _ = _solve(hb_mod, system, guess=last, amplitude=p.amplitude, scenario=scenario,
                                      harmonics=guess, resonant=tuple(target.settings.get("resonant", (1,))))
@@ -281,15 +295,17 @@ def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, pr
                     guess = last = fine
                 sol, msg = _solve(mod, system, guess=guess, **kw)
                 cand = Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg)
+                if cand.ok and (best is None or abs(sol.omega - target.omega) < abs(best.solution.omega - target.omega)):
+                    best = cand
                 if cand.ok and abs(sol.omega - target.omega) <= window:
-                    pt = cand
                     break
                 tried.append(f"{sol.omega:.7g}" if cand.ok else (msg or "failed"))
-            if pt is None:
-                pt = Point(amplitude=p.amplitude, match=p.match, solution=None,
-                           message=f"converged to another orbit or failed (omega {', '.join(tried)} "
-                                   f"against hb's {target.omega:.7g} +- {window:.2g} rad/s)")
-            points.append(pt)
+            else:
+                best = Point(amplitude=p.amplitude, match=p.match, solution=best.solution if best else None,
+                             message=f"no shooting orbit within {window:.2g} rad/s of hb's {target.omega:.7g} "
+                                     f"(tries: {', '.join(tried)}); the nearest is compared")
+            points.append(best if best is not None else
+                          Point(amplitude=p.amplitude, match=p.match, solution=None, message=", ".join(tried)))
     except NotAvailable as exc:
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
     res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
@@ -307,3 +323,93 @@ def subset(points, n: int) -> tuple:
     idx = np.unique(np.round(np.linspace(0, len(good) - 1, n)).astype(int))
     return tuple(good[i] for i in idx)
 
+
+
+# --- the organization of a winding phase-resonance curve (Jenkins, baseline) ---------------------
+
+# Harmonics of hb's organization curves: at N_h = 15 the curve from the stuck state stalls at
+# X1 = 0.040 m (an artifact of the truncation; N_h = 31 and 63 pass it), at 31 both branches reach
+# their junction, and N_h = 31 vs 63 agree there to 2e-5 in X1 and 1e-4 in omega.
+CURVE_HARMONICS = 31
+# Start of the large-slip branch (m), from the first-order guess: continuation from the stuck
+# state does not reach it at any N_h tried.
+LARGE_SLIP_START = 0.35
+# Two branch ends closer than this (relative, in X1, omega and F1) are the same orbit: the
+# branches join there (N_h = 31 vs 63 move the junction by 2e-5 relative).
+JUNCTION_MATCH = 1e-3
+
+
+@dataclass(frozen=True, kw_only=True)
+class Curves:
+    """Branches of one phase-resonance curve from both solvers.
+
+    hb, shooting : dict name -> Branch ("stuck": from the small-amplitude start upward;
+    "large_down" / "large_up": from the large-amplitude start down to the small end / up to the
+    large end). junction : ``(X1, omega, F1)`` where hb's "stuck" and "large_down" ends meet, or
+    None. folds : dict (solver, name) -> list of ``(X1, omega)`` turning points in X1.
+    """
+
+    system: str
+    hb: dict
+    shooting: dict
+    junction: tuple | None
+    folds: dict
+    messages: dict
+    seconds: float
+
+
+def folds_in_amplitude(branch: Branch) -> list[tuple[float, float]]:
+    """``(X1, omega)`` at the points where a branch turns back in X1."""
+    if branch is None or len(branch) < 3:
+        return []
+    X, w = branch.amplitude, branch.omega
+    i = np.flatnonzero(np.diff(np.sign(np.diff(X))) != 0) + 1
+    return [(float(X[k]), float(w[k])) for k in i]
+
+
+def _state(b: Branch):
+    s = b[-1]
+    return np.array([s.amplitude, s.omega, s.force_amplitude])
+
+
+def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> Curves:
+    """hb (``CURVE_HARMONICS``) and shooting continuation of the baseline curve from the small-
+    amplitude end upward, and from the first-order orbit at ``LARGE_SLIP_START`` down to the small
+    end and up to the large end (shooting starts there from hb's orbit). A solver that is missing
+    leaves its dict empty (``messages`` says why)."""
+    t0 = time.perf_counter()
+    system = make_system(system_name)
+    lo, hi = amplitude_range(system)
+    out = {"hb": {}, "shooting": {}}
+    messages = {}
+    for solver in ("hb", "shooting"):
+        try:
+            mod = load_solver(solver, solvers)
+        except NotAvailable as exc:
+            messages[solver] = str(exc)
+            continue
+        kw = dict(harmonics=CURVE_HARMONICS) if solver == "hb" else {}
+        try:
+            out[solver]["stuck"] = mod.continuation(system, start_amplitude=lo, stop_amplitude=hi, **kw)
+            start = None
+            if solver == "shooting" and "large_down" in out["hb"]:
+                start = out["hb"]["large_down"][0]
+            for name, stop in (("large_down", lo), ("large_up", hi)):
+                extra = {} if start is None else {"guess": start}
+                out[solver][name] = mod.continuation(system, start_amplitude=LARGE_SLIP_START,
+                                                     stop_amplitude=stop, **kw, **extra)
+        except UNSUPPORTED as exc:
+            messages[solver] = f"{type(exc).__name__}: {exc}"
+        for name, b in out[solver].items():
+            messages[(solver, name)] = f"{len(b)} points, {b.stop.name}: {b.message}"
+            if progress:
+                progress(f"  {solver} {system_name} curve {name}: {messages[(solver, name)][:120]}")
+    junction = None
+    hbc = out["hb"]
+    if "stuck" in hbc and "large_down" in hbc and len(hbc["stuck"]) and len(hbc["large_down"]):
+        a, b = _state(hbc["stuck"]), _state(hbc["large_down"])
+        if np.all(np.abs(a - b) <= JUNCTION_MATCH * np.abs(b)):
+            junction = tuple(float(v) for v in 0.5 * (a + b))
+    folds = {(s, n): folds_in_amplitude(b) for s in out for n, b in out[s].items()}
+    return Curves(system=system_name, hb=hbc, shooting=out["shooting"], junction=junction, folds=folds,
+                  messages=messages, seconds=time.perf_counter() - t0)

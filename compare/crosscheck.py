@@ -71,10 +71,12 @@ class CaseSet:
 
 
 def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=None, progress=None,
-                rate: float | None = None) -> CaseSet:
+                rate: float | None = None, curves=()) -> CaseSet:
     """Solve one system and scenario with every available solver and check the results.
 
     rate : measured hb convergence rate for this system (sets the truncation factor).
+    curves : shooting's own Branches of this case (``compare.cases.run_curves``), extra guesses
+    where hb's orbit does not lead shooting to the matched orbit.
     """
     grid = amplitude_grid(system_name, plan.hb_points)
     hb = run_hb(system_name, scenario, grid, harmonics=plan.harmonics, solvers=solvers, progress=progress)
@@ -84,7 +86,7 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS,
                            resonant=resonant_set(make_system(system_name), scenario, plan.harmonics), **follow)
     shooting = run_shooting(pts, hb_ref.points if hb_ref.available else (), harmonics=plan.harmonics,
-                            **follow)
+                            curves=tuple(curves), **follow)
     pll = pll_ref = None
     if scenario == "baseline":  # the PLL controls the force level: no shaker, fundamental only
         pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,

@@ -8,8 +8,9 @@ ratios differ for Duffing and the contact gap and much less for Jenkins.
 Beyond the paper: the Duffing phase-resonant force F1(X1) has a maximum (located by a parabola
 through the three points of hb's curve around the largest F1, then by shooting at those
 amplitudes; the two vertices must agree to 1e-4 relative, far below the parabola's own error);
-the Jenkins phase-resonance curve turns back in X1 (its turning points along hb's curve, and
-shooting started from each hb match at one amplitude converging to distinct orbits); how far the
+the Jenkins phase-resonance curve winds and splits into a branch from the stuck state and a
+large-slip branch that join at one orbit (turning points in X1 from hb and shooting, from
+``compare.cases.run_curves``); how far the
 first-order approximations drift, against the harmonic content and, for the contact gap, the
 mean the paper's ansatz drops.
 """
@@ -83,29 +84,53 @@ def damping_trends(results) -> Finding:
                              "contact gap (linear value -> top of the range, hb): " + "; ".join(parts) + ".")
 
 
-def _scenario_spread(results, name):
+# Jenkins fundamental amplitude (m) above which the baseline phase-resonance curve is a single
+# monotone branch (the large-slip branch; below it, down to slip onset F_s / k_T = 3.96 mm, the
+# curve winds through superharmonic resonances, docs/findings.md). The paper's scenario claim is
+# checked there; the winding range is reported beside it.
+JENKINS_LARGE_SLIP = 0.2
+
+
+def _scenario_spread(results, name, lo=0.0, hi=np.inf):
+    """Largest relative zeta difference from baseline per scenario over ``lo <= X1 < hi`` (m),
+    and the amplitude where it occurs: ``{scenario: (spread, X1)}``."""
     base = {round(r["amplitude"], 12): r["zeta_epmc"] for r in _rows(results, name, "baseline")}
     spread = {}
     for scenario in ("mppr", "ec"):
-        d = [relative(r["zeta_epmc"], base[k]) for r in _rows(results, name, scenario)
-             if (k := round(r["amplitude"], 12)) in base]
+        d = [(relative(r["zeta_epmc"], base[k]), r["amplitude"]) for r in _rows(results, name, scenario)
+             if (k := round(r["amplitude"], 12)) in base and lo <= r["amplitude"] < hi]
         if d:
-            spread[scenario] = float(np.max(d))
+            v, X = max(d)
+            spread[scenario] = (float(v), float(X))
     return spread
 
 
+def _spread_text(sp):
+    return ", ".join(f"{s.upper()} {v:.2%} (at X1 = {X:.3g} m)" for s, (v, X) in sp.items())
+
+
 def scenario_sensitivity(results) -> Finding:
-    spreads = {name: _scenario_spread(results, name) for name in SYSTEMS}
+    """The paper's claim for Jenkins concerns its large-slip regime, where the baseline curve is
+    one monotone branch; below ``JENKINS_LARGE_SLIP`` the baseline curve winds (superharmonic
+    resonances MPPR suppresses), so there the scenarios differ by design. Both are stated."""
+    spreads = {name: _scenario_spread(results, name) for name in ("duffing", "contact")}
+    spreads["jenkins"] = _scenario_spread(results, "jenkins", lo=JENKINS_LARGE_SLIP)
+    winding = _scenario_spread(results, "jenkins", hi=JENKINS_LARGE_SLIP)
     if not all(spreads.values()):
-        return _na("paper", "scenario sensitivity", "MPPR or baseline missing for a system")
-    text = "; ".join(f"{n}: " + ", ".join(f"{s.upper()} {v:.2%}" for s, v in sp.items()) for n, sp in spreads.items())
+        return _na("paper", "scenario sensitivity", "MPPR or baseline missing for a system "
+                   f"(Jenkins: at X1 >= {JENKINS_LARGE_SLIP:g} m)")
     common = [s for s in ("mppr", "ec") if all(s in sp for sp in spreads.values())]
-    ok = all(spreads["jenkins"][s] < min(spreads["duffing"][s], spreads["contact"][s]) for s in common)
-    missing = "" if "ec" in common else " (EC not available: baseline against MPPR only)"
+    ok = all(spreads["jenkins"][s][0] < min(spreads["duffing"][s][0], spreads["contact"][s][0]) for s in common)
+    missing = "" if "ec" in common else " EC not available: baseline against MPPR only."
+    text = (f"duffing: {_spread_text(spreads['duffing'])}; contact: {_spread_text(spreads['contact'])}; "
+            f"jenkins at large slip (X1 >= {JENKINS_LARGE_SLIP:g} m): {_spread_text(spreads['jenkins'])}")
+    where = (f" It does not hold below {JENKINS_LARGE_SLIP:g} m, where the baseline Jenkins curve winds "
+             f"through superharmonic resonances that MPPR suppresses: {_spread_text(winding)}."
+             if winding else "")
     return Finding(source="paper", holds=ok,
-                   statement="The damping ratio depends on the scenario much less for Jenkins than for "
-                             f"Duffing and the contact gap (largest relative difference from baseline "
-                             f"over the common amplitudes: {text}){missing}.")
+                   statement="The damping ratio depends on the scenario much less for Jenkins (large-slip "
+                             f"regime) than for Duffing and the contact gap (largest relative difference "
+                             f"from baseline: {text}).{where}{missing}")
 
 
 def _parabola_max(x, y):
@@ -147,40 +172,57 @@ def duffing_force_maximum(results, solvers=None) -> Finding:
         return Finding(source="beyond the paper", holds=None, statement=text + f"; shooting not available ({exc}).")
 
 
-def jenkins_branches(results, solvers=None) -> Finding:
+# A shooting turning point in X1 confirms hb's when both lie within this relative distance in X1
+# and omega: the turning point's tip is resolved only to the continuation steps (~1e-2 in omega).
+FOLD_MATCH = 2e-2
+
+
+def jenkins_branches(results, solvers=None, curves=None) -> Finding:
+    """The organization of the Jenkins baseline curve (``compare.cases.run_curves``): turning
+    points in X1 from both solvers, the junction of the branch from the stuck state with the
+    large-slip branch, and the multiple orbits at one amplitude on the report's grid. Holds when
+    the branches join and every shooting turning point matches one of hb's."""
+    if curves is None or "stuck" not in curves.hb:
+        return _na("beyond the paper", "Jenkins branch structure", "no curves computed")
+    hbf = curves.folds.get(("hb", "stuck"), []) + curves.folds.get(("hb", "large_down"), [])
+    shf = curves.folds.get(("shooting", "stuck"), []) + curves.folds.get(("shooting", "large_down"), [])
+
+    def fmt(pts):
+        return ", ".join(f"({X:.4g} m, {w:.4g} rad/s)" for X, w in pts) or "none"
+
+    N = curves.hb["stuck"][0].harmonics
+    text = (f"The Jenkins baseline phase-resonance curve is one connected curve that winds: hb (N_h = {N}) "
+            f"from the stuck state turns back in X1 at {fmt(curves.folds.get(('hb', 'stuck'), []))}; "
+            f"its large-slip branch (from the first-order orbit at 0.35 m; monotone up to 0.5 m) turns at "
+            f"{fmt(curves.folds.get(('hb', 'large_down'), []))}")
+    if curves.junction is not None:
+        X, w, F = curves.junction
+        text += (f"; both branches end at the same orbit, X1 = {X:.5g} m, omega = {w:.5g} rad/s, "
+                 f"F1 = {F:.5g} N (where an interior stick interval shrinks to nothing)")
+    else:
+        text += "; the two branches do not meet"
+    confirmed = bool(shf) and all(any(abs(Xs - Xh) <= FOLD_MATCH * Xh and abs(ws - wh) <= FOLD_MATCH * wh
+                                      for Xh, wh in hbf) for Xs, ws in shf)
+    if curves.shooting:
+        text += (f". Shooting's continuation passes the turning points {fmt(shf)} "
+                 f"({'each matching one of hb' if confirmed else 'not all matching hb'}'s within "
+                 f"{FOLD_MATCH:.0%}) and stops at grazing points: "
+                 + "; ".join(f"{n}: {curves.messages.get(('shooting', n), '')[:90]}" for n in curves.shooting))
+    else:
+        text += f". Shooting not available ({curves.messages.get('shooting', '')})"
     cs = results.get(("jenkins", "baseline"))
-    if cs is None or cs.hb.branch is None or len(cs.hb.branch) < 3:
-        return _na("beyond the paper", "Jenkins branch structure", "no hb curve")
-    br = cs.hb.branch
-    A, w = br.amplitude, br.omega
-    turns = np.where(np.diff(np.sign(np.diff(A))) != 0)[0] + 1
-    where = ", ".join(f"X1 = {A[i]:.4g} m at omega = {w[i]:.4g} rad/s" for i in turns)
-    text = (f"The Jenkins phase-resonance curve (hb, {len(br)} points, omega {w[0]:.4g} -> {w[-1]:.4g} rad/s) "
-            f"turns back in X1 {len(turns)} times ({where or 'never'}); it stopped: {br.message}")
-    multi = {}
-    for p in cs.hb.points:
-        if p.ok:
-            multi.setdefault(round(p.amplitude, 12), []).append(p)
-    multi = {k: v for k, v in multi.items() if len(v) > 1}
-    if not multi:
-        return Finding(source="beyond the paper", holds=len(turns) == 0, statement=text + ".")
-    X = max(multi, key=lambda k: len(multi[k]))
-    hb_w = sorted(p.solution.omega for p in multi[X])
-    text += f". At X1 = {X:.4g} m hb finds {len(hb_w)} orbits (omega = " + ", ".join(f"{v:.6g}" for v in hb_w) + ")"
-    try:
-        shoot = load_solver("shooting", solvers)
-        system = make_system("jenkins")
-        sw = []
-        for p in multi[X]:
-            sol, _ = _solve(shoot, system, amplitude=X, harmonics=15, guess=p.solution)
-            sw.append(sol.omega if sol is not None and sol.converged else np.nan)
-        sw = sorted(sw)
-        text += "; shooting from each: omega = " + ", ".join(f"{v:.6g}" for v in sw) + "."
-        distinct = np.all(np.isfinite(sw)) and np.min(np.diff(sw)) > 1e-6
-        agree = np.all(np.isfinite(sw)) and np.max(relative(sw, hb_w)) < 1e-2
-        return Finding(source="beyond the paper", holds=bool(distinct and agree), statement=text)
-    except NotAvailable as exc:
-        return Finding(source="beyond the paper", holds=None, statement=text + f"; shooting not available ({exc}).")
+    if cs is not None:
+        multi = {}
+        for p in cs.hb.points:
+            if p.ok:
+                multi.setdefault(round(p.amplitude, 12), []).append(p.solution.omega)
+        if multi:
+            X = max(multi, key=lambda k: len(multi[k]))
+            if len(multi[X]) > 1:
+                text += (f". At X1 = {X:.4g} m the report's grid finds {len(multi[X])} orbits (omega = "
+                         + ", ".join(f"{v:.6g}" for v in sorted(multi[X])) + ")")
+    return Finding(source="beyond the paper", holds=bool(curves.junction is not None and confirmed),
+                   statement=text + ".")
 
 
 def first_order_drift(results) -> list[Finding]:
@@ -220,8 +262,8 @@ def first_order_drift(results) -> list[Finding]:
     return out
 
 
-def all_findings(results, solvers=None) -> list[Finding]:
+def all_findings(results, solvers=None, curves=None) -> list[Finding]:
     """Every finding above, in order (paper first)."""
     return [identifiers_identical(results), damping_trends(results), scenario_sensitivity(results),
-            duffing_force_maximum(results, solvers), jenkins_branches(results, solvers),
+            duffing_force_maximum(results, solvers), jenkins_branches(results, solvers, curves),
             *first_order_drift(results)]

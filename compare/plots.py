@@ -327,3 +327,54 @@ def fig_pll_history(history):
         ax.grid(alpha=0.3)
     axes[0].set_title("Simulated PLL test: frequency and phase error over time")
     return fig, "New. A PLL time history: the loop's frequency and phase error while it steps through the levels."
+
+
+def fig_curve_organization(curves, results=None):
+    """New: the organization of the Jenkins baseline phase-resonance curve (X1 against omega):
+    hb's branches (from the stuck state; the large-slip branch from the first-order guess),
+    shooting's arc continuation on top, turning points in X1, the junction of the branches and
+    the PLL's settled points."""
+    fig = Figure(figsize=(10, 6))
+    ax = fig.subplots()
+    if curves is None or not curves.hb:
+        _missing(ax, "no curves computed")
+        return fig, "New. Organization of the Jenkins phase-resonance curve: not available."
+    style = {"stuck": "-", "large_down": "--", "large_up": "--"}
+    label = {"stuck": "from the stuck state", "large_down": "large-slip branch", "large_up": None}
+    for name, b in curves.hb.items():
+        lab = label[name] and f"hb N_h = {b[0].harmonics if len(b) else '?'} {label[name]}"
+        ax.plot(b.omega, b.amplitude, ls=style[name], color="C0", lw=1.4, label=lab)
+    first = True
+    for name, b in curves.shooting.items():
+        if len(b):
+            ax.plot(b.omega, b.amplitude, **{**SOLVER_STYLE["shooting"], "ms": 3.5, "mew": 0.9},
+                    label="shooting (arc continuation)" if first else None)
+            first = False
+    labelled = set()
+    for (solver, _), pts in curves.folds.items():
+        if pts:
+            w, X = zip(*[(b, a) for a, b in pts])
+            ax.plot(w, X, ls="none", marker="x" if solver == "hb" else "+", ms=9, mew=1.6,
+                    color="C3" if solver == "hb" else "C1",
+                    label=None if solver in labelled else f"turning points in X1 ({solver})")
+            labelled.add(solver)
+    if curves.junction is not None:
+        X, w, _ = curves.junction
+        ax.plot([w], [X], marker="*", ms=14, color="C4", ls="none", label="junction of the branches")
+    cs = results.get((curves.system, "baseline")) if results else None
+    if cs is not None and cs.pll is not None and cs.pll.available:
+        rows = cs.metrics_of("pll")
+        if rows:
+            ax.plot(_arr(rows, "omega"), _arr(rows, "X1"), **SOLVER_STYLE["pll"], label="PLL (settled)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("$\\omega$ [rad/s]")
+    ax.set_ylabel("$X_1$ [m]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title("Jenkins oscillator, baseline: organization of the phase-resonance curve")
+    j = ("the branches join at X1 = {:.4g} m, omega = {:.4g} rad/s".format(*curves.junction[:2])
+         if curves.junction is not None else "no junction of the branches found")
+    return fig, (f"New. The Jenkins baseline phase-resonance curve: hb's branch from the stuck state and "
+                 f"its large-slip branch (started from the first-order orbit), shooting's continuation on "
+                 f"top (it stops where a slip interval nucleates inside a stick phase); {j}.")

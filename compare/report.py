@@ -26,6 +26,7 @@ import numpy as np
 from systems.scenarios import SCENARIOS
 
 from . import plots
+from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, run_caseset
 from .findings import SYSTEMS, all_findings
@@ -38,6 +39,7 @@ class Report:
     convergence: dict  # system -> Convergence
     findings: list
     seconds: dict = field(default_factory=dict)
+    curves: object = None  # compare.cases.Curves of the Jenkins baseline curve, or None
 
     @property
     def checks(self) -> list:
@@ -74,20 +76,28 @@ def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, sc
         say(f"convergence study: {name}")
         convergence[name] = study(name, plan.convergence_harmonics, solvers=solvers, progress=say)
     seconds["convergence"] = time.perf_counter() - t0
+    curves = None
+    if "jenkins" in systems and "baseline" in scenarios:
+        say("curve organization: jenkins/baseline")
+        t1 = time.perf_counter()
+        curves = run_curves("jenkins", solvers=solvers, progress=say)
+        seconds["jenkins curves"] = time.perf_counter() - t1
     results = {}
     for name in systems:
         for scenario in scenarios:
             say(f"case {name}/{scenario}")
             t1 = time.perf_counter()
+            own = curves.shooting.values() if curves is not None and (name, scenario) == ("jenkins", "baseline") else ()
             results[(name, scenario)] = run_caseset(name, scenario, plan, solvers=solvers, progress=say,
-                                                    rate=convergence[name].algebraic_rate)
+                                                    rate=convergence[name].algebraic_rate, curves=own)
             seconds[f"{name}/{scenario}"] = time.perf_counter() - t1
     say("findings")
     t1 = time.perf_counter()
-    findings = all_findings(results, solvers)
+    findings = all_findings(results, solvers, curves)
     seconds["findings"] = time.perf_counter() - t1
     seconds["total"] = time.perf_counter() - t0
-    return Report(plan=plan, results=results, convergence=convergence, findings=findings, seconds=seconds)
+    return Report(plan=plan, results=results, convergence=convergence, findings=findings, seconds=seconds,
+                  curves=curves)
 
 
 # ---- rendering -------------------------------------------------------------------------------
@@ -104,6 +114,7 @@ FIGURES = [
     ("fig12_duffing_scenarios", lambda r: plots.fig_scenarios(r.results, "duffing", 12)),
     ("fig13_contact_scenarios", lambda r: plots.fig_scenarios(r.results, "contact", 13)),
     ("fig14_jenkins_scenarios", lambda r: plots.fig_scenarios(r.results, "jenkins", 14)),
+    ("new_jenkins_curve", lambda r: plots.fig_curve_organization(r.curves, r.results)),
     ("fig15_normalized_harmonics", lambda r: plots.fig_normalized(r.results)),
     ("new_solver_disagreement", lambda r: plots.fig_disagreement(r.results)),
     ("new_convergence", lambda r: plots.fig_convergence(r.convergence)),
