@@ -190,12 +190,13 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
 ORBIT_MATCH = 1e-2
 
 
-def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None, solvers=None,
-                  progress=None, system_name: str, scenario: str) -> CaseResult:
+def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None, options=None,
+                  solvers=None, progress=None, system_name: str, scenario: str, label: str = "") -> CaseResult:
     """``solver`` at the amplitudes of ``hb_points`` (Points), each started from hb's orbit.
 
     Used for shooting, and for hb itself at a different harmonic count (truncation estimates;
-    ``resonant`` then keeps the forced harmonics of the compared problem). Near a turning point
+    ``resonant`` then keeps the forced harmonics of the compared problem; ``options`` are the
+    solver's options, e.g. more AFT samples). Near a turning point
     of the curve in X1 the amplitude does not pin the orbit down: when the solve lands on
     another orbit (omega off by more than ORBIT_MATCH) or fails, it is repeated at hb's
     fundamental force, which pins the orbit there (the match along the branch).
@@ -204,6 +205,8 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
     system = make_system(system_name)
     base = dict(system=system_name, scenario=scenario, solver=solver)
     extra = {} if resonant is None else {"resonant": resonant}
+    if options is not None:
+        extra["options"] = options
     points = []
     try:
         mod = load_solver(solver, solvers)
@@ -228,7 +231,7 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
     res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
     if progress:
-        progress(f"  {solver} (N_h={harmonics}) {system_name}/{scenario}: {len(res.solutions)}/"
+        progress(f"  {solver} (N_h={harmonics}{label}) {system_name}/{scenario}: {len(res.solutions)}/"
                  f"{len(points)} points ({res.seconds:.1f} s)")
     return res
 
@@ -240,9 +243,11 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
 MATCH_FACTOR = 3.0
 MATCH_FLOOR = 1e-6
 # Harmonics of the extra hb guesses tried, in turn, when neither the N_h nor the N_ref orbit leads
-# shooting to the matched orbit (closer guesses converge to it; Jenkins near grazing points,
-# where X1 = 0.01435 m needed N_h = 127).
-FINE_HARMONICS = (63, 127)
+# shooting to the matched orbit (Jenkins, where the curve winds, neighbouring orbits at one X1
+# have tiny, interleaved basins: guesses from the N_h = 63 reference led shooting to a
+# neighbour at X1 = 0.0263 m where N_h = 31 guesses did not; near grazing points
+# X1 = 0.01435 m needed N_h = 127).
+FINE_HARMONICS = (31, 127)
 
 
 def _bracketing(branches, X: float, omega: float) -> list[PeriodicSolution]:

@@ -4,7 +4,8 @@ identifier, solver against the analytic approximations (paper Sections 3.4, 5, 6
 Checks (each a :class:`compare.metrics.Check`, tolerances from :mod:`compare.tolerances`):
 
 - ``hb-shooting``: omega, zeta (EPMC, Eq. 9) and F1 at matched points; per-point tolerance from
-  hb's own truncation estimate (N_h against 31) and the solvers' floor.
+  hb's own error estimate (against hb with 63 harmonics and 4x the AFT samples) and the
+  solvers' floor.
 - ``pll-shooting``: omega, X1 and zeta of each settled PLL level against shooting solved at the
   PLL's force level (baseline).
 - ``identifiers``: modal power (Eq. 25) and FRF (Eq. 28) against EPMC (Eq. 9) on every hb and
@@ -29,8 +30,8 @@ from . import analytic
 from .cases import CaseResult, amplitude_grid, run_following, run_hb, run_shooting, subset
 from .pll import run_pll
 from .metrics import Check, make_check, point_metrics, relative
-from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SOLVER_FLOOR,
-                         identifier_tolerance, truncation_factor)
+from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
+                         SOLVER_FLOOR, identifier_tolerance, truncation_factor)
 
 # Distortion (neglected-harmonic content) below which the first-order bound is checked.
 LOW_DISTORTION = 1e-2
@@ -38,17 +39,24 @@ LOW_DISTORTION = 1e-2
 
 @dataclass(frozen=True, kw_only=True)
 class Plan:
-    """Sizes of a run: grid points per solver, harmonics, the convergence study's N_h list."""
+    """Sizes of a run: grid points per solver, harmonics, the convergence study's N_h list.
+
+    ``ec_shooting_points`` is smaller than ``shooting_points`` because a shooting orbit with the
+    shaker in the loop costs ~1 s (its electrical and stinger modes need ~2e4 explicit steps per
+    period), against ~5 ms without it.
+    """
 
     hb_points: int = 20
     shooting_points: int = 7
+    ec_shooting_points: int = 4
     pll_levels: int = 4
     harmonics: int = 15
     convergence_harmonics: tuple = (1, 3, 5, 7, 9, 11, 15, 21, 31)
 
 
 FULL = Plan()
-QUICK = Plan(hb_points=8, shooting_points=3, pll_levels=2, convergence_harmonics=(1, 3, 7, 15, 31))
+QUICK = Plan(hb_points=8, shooting_points=3, ec_shooting_points=2, pll_levels=2,
+             convergence_harmonics=(1, 3, 7, 15, 31))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -80,11 +88,10 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     """
     grid = amplitude_grid(system_name, plan.hb_points)
     hb = run_hb(system_name, scenario, grid, harmonics=plan.harmonics, solvers=solvers, progress=progress)
-    pts = subset(hb.points, plan.shooting_points)
+    pts = subset(hb.points, plan.ec_shooting_points if scenario == "ec" else plan.shooting_points)
     follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
     # the reference keeps the compared problem's forced harmonics (MPPR forces 1..N_h only)
-    hb_ref = run_following("hb", pts, harmonics=REFERENCE_HARMONICS,
-                           resonant=resonant_set(make_system(system_name), scenario, plan.harmonics), **follow)
+    hb_ref = _reference(system_name, scenario, pts, plan.harmonics, follow)
     shooting = run_shooting(pts, hb_ref.points if hb_ref.available else (), harmonics=plan.harmonics,
                             curves=tuple(curves), **follow)
     pll = pll_ref = None
@@ -94,6 +101,22 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     cs = CaseSet(system=system_name, scenario=scenario, hb=hb, shooting=shooting, hb_ref=hb_ref,
                  pll=pll, pll_ref=pll_ref)
     return evaluate(cs, rate=rate, harmonics=plan.harmonics)
+
+
+def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dict) -> CaseResult:
+    """hb's own accuracy reference at the points ``pts``: REFERENCE_HARMONICS harmonics, the
+    compared problem's forced harmonics (MPPR forces 1..N_h only) and, for a non-smooth law,
+    SAMPLE_REFINEMENT x the default AFT samples (a cubic law is sampled alias-free already)."""
+    from hb import HBOptions
+    from hb.basis import default_samples
+
+    system = make_system(system_name)
+    options, label = None, ""
+    if not all(type(e).__name__ == "CubicSpring" for e in system.elements):
+        samples = SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False)
+        options, label = HBOptions(n_samples=samples), f", S={samples}"
+    return run_following("hb", pts, harmonics=REFERENCE_HARMONICS, options=options, label=label,
+                         resonant=resonant_set(system, scenario, harmonics), **follow)
 
 
 def _metrics(res: CaseResult | None, system) -> list[dict]:
@@ -127,26 +150,26 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
     # hb against shooting, at the matched points
     if m["hb"] and cs.shooting.available:
         hb, ref = _by_key(m["hb"]), _by_key(m["hb_ref"])
-        pairs = [(hb[k], r, ref.get(k)) for k, r in _by_key(m["shooting"]).items() if k in hb]
         factor = truncation_factor(rate, harmonics)
+
+        def hb_error(key, q):
+            """hb's own error estimate at one point (relative); NaN without a reference."""
+            return relative(hb[key][q], ref[key][q]) if key in ref else np.nan
+
+        keys = [k for k in _by_key(m["shooting"]) if k in hb]
+        shot = _by_key(m["shooting"])
+        # a shooting point that did not converge counts as a failed comparison
+        failed = [(round(p.amplitude, 12), p.match) for p in cs.shooting.points if not p.ok]
+        amps = [hb[k]["amplitude"] for k in keys] + [k[0] for k in failed]
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
-            a = np.array([h[q] for h, _, _ in pairs])
-            b = np.array([s[q] for _, s, _ in pairs])
-            trunc = np.array([relative(h[q], r[q]) if r is not None else np.nan for h, _, r in pairs])
-            tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(trunc, nan=np.inf))
-            diffs = relative(a, b)
-            # a shooting point that did not converge counts as a failed comparison
-            failed = [p for p in cs.shooting.points if not p.ok]
-            diffs = np.concatenate([diffs, np.full(len(failed), np.nan)])
-            t_failed = [relative(hb[k][q], ref[k][q]) if k in hb and k in ref else np.nan
-                        for k in ((round(p.amplitude, 12), p.match) for p in failed)]
-            tol = np.concatenate([tol, np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(t_failed, nan=0.0))])
-            amps = np.concatenate([[h["amplitude"] for h, _, _ in pairs],
-                                   [p.amplitude for p in cs.shooting.points if not p.ok]])
+            diffs = np.array([relative(hb[k][q], shot[k][q]) for k in keys] + [np.nan] * len(failed))
+            # a point without hb's own estimate gets the floor: no estimate, no allowance
+            est = np.array([hb_error(k, q) if k in hb else np.nan for k in keys + failed])
+            tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(est, nan=0.0))
             checks.append(make_check(**kw, kind="hb-shooting", quantity=label, diffs=diffs,
                                      tolerances=tol, amplitudes=amps,
                                      rule=f"max({SOLVER_FLOOR:g}, {factor:.2f} x |hb(N_h={harmonics}) - "
-                                          f"hb(N_h={REFERENCE_HARMONICS})|)"))
+                                          f"hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT} S)|)"))
 
     # identifiers against each other
     for which in ("hb", "shooting"):

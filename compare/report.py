@@ -30,6 +30,7 @@ from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, run_caseset
 from .findings import SYSTEMS, all_findings
+from .tolerances import REFERENCE_HARMONICS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -66,31 +67,85 @@ class Report:
                 f"{na} solver/scenario combinations not available, {self.seconds.get('total', 0):.1f} s")
 
 
+def _timed(fn, *args, **kw):
+    """``fn(*args, **kw)`` in a worker: its result, its progress lines and its wall time."""
+    lines = []
+    t0 = time.perf_counter()
+    out = fn(*args, progress=lines.append, **kw)
+    return out, lines, time.perf_counter() - t0
+
+
+def _pool(solvers):
+    """Worker processes for the independent cases (one per core, at most two: the machine the
+    report is promised on), or None to run in-process: injected ``solvers`` (tests) cannot
+    cross a process boundary."""
+    if solvers is not None:
+        return None
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+
+    workers = min(2, os.cpu_count() or 1)
+    # fork: the workers inherit the imported modules (spawn would re-import the caller's main
+    # module, which a script without a __main__ guard cannot survive); nothing numba-compiled
+    # runs in this process before the fork, and no kernel uses numba's threading layer
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) if workers > 1 else None
+
+
+def _run_all(pool, jobs, say, seconds):
+    """Run ``jobs`` (label -> (fn, args, kw)), the costliest first; print each job's progress as
+    it completes. Returns label -> result."""
+    out = {}
+    if pool is None:
+        for label, (fn, args, kw) in jobs.items():
+            say(label)
+            out[label], lines, seconds[label] = _timed(fn, *args, **kw)
+            for line in lines:
+                say(line)
+        return out
+    futures = {pool.submit(_timed, fn, *args, **kw): label for label, (fn, args, kw) in jobs.items()}
+    from concurrent.futures import as_completed
+
+    for fut in as_completed(futures):
+        label = futures[fut]
+        out[label], lines, seconds[label] = fut.result()
+        say(f"{label} ({seconds[label]:.1f} s)")
+        for line in lines:
+            say(line)
+    return out
+
+
 def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, scenarios=SCENARIOS) -> Report:
-    """Compute everything (see the module docstring). ``progress`` takes one line of text."""
+    """Compute everything (see the module docstring). ``progress`` takes one line of text.
+
+    The convergence studies and the Jenkins curve organization run first, then the cases, each
+    in a worker process (two cores: about half the wall time).
+    """
     say = progress or (lambda line: None)
     t0 = time.perf_counter()
     seconds = {}
-    convergence = {}
-    for name in systems:
-        say(f"convergence study: {name}")
-        convergence[name] = study(name, plan.convergence_harmonics, solvers=solvers, progress=say)
-    seconds["convergence"] = time.perf_counter() - t0
-    curves = None
-    if "jenkins" in systems and "baseline" in scenarios:
-        say("curve organization: jenkins/baseline")
-        t1 = time.perf_counter()
-        curves = run_curves("jenkins", solvers=solvers, progress=say)
-        seconds["jenkins curves"] = time.perf_counter() - t1
-    results = {}
-    for name in systems:
-        for scenario in scenarios:
-            say(f"case {name}/{scenario}")
-            t1 = time.perf_counter()
-            own = curves.shooting.values() if curves is not None and (name, scenario) == ("jenkins", "baseline") else ()
-            results[(name, scenario)] = run_caseset(name, scenario, plan, solvers=solvers, progress=say,
-                                                    rate=convergence[name].algebraic_rate, curves=own)
-            seconds[f"{name}/{scenario}"] = time.perf_counter() - t1
+    pool = _pool(solvers)
+    try:
+        jobs = {f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
+                for name in systems}
+        if "jenkins" in systems and "baseline" in scenarios:
+            jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
+        first = _run_all(pool, jobs, say, seconds)
+        convergence = {name: first[f"convergence study: {name}"] for name in systems}
+        curves = first.get("curve organization: jenkins/baseline")
+        # the costliest first (measured): the winding Jenkins baseline (the PLL at its light
+        # damping, shooting's matching), then the shaker cases (shooting with the shaker)
+        cost = {("jenkins", "baseline"): 0, "ec": 1}
+        order = sorted(((n, s) for n in systems for s in scenarios), key=lambda c: cost.get(c, cost.get(c[1], 2)))
+        jobs = {}
+        for name, scenario in order:
+            own = tuple(curves.shooting.values()) if curves is not None and (name, scenario) == ("jenkins", "baseline") else ()
+            jobs[f"case {name}/{scenario}"] = (run_caseset, (name, scenario, plan),
+                                               dict(solvers=solvers, rate=convergence[name].algebraic_rate, curves=own))
+        done = _run_all(pool, jobs, say, seconds)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    results = {(n, s): done[f"case {n}/{s}"] for n in systems for s in scenarios}
     say("findings")
     t1 = time.perf_counter()
     findings = all_findings(results, solvers, curves)
@@ -174,8 +229,9 @@ def render_markdown(report) -> str:
     out = [f"# NFA cross-validation report\n\n**{report.summary_line()}**\n",
            "## hb against shooting: largest relative difference over the amplitude range\n",
            _md_table(["system", "scenario", "omega", "tol (worst point)", "zeta", "tol (worst point)", "points", "verdict"], hs),
-           "\nTolerance per point: max(1e-8, factor x |hb(N_h=15) - hb(N_h=31)|), the factor from the measured "
-           "convergence rate (see `compare/tolerances.py`). `tol` is the tolerance at the point with the worst margin.\n",
+           f"\nTolerance per point: max(1e-8, factor x |hb(N_h={report.plan.harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
+           "more AFT samples)|), hb's own error estimate, the factor from the measured convergence rate "
+           "(see `compare/tolerances.py`). `tol` is the tolerance at the point with the worst margin.\n",
            "## Findings\n"]
     out += [f"- [{f.source}] **{ {True: 'holds', False: 'does NOT hold', None: 'not available'}[f.holds] }**: {f.statement}"
             for f in report.findings]
@@ -239,7 +295,8 @@ def _write_csvs(report, data: Path):
         w.writerow(POINT_COLUMNS + [f"ratio_{n}" for n in range(n_ratio)])
         for (name, scenario), cs in report.results.items():
             for which, label, nh in (("hb", "hb", report.plan.harmonics), ("shooting", "shooting", report.plan.harmonics),
-                                     ("hb_ref", "hb", 31), ("pll", "pll", report.plan.harmonics),
+                                     ("hb_ref", "hb", REFERENCE_HARMONICS),
+                                     ("pll", "pll", report.plan.harmonics),
                                      ("pll_ref", "shooting", report.plan.harmonics)):
                 for r in cs.metrics_of(which):
                     ratios = list(r["ratios"][:n_ratio]) + [""] * (n_ratio - len(r["ratios"][:n_ratio]))
@@ -259,6 +316,31 @@ def _write_csvs(report, data: Path):
                 w.writerow([name, c.amplitude, int(n), e, c.reference.split(" (")[0], c.model, c.rate])
 
 
+_RENDERING = None  # the report a forked figure worker renders from (inherited, not pickled)
+
+
+def _render_one(i: int, directory: Path) -> tuple[str, str]:
+    stem, make = FIGURES[i]
+    fig, caption = make(_RENDERING)
+    fig.savefig(directory / f"{stem}.png", dpi=90)
+    return f"{stem}.png", caption
+
+
+def _render_figures(report: Report, directory: Path) -> list[tuple[str, str]]:
+    """Every figure of FIGURES as PNG in ``directory``: (file name, caption), in FIGURES order;
+    on two cores in two forked workers."""
+    global _RENDERING
+    _RENDERING = report
+    try:
+        pool = _pool(None)
+        if pool is None:
+            return [_render_one(i, directory) for i in range(len(FIGURES))]
+        with pool:
+            return list(pool.map(_render_one, range(len(FIGURES)), [directory] * len(FIGURES)))
+    finally:
+        _RENDERING = None
+
+
 def write(report: Report, out, *, progress=None) -> Path:
     """Render the report into directory ``out`` (replaced atomically). Returns ``out``."""
     say = progress or (lambda line: None)
@@ -266,11 +348,7 @@ def write(report: Report, out, *, progress=None) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
-        figures = []
-        for stem, make in FIGURES:
-            fig, caption = make(report)
-            fig.savefig(tmp / f"{stem}.png", dpi=90)
-            figures.append((f"{stem}.png", caption))
+        figures = _render_figures(report, tmp)
         say(f"wrote {len(figures)} figures")
         _write_csvs(report, tmp / "data")
         (tmp / "summary.md").write_text(render_markdown(report))

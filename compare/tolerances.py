@@ -2,13 +2,19 @@
 
 hb against shooting (relative, per point)::
 
-    tol = max(SOLVER_FLOOR, truncation_factor(p) * |q(N_h) - q(N_ref)| / |q(N_ref)|)
+    tol = max(SOLVER_FLOOR, truncation_factor(p) * |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|)
 
-The second term is the hb truncation error at the report's ``N_h``, estimated from hb itself at
-``N_ref`` harmonics (independent of shooting). For an error ``e(N) ~ C N^-p`` the exact error at
-``N`` is ``|q(N) - q(N_ref)| / (1 - (N/N_ref)^p)``; ``p`` is the rate measured by the
-convergence study of the same run (``compare.convergence``), with a margin. For Duffing the
-truncation is spectrally small and ``SOLVER_FLOOR`` (what both solvers promise) rules.
+The second term is hb's error at the report's ``N_h``, estimated from hb itself (independent of
+shooting) against a reference with ``N_ref`` harmonics and, for a non-smooth law, more AFT
+samples. hb's error has two parts: truncation in harmonics (for ``e(N) ~ C N^-p`` the exact
+error at ``N`` is ``|q(N) - q(N_ref)| / (1 - (N/N_ref)^p)``, ``p`` the rate measured by the
+convergence study of the same run, ``compare.convergence``, with a margin) and the AFT sampling
+error of the non-smooth laws (switches fall between samples). For the contact gap at N_h = 15
+the two are of one size and oscillate with X1 and N_h, so a reference that refines only one of
+them (N_ref = 31 at the default samples) can agree with N_h = 15 by cancellation while both are
+1e-7 off; the reference refines both, and then agrees with shooting to 1e-9 .. 1e-7 (contact,
+Jenkins, EC included). For Duffing both errors are spectrally small and ``SOLVER_FLOOR`` (what
+both solvers promise) rules.
 """
 from __future__ import annotations
 
@@ -27,9 +33,13 @@ TRUNCATION_MARGIN = 2.0
 # these systems (Jenkins: kinks in the force, coefficient error ~ N^-1).
 DEFAULT_RATE = 1.0
 
-# The harmonic count hb is compared against for its truncation estimate (the issue's
-# "N_h = 15 vs N_h = 31").
-REFERENCE_HARMONICS = 31
+# The harmonic count of hb's accuracy reference: four times the report's N_h = 15, so that its
+# truncation error is 60-100x smaller at the measured algebraic rates (3.4-4.4).
+REFERENCE_HARMONICS = 63
+
+# AFT samples of the reference for a non-smooth law, as a multiple of the default for
+# REFERENCE_HARMONICS (the sampling error falls like S^-1.5 .. S^-2: 8-16x smaller).
+SAMPLE_REFINEMENT = 4
 
 # PLL against shooting, promised by the PLL's issue (relative): the PLL settles to a phase error
 # of ~1e-6 rad and averages the fundamental over whole periods.

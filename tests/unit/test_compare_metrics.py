@@ -5,7 +5,7 @@ import pytest
 from compare.cases import Point, branch_matches, subset
 from compare.convergence import fit_rates
 from compare.metrics import make_check, relative
-from compare.tolerances import TRUNCATION_MARGIN, identifier_tolerance, truncation_factor
+from compare.tolerances import REFERENCE_HARMONICS, TRUNCATION_MARGIN, identifier_tolerance, truncation_factor
 from systems import Branch, PeriodicSolution
 
 
@@ -74,9 +74,9 @@ def test_exponential_rate_is_recovered_and_floor_points_ignored():
 
 
 def test_truncation_factor_bounds_the_exact_error():
-    # e(N) = C N^-p: the exact error at 15 is the 15-vs-31 difference times 1/(1 - (15/31)^p)
+    # e(N) = C N^-p: the exact error at 15 is the 15-vs-N_ref difference times 1/(1 - (15/N_ref)^p)
     for p in (1.0, 3.0):
-        diff = 15.0 ** -p - 31.0 ** -p
+        diff = 15.0 ** -p - float(REFERENCE_HARMONICS) ** -p
         assert truncation_factor(p, 15) * diff == pytest.approx(TRUNCATION_MARGIN * 15.0 ** -p)
     assert truncation_factor(None, 15) == truncation_factor(1.0, 15)
 
