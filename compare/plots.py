@@ -53,6 +53,11 @@ def _why(cs, solver="hb"):
     return f"{solver} not available:\n{res.message}" if res is not None and not res.available else "no data"
 
 
+# Harmonic magnitudes below this fraction of the largest fundamental are numerical noise (the
+# stuck Jenkins and open-gap orbits are exactly linear): the axis stops there.
+HARMONIC_FLOOR = 1e-8
+
+
 def fig_harmonics(results, system_name, number):
     """Figs. 2, 3, 5: displacement harmonic magnitudes against frequency (baseline)."""
     cs = results.get((system_name, "baseline"))
@@ -62,16 +67,20 @@ def fig_harmonics(results, system_name, number):
     if rows:
         w = _arr(rows, "omega")
         ratios = np.array([r["ratios"] * r["X1"] for r in rows])
-        shown = [n for n in range(ratios.shape[1]) if np.nanmax(ratios[:, n]) > 1e-8 * np.nanmax(ratios[:, 1])]
-        for n in shown[:9]:
-            ax.semilogy(w, ratios[:, n], lw=1.3, color=f"C{n % 10}", label=("mean" if n == 0 else f"n = {n}"))
+        floor = HARMONIC_FLOOR * np.nanmax(ratios[:, 1])
+        shown = [n for n in range(ratios.shape[1]) if np.nanmax(ratios[:, n]) > floor][:9]
+        colors = dict(zip(shown, _harmonic_colors(len(shown))))
+        for n in shown:
+            ax.semilogy(w, np.where(ratios[:, n] > floor, ratios[:, n], np.nan), lw=1.3, color=colors[n],
+                        label=("mean $|X_0|$" if n == 0 else f"n = {n}"))
         sh = cs.metrics_of("shooting")
         if sh:
             ws = _arr(sh, "omega")
-            for n in shown[:9]:
+            for n in shown:
                 ax.semilogy(ws, [r["ratios"][n] * r["X1"] for r in sh], ls="none", marker="o", mfc="none",
-                            color=f"C{n % 10}", ms=5)
+                            color=colors[n], ms=5)
             ax.plot([], [], "ko", mfc="none", label="shooting")
+        ax.set_ylim(bottom=floor)
         ax.legend(fontsize=7, ncol=2)
     else:
         _missing(ax, _why(cs))
@@ -80,6 +89,13 @@ def fig_harmonics(results, system_name, number):
     ax.set_title(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, displacement harmonics (hb lines, shooting o)")
     ax.grid(alpha=0.3)
     return fig, f"Fig. {number}. Magnitudes of the displacement harmonics against the fundamental frequency, {SYSTEM_LABEL[system_name]}, baseline."
+
+
+def _harmonic_colors(n: int):
+    """``n`` distinguishable colors, the fundamental darkest (a harmonic index is ordered data)."""
+    from matplotlib import colormaps
+
+    return [colormaps["viridis"](x) for x in np.linspace(0.0, 0.9, max(n, 1))][:n]
 
 
 def fig_identifiers(results):
