@@ -73,7 +73,10 @@ def run_pll_cli(args) -> int:
                 print(f"{lv.level:12.6g} {lv.status.name:>10s} {s['omega']:16.10g} {s['amplitude']:14.8g} "
                       f"{s['force_amplitude']:12.6g} {z:12.6g}")
         if run.jumped:
-            print("note: the run jumped between branches at the levels marked JUMPED")
+            print("note: the run jumped between branches at the levels marked JUMPED:")
+            for lv in run.levels:
+                if lv.status.name == "JUMPED":
+                    print(f"  level {lv.level:.6g}: {lv.message}")
     if args.plot:
         from .pll_plots import save_pll_figure
 

@@ -35,6 +35,7 @@ from systems.fourier import from_samples
 
 from .pll import ClosedLoop, PLLOptions
 from .pll_design import LN_FIVE_PERCENT
+from .pll_schedule import linear_design_point, measure, scheduled_gains
 
 MODES = ("force", "amplitude")
 
@@ -52,6 +53,8 @@ class ExperimentOptions:
     ``jump_floor`` relative.  snr_db : measurement signal-to-noise ratio in dB (None: no noise) on
     force and response, relative to their fundamental rms.  seed : noise seed.
     record_per_period : history samples per period (divides ``pll.steps_per_period``).
+    schedule : redesign the gains from the plant measured at each settled level
+    (``shooting.pll_schedule``); off when ``pll`` overrides a gain.
     """
 
     pll: PLLOptions = field(default_factory=PLLOptions)
@@ -70,6 +73,7 @@ class ExperimentOptions:
     snr_db: float | None = None
     seed: int = 0
     record_per_period: int = 8
+    schedule: bool = True
 
     def __post_init__(self):
         if not isinstance(self.pll, PLLOptions):
@@ -87,6 +91,8 @@ class ExperimentOptions:
                              f"{self.pll.steps_per_period}, got {self.record_per_period}")
         if self.snr_db is not None:
             check_finite("snr_db", self.snr_db)
+        if not isinstance(self.schedule, bool):
+            raise InputError(f"schedule must be True or False, got {self.schedule!r}")
 
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "pll"}
@@ -145,6 +151,7 @@ class _Runner:
         self.progress = progress
         self.cl = ClosedLoop(system, options.pll)
         self.delta = self.cl.plant.delta_p
+        self.design_point = linear_design_point(self.cl.plant)
         self.rng = np.random.default_rng(options.seed)
         self.hist = {k: [] for k in ("t", "omega", "eps", "amplitude", "force")}
 
@@ -232,12 +239,45 @@ class _Runner:
             fs.append(from_samples(np.roll(f, 1, axis=0), N))
         xc, xsn = (np.mean([a[i] for a in xs], axis=0) for i in (0, 1))
         fc, fsn = (np.mean([a[i] for a in fs], axis=0) for i in (0, 1))
-        cl.release()
         sol = PeriodicSolution(system=self.system.name, solver="pll", scenario="baseline",
                                omega=self.omega_lock, x_cos=xc, x_sin=xsn, f_cos=fc, f_sin=fsn,
                                drive_dof=self.system.drive_dof,
                                response_dof=self.system.response_dof, status=Status.CONVERGED)
         return sol, holds
+
+    def resume(self, sol, previous):
+        """Close the loops after the capture of ``sol``, with gains redesigned from it when
+        ``options.schedule`` and its measured plant left the current design point
+        (``shooting.pll_schedule``). ``previous`` : ``(F1, X1)`` of the settled level before on
+        the same branch, or None."""
+        if self.o.schedule and self.cl.gains.design != "override":
+            m = measure(self.cl.plant, sol.omega, sol.force_amplitude, sol.amplitude, previous)
+            if m is not None and m.far_from(self.design_point,
+                                            amplitude_loop=self.mode == "amplitude"):
+                self.cl.set_gains(scheduled_gains(self.cl.plant, m, self.cl.options.design))
+                self.design_point = m
+        self.cl.release()
+
+
+def _jump_message(before, after, why) -> str:
+    head = "jumped" if before is None else (f"jumped from X1 = {before.amplitude:.6g} m, omega = "
+                                            f"{before.omega:.6g} rad/s")
+    return (f"{head} to X1 = {after.amplitude:.6g} m, omega = {after.omega:.6g} rad/s "
+            f"(F1 {after.force_amplitude:.6g} N; {why})")
+
+
+def _lost_message(before, hist) -> str:
+    """What the response did after the last locked orbit ``before``: a lost resonance (past a
+    fold or a force maximum the orbit does not exist) shows as the amplitude running away or
+    collapsing while Omega drifts."""
+    amp, om = hist["amplitude"][-1], hist["omega"][-1]
+    ok = np.isfinite(amp) & np.isfinite(om)
+    if not ok.any():
+        return "no finite record"
+    a, w = amp[ok][-1], om[ok][-1]
+    return (f"lost the resonance: from the locked orbit X1 = {before.amplitude:.6g} m, omega = "
+            f"{before.omega:.6g} rad/s the response went to X1 = {a:.6g} m at Omega = {w:.6g} "
+            f"rad/s")
 
 
 def _is_jump(points, new, ratio, floor):
@@ -286,18 +326,25 @@ def run_experiment(system: System, levels, *, mode: str = "force",
             sol, holds = run.capture(float(target))
             level_now = sol.force_amplitude if mode == "force" else sol.amplitude
             point = (level_now, sol.amplitude, sol.omega)
-            consecutive = i >= 2 and all(r.solution is not None for r in results[-2:])
+            # the trend of the settled levels, also across a level that lost the resonance
             if i > 0 and (max_eps > o.jump_phase
-                          or (consecutive and _is_jump(trend, point, o.jump_ratio, o.jump_floor))):
+                          or _is_jump(trend, point, o.jump_ratio, o.jump_floor)):
                 status = Status.JUMPED
-                msg = (f"lost lock on the way (max |eps| {max_eps:.3g} rad)" if max_eps > o.jump_phase
+                why = (f"lost lock on the way, max |eps| {max_eps:.3g} rad" if max_eps > o.jump_phase
                        else "left the trend of the previous points")
+                msg = _jump_message(sols[-1] if sols else None, sol, why)
+            # the incremental plant comes from two settled levels on the same branch
+            same = status is Status.CONVERGED and i > 0 and results[-1].solution is not None
+            previous = (sols[-1].force_amplitude, sols[-1].amplitude) if same else None
             trend.append(point)
             lag_err = sol.phase_lag - math.pi / 2
             settings = dict(o.as_dict(), mode=mode, level=float(target), gains=run.cl.gains.__dict__,
                             settle_periods=periods, hold_periods=holds, t_end=run.cl.t)
             sol = replace(sol, status=status, residual=abs(lag_err), settings=settings)
             sols.append(sol)
+            run.resume(sol, previous)
+        elif sols:
+            msg = f"{msg}; {_lost_message(sols[-1], run.hist)}"
         results.append(LevelResult(level=float(target), status=status, solution=sol, t_start=t0,
                                    t_end=run.cl.t, settle_periods=periods, hold_periods=holds,
                                    max_eps=max_eps, message=msg))

@@ -189,6 +189,18 @@ class ClosedLoop:
         elif p[K.P_AMP_MODE] == 0.0:
             p[K.P_L0] = p[K.P_L1] = F
 
+    def set_gains(self, gains: PLLGains) -> None:
+        """Replace both loops' gains and the filter cut-off while the loops are held (capture);
+        :meth:`release` then sets the integrators for the new gains without a bump."""
+        K, p = self._K, self.p
+        if not p[K.P_HOLD] > 0.0:
+            raise InputError("set_gains needs held loops (call hold first): the integrators "
+                             "are set for the new gains on release")
+        p[K.P_KP], p[K.P_KI] = gains.kp, gains.ki
+        p[K.P_MU], p[K.P_OMEGA_LP] = 2.0 * gains.omega_lp, gains.omega_lp
+        p[K.P_KPA], p[K.P_KIA] = gains.kp_amp, gains.ki_amp
+        self.gains = gains
+
     # --- integration ----------------------------------------------------------------------
     def advance(self, n_periods: int, samples_per_period: int, noise=None):
         """Integrate ``n_periods`` periods of ``tau``; return ``(tau, U, rec)``.
