@@ -128,12 +128,11 @@ def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant)
         raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
     if sol.n_dof != model.n_dof:
         raise InputError(f"guess has {sol.n_dof} DOFs, the system has {model.n_dof}")
-    n = np.arange(sol.harmonics + 1)[:, None]
-    x0 = sol.x_cos.sum(axis=0)
-    v0 = sol.omega * (n * sol.x_sin).sum(axis=0)
+    if not (sol.omega > 0.0 and np.isfinite(sol.omega)):
+        raise InputError(f"guess omega must be positive and finite (rad/s), got {sol.omega!r}")
     d = model.drive_dof
     forces = np.array([sol.f_cos[h, d] if h <= sol.harmonics else 0.0 for h in resonant])
-    return OrbitGuess(y0=np.concatenate([x0, v0, np.zeros(model.n_jenkins)]),
+    return OrbitGuess(y0=model.state_from_harmonics(sol.omega, sol.x_cos, sol.x_sin),
                       omega=sol.omega, forces=forces)
 
 

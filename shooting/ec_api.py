@@ -39,14 +39,14 @@ def _shaker_state(sh: ShakerParams, omega, X, F):
     return U, Xa, I, V1
 
 
-def _state(omega, Xs, U, I, n_jenkins):
-    """``y(0)`` from complex harmonics: ``Xs`` (N+1, n) of the structure, ``U``, ``I`` (N+1,)."""
+def _state(structure, omega, Xs, U, I):
+    """``y(0)`` from complex harmonics: ``Xs`` (N+1, n) of the structure (its sliders where the
+    orbit leaves them, ``StructureModel.state_from_harmonics``), ``U``, ``I`` (N+1,)."""
     h = np.arange(Xs.shape[0])
-    x0 = Xs.real.sum(axis=0)
-    v0 = (1j * omega * h[:, None] * Xs).real.sum(axis=0)
     s0 = U.real.sum()
     sv0 = (1j * omega * h * U).real.sum()
-    return np.concatenate([x0, v0, np.zeros(n_jenkins), [s0, sv0, I.real.sum()]])
+    return np.concatenate([structure.state_from_harmonics(omega, Xs.real, -Xs.imag),
+                           [s0, sv0, I.real.sum()]])
 
 
 def _guess_from_record(model: ShakerModel, sol: PeriodicSolution) -> OrbitGuess:
@@ -58,7 +58,7 @@ def _guess_from_record(model: ShakerModel, sol: PeriodicSolution) -> OrbitGuess:
     Xs = sol.x_cos - 1j * sol.x_sin
     F = sol.f_cos[:, d] - 1j * sol.f_sin[:, d]
     U, _, I, V1 = _shaker_state(model.shaker, sol.omega, Xs[:, d], F)
-    return OrbitGuess(y0=_state(sol.omega, Xs, U, I, model.structure.n_jenkins), omega=sol.omega,
+    return OrbitGuess(y0=_state(model.structure, sol.omega, Xs, U, I), omega=sol.omega,
                       forces=np.array([V1.real, -V1.imag]))
 
 
@@ -73,7 +73,7 @@ def _linear_guess(system, model: ShakerModel, amplitude: float) -> OrbitGuess:
     Xs[1] = F1 * H
     F = np.array([0.0, F1], dtype=complex)
     U, _, I, V1 = _shaker_state(model.shaker, omega, Xs[:, d], F)
-    return OrbitGuess(y0=_state(omega, Xs, U, I, model.structure.n_jenkins), omega=omega,
+    return OrbitGuess(y0=_state(model.structure, omega, Xs, U, I), omega=omega,
                       forces=np.array([V1.real, -V1.imag]))
 
 

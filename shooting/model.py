@@ -4,7 +4,10 @@
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
 one slider position (m) per Jenkins element. ``consistent_state`` projects a state onto the
 admissible set ``|k_T (x - w)| <= F_s`` and returns its modes; ``free_mask`` marks the
-components that are unknowns of the periodicity problem.
+components that are unknowns of the periodicity problem; ``state_from_harmonics`` turns a
+Fourier record into ``y(0)``, each slider at the position the orbit's own history leaves it
+(the play operator ``w_j = clip(w_{j-1}, x_j - F_s/k_T, x_j + F_s/k_T)`` marched through the
+period from ``w = 0`` and then to ``tau = 0`` again).
 """
 from __future__ import annotations
 
@@ -13,10 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from systems.errors import InputError, check_int, check_positive
+from systems.fourier import to_samples
 from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
 
 from . import _layout as L
 
+# Samples per period per harmonic of the record when the slider history is marched: 32 puts the
+# highest harmonic's extremum within (pi/32)^2/2 = 0.5 % of its amplitude, well inside Newton's
+# reach (w(0) is corrected by it, or slaved to x(0) when slipping)
+SLIDER_SAMPLES = 32
 # A slider within this fraction of the slip force, moving outward, is taken as slipping: a
 # Newton iterate approaching an orbit that slips at tau = 0 from the stuck side would otherwise
 # converge onto the kink of the period map (stuck for an instant, w an ill-posed unknown).
@@ -130,6 +138,26 @@ class StructureModel:
         fp = np.concatenate([[omega], self._structure, fc, fs])
         return fp, ip
 
+    def state_from_harmonics(self, omega: float, x_cos, x_sin) -> np.ndarray:
+        """``y(0)`` (n_y,) of the orbit ``x(tau) = sum_h x_cos[h] cos h tau + x_sin[h] sin h tau``
+        (coefficients (N+1, n) in m, ``systems.fourier`` convention; omega rad/s): ``x(0)``,
+        ``v(0) = omega dx/dtau(0)`` and each slider's ``w(0)`` in the periodic stick/slip state
+        the orbit imposes (module docstring; ``w = 0`` if it never slips, the stuck orbit about
+        the rest position). A slider left at ``w(0) = 0`` instead would start an orbit that
+        slips at ``tau = 0`` as stuck, a start whose first period leaves the orbit."""
+        x_cos = np.asarray(x_cos, dtype=float)
+        x_sin = np.asarray(x_sin, dtype=float)
+        h = np.arange(x_cos.shape[0])[:, None]
+        x0 = x_cos.sum(axis=0)
+        v0 = omega * (h * x_sin).sum(axis=0)
+        w0 = np.zeros(self.n_jenkins)
+        if self.n_jenkins:
+            x = to_samples(x_cos, x_sin, SLIDER_SAMPLES * x_cos.shape[0])
+            for e in np.flatnonzero(self.etype == L.JENKINS):
+                k_T, f_s = self.epar[e]
+                w0[self.eslot[e]] = _play_start(x[:, self.edof[e]], f_s / k_T)
+        return np.concatenate([x0, v0, w0])
+
     def consistent_state(self, y0):
         """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``
         (``modes``: (2 n_el,), the element modes then zeroed event counters).
@@ -177,3 +205,14 @@ class StructureModel:
             if self.etype[e] == L.JENKINS and modes0[e] != 0:
                 E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
         return E
+
+
+def _play_start(x, delta: float) -> float:
+    """Slider position at sample 0 of the periodic play operator of half-width ``delta`` (m)
+    under the period's samples ``x`` (S,): one pass from ``w = 0`` passes both extrema, so it
+    ends in the periodic state if the slider slipped at all, then one more step to sample 0."""
+    lo, hi = (x - delta).tolist(), (x + delta).tolist()
+    w = 0.0
+    for j in (*range(len(lo)), 0):
+        w = min(max(w, lo[j]), hi[j])
+    return w
