@@ -28,6 +28,9 @@ X_TARGET = 0.8
 X_GUESS = 0.78
 SAMPLES = 64
 REPEAT = 20
+# best of ROUNDS timings (for both methods): other processes on the machine only add time
+ROUNDS = 7
+BASELINE_ROUNDS = 3
 # both methods converge to about 1e-10; their omegas must agree to that
 OMEGA_AGREEMENT = 1e-10
 
@@ -61,6 +64,26 @@ def compile_time() -> float:
     return float(out.stdout.strip())
 
 
+def pass_times(system, sol):
+    """``(label, microseconds, steps)`` of one call of every period map the solves prepared
+    (``shooting.solve.phase_resonance``: Jacobian passes loose / full, the record pass)."""
+    from shooting.model import model_of
+
+    y0 = np.array([sol.x_cos[:, 0].sum(), sol.omega * (np.arange(16) * sol.x_sin[:, 0]).sum()])
+    out = []
+    for pm in model_of(system).period_maps.values():
+        best = np.inf
+        for _ in range(ROUNDS):
+            t = time.perf_counter()
+            for _ in range(REPEAT):
+                pm.run(y0, sol.omega, [sol.force_amplitude])  # baseline: F_1 only
+            best = min(best, (time.perf_counter() - t) / REPEAT)
+        kind = "sensitivities" if pm.n_par else "record"
+        out.append((f"{kind}, N = {pm.harmonics}, rtol = atol = {pm.options.rtol:g}",
+                    best * 1e6, pm.stats.steps))
+    return out
+
+
 def main() -> None:
     sys_ = make_system("duffing")
     t = time.perf_counter()
@@ -69,18 +92,23 @@ def main() -> None:
     guess = shooting.solve_point(sys_, amplitude=X_GUESS)
     F = target.force_amplitude
 
-    t = time.perf_counter()
-    for _ in range(REPEAT):
-        sol = shooting.solve_point(sys_, force=F, guess=guess)
-    ours = (time.perf_counter() - t) / REPEAT
+    ours = np.inf
+    for _ in range(ROUNDS):
+        t = time.perf_counter()
+        for _ in range(REPEAT):
+            sol = shooting.solve_point(sys_, force=F, guess=guess)
+        ours = min(ours, (time.perf_counter() - t) / REPEAT)
     assert sol.converged
 
     z0 = [guess.x_cos[:, 0].sum(), guess.omega * (np.arange(16) * guess.x_sin[:, 0]).sum(),
           guess.omega]
-    t = time.perf_counter()
-    z, info = baseline_orbit(F, z0)
-    base = time.perf_counter() - t
+    base = np.inf
+    for _ in range(BASELINE_ROUNDS):
+        t = time.perf_counter()
+        z, info = baseline_orbit(F, z0)
+        base = min(base, time.perf_counter() - t)
 
+    passes = pass_times(sys_, sol)
     cold = compile_time()
     print(f"Duffing phase-resonant orbit at F1 = {F:.6g} N (X = {X_TARGET} m), guess X = {X_GUESS} m")
     print(f"  shooting (numba, warm):     {ours * 1e3:9.2f} ms per orbit   "
@@ -93,6 +121,10 @@ def main() -> None:
     print(f"  speed-up (baseline / shooting): {base / ours:.0f}x  (target >= 100x)")
     print(f"  per orbit: {sol.settings['steps']} steps in the record pass; "
           f"rhs evaluations {sol.settings['rhs_evaluations']}")
+    print("  one period-map pass of each kind the solve uses (kernel call, best of "
+          f"{ROUNDS} x {REPEAT}):")
+    for label, us, steps in passes:
+        print(f"    {label:44s} {us:7.1f} us  {steps:3d} steps  {us / steps:.2f} us/step")
     print(f"  numba compile, cold cache: {cold:.1f} s;  first solve in this process "
           f"(cache load + continuation from the low end): {first_call:.2f} s")
 

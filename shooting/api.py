@@ -22,7 +22,7 @@ from .continuation import ArcStep, arc
 from .ec_api import continuation_ec, solve_point_ec
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
-from .model import StructureModel
+from .model import StructureModel, model_of
 from .solve import NewtonResult, OrbitGuess, phase_resonance
 
 
@@ -223,7 +223,7 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     if (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
-    model = StructureModel.from_system(system)
+    model = model_of(system)
     if amplitude is not None:
         amplitude = check_positive("amplitude", amplitude)
     else:
@@ -300,7 +300,7 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
             raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
-    model = StructureModel.from_system(system)
+    model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
                            progress=progress, max_points=max_points, start=start)

@@ -121,6 +121,20 @@ def _address(dispatcher, sig):
     return _ADDRESSES[key][1]
 
 
+_ENTRY_POINTS: dict = {}
+
+
+def _entry_point(dispatcher):
+    """The compiled entry of a kernel declared with one explicit signature: it unboxes the
+    arguments by that signature without the dispatcher's type resolution of every argument.
+    The caller must pass exactly the declared types (prepared arrays, not user input)."""
+    key = id(dispatcher)
+    if key not in _ENTRY_POINTS:
+        (compiled,) = dispatcher.overloads.values()
+        _ENTRY_POINTS[key] = (dispatcher, compiled.entry_point)
+    return _ENTRY_POINTS[key][1]
+
+
 def integrate(rhs, events, apply_event, n_events: int, n_event_state: int, t0: float, t1: float,
               u0, fp, ip, modes, *, options: IntegratorOptions, t_out=None, n_lead: int = 0):
     """Integrate ``u' = rhs(t, u)`` from ``t0`` to ``t1`` with event location.

@@ -11,6 +11,7 @@ period from ``w = 0`` and then to ``tau = 0`` again).
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,6 +206,21 @@ class StructureModel:
             if self.etype[e] == L.JENKINS and modes0[e] != 0:
                 E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
         return E
+
+
+_MODELS: dict = {}
+
+
+def model_of(system: System) -> StructureModel:
+    """The :class:`StructureModel` of ``system``, built once per ``System`` object (a System is
+    immutable: frozen, read-only arrays), so its prepared period maps serve every solve on it."""
+    key = id(system)
+    hit = _MODELS.get(key)
+    if hit is not None and hit[0]() is system:
+        return hit[1]
+    model = StructureModel.from_system(system)
+    _MODELS[key] = (weakref.ref(system, lambda _, key=key: _MODELS.pop(key, None)), model)
+    return model
 
 
 def _play_start(x, delta: float) -> float:

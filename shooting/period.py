@@ -22,7 +22,7 @@ from systems.errors import InputError
 
 from . import _layout as L
 from .integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions, _address,
-                         _tableau_arrays, gauss_panel, integrate)
+                         _entry_point, _tableau_arrays, gauss_panel, integrate)
 from .model import StructureModel
 
 TWO_PI = 2.0 * np.pi
@@ -99,6 +99,7 @@ class PeriodMap:
 
         k = _kernels()
         self.model = model
+        self.options = options
         self.harmonics = N = int(harmonics)
         fp, ip = model.params(1.0, force_harmonics, np.zeros(len(force_harmonics)),
                               harmonics=N, sensitivities=sensitivities)
@@ -116,22 +117,26 @@ class PeriodMap:
         self._funcs = (_address(k.rhs, _rk.RHS_SIG), _address(k.events, _rk.RHS_SIG),
                        _address(k.apply_event, _rk.APPLY_SIG))
         self._n_ev = model.n_el if options.locate_events else 0
-        self._tab = _tableau_arrays(options.tableau)
-        self._gauss = gauss_panel()
-        self._opts = (options.rtol, options.atol,
-                      options.first_step if options.first_step is not None else TWO_PI / 100.0,
-                      options.fixed_step or 0.0, options.max_steps)
-        self._t_out = np.zeros(0)
-        self._u_out = np.zeros((0, 0))
         self._stats = np.zeros(5, dtype=np.int64)
-        self._kernel = _rk.integrate_fourier
+        scale = np.full((2 * N + 1, 1), 1.0 / np.pi)
+        scale[0] = 1.0 / TWO_PI
+        self._scale = scale
+        h0 = options.first_step if options.first_step is not None else TWO_PI / 100.0
+        # every argument but the modes, in the kernel's order (prepared once)
+        self._head = (*self._funcs, self._n_ev, ny, 0.0, TWO_PI, self._u0, self._fp, self._ip)
+        self._tail = (*_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
+                      options.fixed_step or 0.0, options.max_steps, np.zeros(0), np.zeros((0, 0)),
+                      self._q_index, N, *gauss_panel(), MAX_PANEL_PHASE, self._coef, self._stats)
+        self._kernel = _entry_point(_rk.integrate_fourier)
 
-    def __call__(self, y0, omega: float, f_cos) -> PeriodResult:
-        """One period ``tau in [0, 2 pi]`` (``T = 2 pi / omega``, omega in rad/s) from ``y0``
-        (n_y,), projected onto the admissible set first (``StructureModel.consistent_state``),
-        at the force amplitudes ``f_cos`` (N, one per forced harmonic)."""
-        model = self.model
-        y0, modes = model.consistent_state(y0)
+    def run(self, y0, omega: float, f_cos):
+        """The kernel pass behind ``__call__``, without building a :class:`PeriodResult` (the
+        Newton's inner loop): returns ``(y0, modes0, modes, u, c)`` with the projected start
+        ``y0``, its modes ``modes0``, the modes (and event counts) at ``2 pi``, the end state
+        ``u = [y(2pi), S (row-major)]`` (n_y + n_y n_p,) and the coefficients ``c`` (2N + 1,
+        n + n n_p): rows ``[cos 0..N, sin 1..N]``, columns ``x`` then the x-rows of ``S``, in
+        the ``systems.fourier`` convention. The integrator counters are in :attr:`stats`."""
+        y0, modes = self.model.consistent_state(y0)
         modes0 = modes.copy()
         f = np.asarray(f_cos, dtype=float).reshape(-1)
         nf = self._n_force
@@ -141,19 +146,27 @@ class PeriodMap:
         fp = self._fp
         fp[L.FP_OMEGA] = omega
         fp[fp.size - 2 * nf:fp.size - nf] = f
-        u0 = self._u0
-        ny, n, N, n_par = model.n_y, model.n_dof, self.harmonics, self.n_par
-        u0[:ny] = y0
-        coef = self._coef
-        coef[:] = 0.0
-        stats = self._stats
-        gx, gw = self._gauss
-        u = self._kernel(*self._funcs, self._n_ev, ny, 0.0, TWO_PI, u0, fp, self._ip, modes,
-                         *self._tab, *self._opts, self._t_out, self._u_out, self._q_index, N,
-                         gx, gw, MAX_PANEL_PHASE, coef, stats)
-        scale = np.full((2 * N + 1, 1), 1.0 / np.pi)
-        scale[0] = 1.0 / TWO_PI
-        c = coef * scale
+        self._u0[:y0.shape[0]] = y0
+        self._coef[:] = 0.0
+        # the compiled entry point directly: the dispatcher would re-derive the types of the 33
+        # arguments (three first-class functions among them) on every call, ~25 us
+        u = self._kernel(*self._head, modes, *self._tail)
+        return y0, modes0, modes, u, self._coef * self._scale
+
+    @property
+    def stats(self) -> IntegrationStats:
+        """Counters of the last pass."""
+        return _stats(self._stats)
+
+    def __call__(self, y0, omega: float, f_cos) -> PeriodResult:
+        """One period ``tau in [0, 2 pi]`` (``T = 2 pi / omega``, omega in rad/s) from ``y0``
+        (n_y,), projected onto the admissible set first (``StructureModel.consistent_state``),
+        at the force amplitudes ``f_cos`` (N, one per forced harmonic)."""
+        return self.result(*self.run(y0, omega, f_cos))
+
+    def result(self, y0, modes0, modes, u, c) -> PeriodResult:
+        """The :class:`PeriodResult` of the output of :meth:`run` (and of :attr:`stats`)."""
+        ny, n, N, n_par = self.model.n_y, self.model.n_dof, self.harmonics, self.n_par
         x_cos = c[:N + 1, :n]
         x_sin = np.concatenate([np.zeros((1, n)), c[N + 1:, :n]])
         sens = dc = ds = None
@@ -162,9 +175,9 @@ class PeriodMap:
             q = c[:, n:].reshape(2 * N + 1, n, n_par)
             dc = q[:N + 1]
             ds = np.concatenate([np.zeros_like(q[:1]), q[N + 1:]])
-        st = _stats(stats)
         return PeriodResult(y0=y0, y_end=u[:ny].copy(), modes0=modes0, modes_end=modes,
-                            x_cos=x_cos, x_sin=x_sin, sens=sens, dx_cos=dc, dx_sin=ds, stats=st)
+                            x_cos=x_cos, x_sin=x_sin, sens=sens, dx_cos=dc, dx_sin=ds,
+                            stats=self.stats)
 
 
 def period_map(model: StructureModel, y0, omega: float, force_harmonics, f_cos, *,
@@ -172,12 +185,19 @@ def period_map(model: StructureModel, y0, omega: float, force_harmonics, f_cos, 
     """Integrate one period ``tau in [0, 2 pi]`` (``T = 2 pi / omega``) from ``y0`` (n_y,),
     projected onto the admissible set first (``StructureModel.consistent_state``), with the
     model's :class:`PeriodMap` for these settings (prepared on first use)."""
+    return prepared_map(model, force_harmonics, harmonics=harmonics,
+                        sensitivities=sensitivities, options=options)(y0, omega, f_cos)
+
+
+def prepared_map(model: StructureModel, force_harmonics, *, harmonics: int, sensitivities: bool,
+                 options: IntegratorOptions) -> PeriodMap:
+    """The model's :class:`PeriodMap` for these settings, built on first use."""
     key = (tuple(int(h) for h in force_harmonics), int(harmonics), bool(sensitivities), options)
     pm = model.period_maps.get(key)
     if pm is None:
         pm = model.period_maps[key] = PeriodMap(model, force_harmonics, harmonics=harmonics,
                                                 sensitivities=sensitivities, options=options)
-    return pm(y0, omega, f_cos)
+    return pm
 
 
 def trajectory(model: StructureModel, y0, omega: float, force_harmonics, f_cos, tau, *,

@@ -17,18 +17,31 @@ Jenkins slider at ``tau = 0`` has ``w = x -+ F_s/k_T``, and one stuck all period
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from systems.solution import Status
 
+from . import _layout as L
 from .integrator import IntegratorOptions
 from .model import StructureModel
-from .period import PeriodResult, period_map
+from .period import PeriodMap, PeriodResult, prepared_map
 
 # largest relative change of omega in one Newton step
 MAX_OMEGA_CHANGE = 0.25
+# Inexact Newton: while the update is above LOOSE_UPDATE (relative, as newton_tol) the period
+# is integrated at rtol = atol = LOOSE_TOL unless the requested tolerance is looser. An 8th-order
+# step count scales as tol^(-1/8): 1e-8 takes a third of the steps of 1e-12 (Duffing: 20 against
+# 59); its error, ~1e-6 in the iterate, is below the update where the passes switch, so the
+# iterations at the requested tolerance start inside Newton's quadratic range.
+# Only for smooth models (cubic elements): with switching elements the loose error moves the
+# switching pattern near grazing and slip onset, where arc continuation relies on how Newton fails.
+LOOSE_TOL = 1e-8
+LOOSE_UPDATE = 1e-4
+# ... or as soon as an update is not below LOOSE_RATE times the previous one (a kink of the
+# period map at slip onset, or the loose integration's noise): no loose iterations wasted there
+LOOSE_RATE = 0.5
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,9 +64,9 @@ class OrbitGuess:
 @dataclass(frozen=True, kw_only=True)
 class NewtonResult:
     """Outcome of :func:`phase_resonance`: the solution point, its status, the residual max-norm
-    at the returned point, the Newton iterations, the period integrated at the returned point
-    (``harmonics`` quadratures, no sensitivities) and the monodromy matrix in free coordinates
-    (n_free, n_free) of the last Newton iterate."""
+    at the returned point, the Newton updates applied, the period integrated at the returned
+    point (``harmonics`` quadratures, no sensitivities, the requested tolerances) and the
+    monodromy matrix in free coordinates (n_free, n_free) of the last Newton iterate."""
 
     point: OrbitGuess
     status: Status
@@ -63,34 +76,58 @@ class NewtonResult:
     reduced_monodromy: np.ndarray | None
 
 
-def _residual(model, res: PeriodResult, resonant, d, amplitude, E, free, jac: bool,
-              fixed_omega: bool = False):
-    ny = model.n_y
-    rows = [res.y_end[free] - res.y0[free]]
-    rows += [np.array([res.x_cos[h, d] for h in resonant])]
-    if amplitude is not None:
-        rows.append(np.array([res.x_sin[1, d] - amplitude]))
-    R = np.concatenate(rows)
-    if not jac:
-        return R, None
-    S = res.sens
-    dc, ds = res.dcoeff()
-    # columns of the period sensitivities: [y0 (n_y), omega, F_h (h in R)]
-    Jy = np.vstack([S[:ny][free], np.array([dc[h, d] for h in resonant])]
-                   + ([ds[1, d][None, :]] if amplitude is not None else []))
-    Jz = Jy[:, :ny] @ E
-    Jz[:free.sum(), :] -= np.eye(ny)[free] @ E
-    Jp = Jy[:, ny:]
-    if fixed_omega:
-        Jp = Jp[:, 1:]  # omega is prescribed, every F_h unknown
-    elif amplitude is None:
-        Jp = np.delete(Jp, 1, axis=1)  # F_1 is prescribed
-    return R, np.hstack([Jz, Jp])
+def _period_map(model, resonant, harmonics: int, sens: bool, opts) -> PeriodMap:
+    return prepared_map(model, resonant, harmonics=harmonics, sensitivities=sens, options=opts)
 
 
-def _evaluate(model, point: OrbitGuess, resonant, harmonics, opts, sens):
-    return period_map(model, point.y0, point.omega, resonant, point.forces, harmonics=harmonics,
-                      sensitivities=sens, options=opts)
+class _Equations:
+    """The phase-resonance equations (module docstring) of one form, assembled from the raw
+    output of :meth:`PeriodMap.run` with index arrays prepared once."""
+
+    def __init__(self, model: StructureModel, resonant, amplitude, fixed_omega: bool):
+        self.model = model
+        self.amplitude = amplitude
+        n, ny, d = model.n_dof, model.n_y, model.drive_dof
+        self.rows = np.array(resonant, dtype=np.int64)
+        self.n_par = n_par = model.n_par(len(resonant))
+        self.sens_cols = slice(n + d * n_par, n + (d + 1) * n_par)
+        # the parameter columns [omega, F_h (h in R)] that are unknowns
+        cols = np.arange(ny, n_par)
+        if fixed_omega:
+            cols = cols[1:]  # omega is prescribed, every F_h unknown
+        elif amplitude is None:
+            cols = np.delete(cols, 1)  # F_1 is prescribed
+        self.par_cols = cols
+        self._all_free = np.ones(ny, dtype=bool)
+        self._identity = np.eye(ny)
+
+    def free(self, modes0, modes_end):
+        """``(free, E)``: ``StructureModel.free_mask`` and ``free_to_full`` of a pass."""
+        model = self.model
+        if model.n_jenkins == 0:
+            return self._all_free, self._identity
+        return model.free_mask(modes0, modes_end), model.free_to_full(modes0, modes_end)
+
+    def residual(self, y0, u, c, N: int, free):
+        """``R`` of a pass from ``y0`` with end state ``u`` and ``N``-harmonic coefficients
+        ``c`` (``PeriodMap.run``)."""
+        ny, d = self.model.n_y, self.model.drive_dof
+        parts = [u[:ny][free] - y0[free], c[self.rows, d]]
+        if self.amplitude is not None:
+            parts.append([c[N + 1, d] - self.amplitude])
+        return np.concatenate(parts)
+
+    def jacobian(self, u, c, N: int, free, E):
+        """``dR/dz`` (n_R, n_z) of a pass with sensitivities."""
+        ny = self.model.n_y
+        S = u[ny:].reshape(ny, self.n_par)
+        rows = [S[free], c[self.rows, self.sens_cols]]
+        if self.amplitude is not None:
+            rows.append(c[N + 1:N + 2, self.sens_cols])
+        Jy = np.concatenate(rows)
+        Jz = Jy[:, :ny] @ E
+        Jz[:int(free.sum())] -= E[free]
+        return np.concatenate([Jz, Jy[:, self.par_cols]], axis=1)
 
 
 def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, amplitude=None,
@@ -101,27 +138,38 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     amplitude : X (m) for the amplitude form, else ``start.forces[0]`` is the prescribed F_1.
     fixed_omega : the frequency form: ``start.omega`` is prescribed and every F_h is unknown
     (``amplitude`` must then be None).
-    newton_tol : convergence when ``|dz_i| <= newton_tol (1 + |z_i|)`` for all i.
-    harmonics : N of the record's coefficients (the Newton itself integrates max(R)).
+    newton_tol : converged when an update computed from a period integrated at the
+    ``integrator`` tolerances has ``|dz_i| <= newton_tol (1 + |z_i|)`` for all i; the update is
+    applied and the record (``harmonics`` coefficients, the residual) integrated at the new point.
+    max_iterations : cap on the updates.
+
+    Inexact Newton (the converged point does not depend on how it was reached): while the
+    updates are above ``LOOSE_UPDATE`` and contract by ``LOOSE_RATE`` the period and its
+    sensitivities of a smooth model are integrated at the looser of the requested tolerances and
+    ``LOOSE_TOL``, then at the requested ones.
     """
     resonant = tuple(int(h) for h in resonant)
-    d = model.drive_dof
-    ny = model.n_y
     n_h = max(resonant)
+    eq = _Equations(model, resonant, amplitude, fixed_omega)
+    loose = integrator
+    if np.all(model.etype == L.CUBIC):
+        loose = replace(integrator, rtol=max(integrator.rtol, LOOSE_TOL),
+                        atol=max(integrator.atol, LOOSE_TOL))
+    pm = _period_map(model, resonant, n_h, True, loose)
     point = start
     status = Status.MAX_ITERATIONS
-    it = 0
     reduced = None
+    it = 0
+    last = np.inf
     for it in range(1, max_iterations + 1):
-        res = _evaluate(model, point, resonant, n_h, integrator, True)
-        y0 = res.y0
-        E = model.free_to_full(res.modes0, res.modes_end)
-        free = model.free_mask(res.modes0, res.modes_end)
-        R, J = _residual(model, res, resonant, d, amplitude, E, free, True, fixed_omega)
+        y0, modes0, modes, u, c = pm.run(point.y0, point.omega, point.forces)
+        free, E = eq.free(modes0, modes)
+        R = eq.residual(y0, u, c, n_h, free)
+        J = eq.jacobian(u, c, n_h, free, E)
         # the last iterate's monodromy, in free coordinates, gives the Floquet multipliers;
         # the final update moves the point by less than newton_tol
-        reduced = res.monodromy[free] @ E
-        if not res.stats.ok or not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
+        reduced = u[model.n_y:].reshape(model.n_y, -1)[free, :model.n_y] @ E
+        if not pm.stats.ok or not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
             status = Status.NOT_FINITE
             break
         try:
@@ -135,34 +183,36 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         nf = int(free.sum())
         if fixed_omega:
             dz = np.concatenate([dz[:nf], [0.0], dz[nf:]])
-        # far from the orbit a full step can throw omega across zero: cap its relative change
-        cap = MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300)
-        if cap < 1.0:
-            dz = dz * cap
-        y_new = y0 + E @ dz[:nf]
-        omega = point.omega + dz[nf]
-        forces = np.array(point.forces, dtype=float)
+        df = dz[nf + 1:]
         if amplitude is None and not fixed_omega:
-            forces[1:] += dz[nf + 1:]
-        else:
-            forces += dz[nf + 1:]
-        z_old = np.concatenate([y0[free], [point.omega], point.forces])
-        step = np.concatenate([dz[:nf], [dz[nf]], forces - point.forces])
-        point = OrbitGuess(y0=y_new, omega=omega, forces=forces)
-        if not omega > 0.0:
+            df = np.concatenate([[0.0], df])  # F_1 is prescribed
+        step = np.concatenate([dz[:nf + 1], df])
+        z = np.concatenate([y0[free], [point.omega], point.forces])
+        size = np.max(np.abs(step) / (1.0 + np.abs(z)))
+        # far from the orbit a full step can throw omega across zero: cap its relative change
+        cap = min(1.0, MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300))
+        point = OrbitGuess(y0=y0 + cap * (E @ dz[:nf]), omega=point.omega + cap * dz[nf],
+                           forces=point.forces + cap * df)
+        if not point.omega > 0.0:
             status = Status.NOT_FINITE
             break
-        if np.all(np.abs(step) <= newton_tol * (1.0 + np.abs(z_old[:step.size]))):
+        if pm.options == integrator and size <= newton_tol:
             status = Status.CONVERGED
             break
+        if size <= LOOSE_UPDATE or size > LOOSE_RATE * last:
+            pm = _period_map(model, resonant, n_h, True, integrator)
+        last = size
+    # the record pass at the returned point: its residual says how well it solves the equations
     residual = float("nan")
     final = None
     if point.omega > 0.0 and np.all(np.isfinite(point.vector())):
-        final = _evaluate(model, point, resonant, max(harmonics, n_h), integrator, False)
-        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
-        R, _ = _residual(model, final, resonant, d, amplitude, None,
-                         model.free_mask(final.modes0, final.modes_end), False)
+        record = _period_map(model, resonant, max(harmonics, n_h), False, integrator)
+        out = record.run(point.y0, point.omega, point.forces)
+        final = record.result(*out)
+        free, _ = eq.free(final.modes0, final.modes_end)
+        R = eq.residual(out[0], out[3], out[4], record.harmonics, free)
         residual = float(np.max(np.abs(R)))  # max norm: no overflow on a diverged iterate
+        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
         if not final.stats.ok:
             status = Status.NOT_FINITE
     return NewtonResult(point=point, status=status, residual=residual, iterations=it,
