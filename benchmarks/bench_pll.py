@@ -2,7 +2,10 @@
 
 Baseline measured in the same run: the shooting structure kernel alone (``shooting._rk`` with
 ``shooting._structure.rhs``, same tableau and fixed steps, no controller), so the printed ratio
-is the cost of the closed loop (filters, PI, records) over the bare plant.
+is the cost of the closed loop (filters, PI, records) over the bare plant. With the shaker in
+the loop (``shooting.pll_ec``, default ``sandia_50lbf``): periods per second of a two-level
+Duffing voltage test and the cost ratio per period against the ideal-exciter PLL of the same
+run (the shaker's stiffness sets ~1.5e4 fixed steps a period instead of 128).
 
     python benchmarks/bench_pll.py
 """
@@ -56,6 +59,19 @@ def main() -> None:
           f"{periods} periods simulated, {pll_rate:.0f} periods/s")
     print(f"bench_pll: bare plant (same integrator and steps): {bare:.0f} periods/s; "
           f"closed loop / bare plant time ratio {bare / pll_rate:.2f}")
+    from systems import make_shaker
+
+    shaker = make_shaker()
+    run_experiment(system, [10.0], mode="voltage", shaker=shaker)  # compile / load
+    t0 = time.perf_counter()
+    run = run_experiment(system, [10.0, 20.0], mode="voltage", shaker=shaker)
+    wall = time.perf_counter() - t0
+    periods = sum(lv.settle_periods + lv.hold_periods + 4 for lv in run.levels)
+    ec_rate = periods / wall
+    settled = sum(lv.status.ok for lv in run.levels)
+    print(f"bench_pll: shaker in the loop, 2-level Duffing voltage test: {wall:.2f} s wall, "
+          f"{settled}/2 settled, {periods} periods, {ec_rate:.2f} periods/s; "
+          f"cost per period / ideal exciter {pll_rate / ec_rate:.0f}x")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,14 @@
 """``nfa pll``: a simulated stepped PLL test from the command line (wired by compare.cli).
 
-``nfa pll SYSTEM --levels START:STOP:COUNT [--mode force|amplitude] [--noise SNR_DB]
-[--seed N] [--json] [--plot FILE]``: one progress line per level on stderr, then a table (or
+``nfa pll SYSTEM --levels START:STOP:COUNT [--mode force|amplitude] [--shaker NAME] [--noise
+SNR_DB] [--seed N] [--json] [--plot FILE]``: one progress line per level on stderr, then a table (or
 the JSON object ``{"system", "mode", "stop", "message", "levels": [...], "gains"}`` where each
 level has ``level``, ``status``, ``message``, ``periods`` and, when settled, the solution
 record of ``compare.cli.solution_record``). Exit status 0 when every level settled, 1 otherwise.
+
+With ``--shaker NAME`` (or any ``--set shaker.NAME=VALUE``) the structure is driven through the
+shaker (paper Section 6, ``shooting.pll_ec``): the levels are DAQ voltages (V) in the default
+mode, ``voltage``; ``--mode amplitude`` still takes X1 (m); ``--mode force`` is refused.
 """
 from __future__ import annotations
 
@@ -15,14 +19,20 @@ from systems.errors import check_int, check_positive
 
 def add_pll_parser(sub) -> None:
     """Add the ``pll`` subcommand to an argparse subparsers object."""
+    from systems import SHAKER_PRESETS
+
     from .cli import PRESETS
 
     p = sub.add_parser("pll", help="simulated stepped PLL test (force or amplitude steps)")
     p.add_argument("system", help=f"preset name: {', '.join(PRESETS)}")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a system parameter")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a system parameter (shaker.NAME for the shaker); repeatable")
     p.add_argument("--levels", required=True, metavar="START:STOP:COUNT",
-                   help="force levels F1 (N), or X1 (m) with --mode amplitude")
-    p.add_argument("--mode", choices=("force", "amplitude"), default="force")
+                   help="force levels F1 (N), voltages (V) with a shaker, or X1 (m) with --mode amplitude")
+    p.add_argument("--mode", choices=("force", "voltage", "amplitude"),
+                   help="level type (default: force, voltage with a shaker)")
+    p.add_argument("--shaker", choices=sorted(SHAKER_PRESETS),
+                   help="drive through this shaker preset (levels are voltages)")
     p.add_argument("--noise", type=float, metavar="SNR_DB", help="measurement noise, dB")
     p.add_argument("--seed", type=int, default=0, help="noise seed")
     p.add_argument("--settle-tol", type=float, help="settling tolerance on the phase error, rad")
@@ -37,7 +47,8 @@ def run_pll_cli(args) -> int:
 
     from .cli import _build, _dump, parse_range, solution_record
 
-    system, _ = _build(args)
+    system, shaker = _build(args)
+    mode = args.mode or ("voltage" if shaker is not None else "force")
     levels = parse_range(args.levels, "--levels", min_count=1)
     kw = {}
     if args.noise is not None:
@@ -48,7 +59,7 @@ def run_pll_cli(args) -> int:
     if args.settle_tol is not None:
         kw["settle_tol"] = check_positive("--settle-tol", args.settle_tol)
     options = ExperimentOptions(seed=check_int("--seed", args.seed, 0), **kw)
-    run = run_experiment(system, levels, mode=args.mode, options=options,
+    run = run_experiment(system, levels, mode=mode, shaker=shaker, options=options,
                          progress=lambda line: print(line, file=sys.stderr, flush=True))
     recs = []
     for lv in run.levels:

@@ -18,7 +18,9 @@ with the plant ``[x (n), x' (n), extra]``. Everything below is the right-hand si
 - PI on the frequency ``Omega = Omega_0 + k_p eps + k_i z``, ``z' = eps``, clipped to the band;
 - level ``F``: a half-cosine ramp ``U_s + (U_e - U_s)(1 - cos(pi (t - t_0)/T_r))/2`` of the force
   or, in amplitude mode, ``F = k_pa e_a + k_ia z_a``, ``e_a = X_ref(t) - |c_x1|``, ``z_a' = e_a``
-  with the ramp as ``X_ref``; ``hold`` freezes ``Omega`` and ``F`` (capture).
+  with the ramp as ``X_ref``; ``hold`` freezes ``Omega`` and ``F`` (capture);
+- before the time ``P_CLOSE_AT`` (s; 0 by default) the phase loop is open: ``Omega = Omega_0 +
+  k_i z`` with ``z`` frozen, while the filters fill (their phase is meaningless when empty).
 
 Measurement noise enters as a zero-order hold: one value per step per channel, from Python.
 """
@@ -36,8 +38,8 @@ from ._structure import base_rhs
 # --- parameter vector indices (mirrored by shooting.pll.Params) ---
 P_OMEGA0, P_KP, P_KI, P_MU, P_THETA_REF, P_OMEGA_MIN, P_OMEGA_MAX = 0, 1, 2, 3, 4, 5, 6
 P_AMP_MODE, P_L0, P_L1, P_T0, P_TR, P_KPA, P_KIA = 7, 8, 9, 10, 11, 12, 13
-P_HOLD, P_OMEGA_HOLD, P_F_HOLD, P_DEMOD, P_OMEGA_LP, P_STEP = 14, 15, 16, 17, 18, 19
-N_PARAMS = 20
+P_HOLD, P_OMEGA_HOLD, P_F_HOLD, P_DEMOD, P_OMEGA_LP, P_STEP, P_CLOSE_AT = 14, 15, 16, 17, 18, 19, 20
+N_PARAMS = 21
 
 # --- integer layout indices: ``lay = ip[ip[-1]:]`` ---
 (L_FP0, L_NPLANT, L_RESP, L_H, L_T, L_CF, L_CX, L_Z, L_ZA, L_NOISE, L_NNOISE, L_FORCE) = range(12)
@@ -84,10 +86,19 @@ def amplitude_estimate(u, lay):
 
 
 @njit(cache=True)
+def loop_open(u, lay, p):
+    """True before the phase loop closes (``P_CLOSE_AT``)."""
+    return u[lay[L_T]] < p[P_CLOSE_AT]
+
+
+@njit(cache=True)
 def frequency(u, lay, p):
-    """``Omega`` (rad/s): held, or the PI law clipped to ``[Omega_min, Omega_max]``."""
+    """``Omega`` (rad/s): held, open (``Omega_0 + k_i z``), or the PI law clipped to
+    ``[Omega_min, Omega_max]``."""
     if p[P_HOLD] > 0.0:
         return p[P_OMEGA_HOLD]
+    if loop_open(u, lay, p):
+        return min(max(p[P_OMEGA0] + p[P_KI] * u[lay[L_Z]], p[P_OMEGA_MIN]), p[P_OMEGA_MAX])
     om = p[P_OMEGA0] + p[P_KP] * phase_error(u, lay, p) + p[P_KI] * u[lay[L_Z]]
     return min(max(om, p[P_OMEGA_MIN]), p[P_OMEGA_MAX])
 
@@ -154,13 +165,32 @@ def _views(fp, ip):
     return lay, fp[fp0:fp0 + N_PARAMS]
 
 
+@njit(cache=True)
+def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
+    """Rates of the filters (measured force ``fm`` N and response ``xm`` m), the phase
+    integrator ``z`` and the amplitude integrator ``z_a``, divided by ``Omega``; shared by
+    every plant."""
+    h = lay[L_H]
+    ct, st = math.cos(tau), math.sin(tau)
+    _filter_rhs(u, out, lay[L_CF], fm, ct, st, h, p[P_MU], p[P_OMEGA_LP], p[P_DEMOD], inv_om)
+    _filter_rhs(u, out, lay[L_CX], xm, ct, st, h, p[P_MU], p[P_OMEGA_LP], p[P_DEMOD], inv_om)
+    if p[P_HOLD] > 0.0:
+        out[lay[L_Z]] = 0.0
+        out[lay[L_ZA]] = 0.0
+    else:
+        out[lay[L_Z]] = 0.0 if loop_open(u, lay, p) else phase_error(u, lay, p) * inv_om
+        if p[P_AMP_MODE] > 0.0:
+            out[lay[L_ZA]] = (ramp(u[lay[L_T]], p) - amplitude_estimate(u, lay)) * inv_om
+        else:
+            out[lay[L_ZA]] = 0.0
+
+
 @njit(RHS_SIG, cache=True)
 def loop_rhs(tau, u, fp, ip, modes, out):
     """Closed-loop ``du/dtau``. The plant rows come from ``shooting._structure.base_rhs`` (the
     same force laws as shooting) with the current ``Omega`` and ``F`` written into its slots of
     ``fp`` (the frequency and the first-harmonic cosine force)."""
     lay, p = _views(fp, ip)
-    h = lay[L_H]
     om = frequency(u, lay, p)
     inv_om = 1.0 / om
     F = level(u, lay, p)
@@ -168,21 +198,26 @@ def loop_rhs(tau, u, fp, ip, modes, out):
     fp[lay[L_FORCE]] = F
     base_rhs(tau, u, fp, ip, modes, out)
     out[lay[L_T]] = inv_om
-    ct, st = math.cos(tau), math.sin(tau)
     step = p[P_STEP]
-    fm = F * ct + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
+    fm = F * math.cos(tau) + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
     xm = u[lay[L_RESP]] + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 1)
-    _filter_rhs(u, out, lay[L_CF], fm, ct, st, h, p[P_MU], p[P_OMEGA_LP], p[P_DEMOD], inv_om)
-    _filter_rhs(u, out, lay[L_CX], xm, ct, st, h, p[P_MU], p[P_OMEGA_LP], p[P_DEMOD], inv_om)
-    if p[P_HOLD] > 0.0:
-        out[lay[L_Z]] = 0.0
-        out[lay[L_ZA]] = 0.0
-    else:
-        out[lay[L_Z]] = phase_error(u, lay, p) * inv_om
-        if p[P_AMP_MODE] > 0.0:
-            out[lay[L_ZA]] = (ramp(u[lay[L_T]], p) - amplitude_estimate(u, lay)) * inv_om
-        else:
-            out[lay[L_ZA]] = 0.0
+    control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om)
+
+
+@njit(cache=True)
+def record_row(rec, j, tau, u, f, level_value, fp, lay, p):
+    """Row ``j`` of the per-sample records (``R_*``) at phase ``tau``, state ``u``, true force
+    ``f`` (N) and level ``level_value``."""
+    step = p[P_STEP]
+    rec[j, R_X] = u[lay[L_RESP]]
+    rec[j, R_F] = f
+    rec[j, R_XM] = u[lay[L_RESP]] + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 1)
+    rec[j, R_FM] = f + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
+    rec[j, R_OMEGA] = frequency(u, lay, p)
+    rec[j, R_EPS] = phase_error(u, lay, p)
+    rec[j, R_LEVEL] = level_value
+    rec[j, R_XEST] = amplitude_estimate(u, lay)
+    rec[j, R_T] = u[lay[L_T]]
 
 
 @njit(cache=True)
@@ -191,17 +226,6 @@ def signals(tau, U, fp, ip, rec):
     phases ``tau`` (n_s,): true and measured response and force, Omega, eps, F, |X_1| estimate,
     time."""
     lay, p = _views(fp, ip)
-    step = p[P_STEP]
     for j in range(U.shape[0]):
-        u = U[j]
-        F = level(u, lay, p)
-        f = F * math.cos(tau[j])
-        rec[j, R_X] = u[lay[L_RESP]]
-        rec[j, R_F] = f
-        rec[j, R_XM] = u[lay[L_RESP]] + noise_value(tau[j], fp, lay[L_NOISE], lay[L_NNOISE], step, 1)
-        rec[j, R_FM] = f + noise_value(tau[j], fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
-        rec[j, R_OMEGA] = frequency(u, lay, p)
-        rec[j, R_EPS] = phase_error(u, lay, p)
-        rec[j, R_LEVEL] = F
-        rec[j, R_XEST] = amplitude_estimate(u, lay)
-        rec[j, R_T] = u[lay[L_T]]
+        F = level(U[j], lay, p)
+        record_row(rec, j, tau[j], U[j], F * math.cos(tau[j]), F, fp, lay, p)

@@ -21,11 +21,18 @@ orbit's lag error from 90 degrees, rad); one that does not settle in its budget 
 is not the continuation of the previous ones (the PLL lost lock on the way, or the amplitude or
 frequency left the trend of the last two points by more than ``jump_ratio`` times the last
 increment plus ``jump_floor`` relative) is recorded with status ``JUMPED``, as a real test shows a jump.
+
+With a shaker (``run_experiment(..., shaker=ShakerParams)``, paper Section 6) the plant is the
+structure on the stinger and shaker (``shooting.pll_ec``): the level is the DAQ voltage
+amplitude (``mode="voltage"``, V) or the amplitude loop sets it (``mode="amplitude"``), the
+phase is locked on the measured stinger force, and the records are ``scenario="ec"`` with the
+stinger force in ``f_*`` and the voltage, armature and current in ``signals``. The time scales
+come from the slower of the coupled plant and the filter (``ShakerClosedLoop.rate``).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -37,7 +44,8 @@ from .pll import ClosedLoop, PLLOptions
 from .pll_design import LN_FIVE_PERCENT
 from .pll_schedule import linear_design_point, measure, scheduled_gains
 
-MODES = ("force", "amplitude")
+MODES = ("force", "amplitude", "voltage")
+UNITS = {"force": "N", "amplitude": "m", "voltage": "V"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -141,16 +149,21 @@ def _noise(rng, n_steps, cl: ClosedLoop, snr_db):
     if snr_db is None:
         return None
     scale = 10.0 ** (-snr_db / 20.0) / math.sqrt(2.0)
-    sig = np.array([cl.level(), cl.amplitude_estimate()]) * scale
+    sig = np.array([cl.measured_force_amplitude(), cl.amplitude_estimate()]) * scale
     return rng.standard_normal((2, n_steps + 2)) * sig[:, None]
 
 
 class _Runner:
-    def __init__(self, system, mode, options, progress):
+    def __init__(self, system, mode, options, progress, shaker=None):
         self.system, self.mode, self.o = system, mode, options
         self.progress = progress
-        self.cl = ClosedLoop(system, options.pll)
-        self.delta = self.cl.plant.delta_p
+        if shaker is None:
+            self.cl = ClosedLoop(system, options.pll)
+        else:
+            from .pll_ec import ShakerClosedLoop
+
+            self.cl = ShakerClosedLoop(system, shaker, options.pll)
+        self.delta = self.cl.rate
         self.design_point = linear_design_point(self.cl.plant)
         self.rng = np.random.default_rng(options.seed)
         self.hist = {k: [] for k in ("t", "omega", "eps", "amplitude", "force")}
@@ -210,10 +223,10 @@ class _Runner:
         from ._pll_kernels import R_FM, R_XM
 
         cl, o = self.cl, self.o
-        S = cl.options.steps_per_period
         N = o.harmonics
-        force = target if self.mode == "force" else self.force_lock
+        force = target if self.mode in ("force", "voltage") else self.force_lock
         cl.hold(self.omega_lock, force)
+        S = cl.capture_samples()
         n = self.system.n_dof
         rho = math.exp(-self.delta * 2.0 * math.pi / self.omega_lock)
         prev, holds = None, 0
@@ -228,7 +241,7 @@ class _Runner:
                 if np.abs(cur - prev).max() / (1.0 - rho) < o.hold_tol * scale:
                     break
             prev = cur
-        xs, fs = [], []
+        xs, fs, chs = [], [], []
         for _ in range(o.capture_periods):
             U, rec = self._period(S)
             x = np.array(U[:, :n])
@@ -237,12 +250,16 @@ class _Runner:
             f[:, self.system.drive_dof] = rec[:, R_FM]
             xs.append(from_samples(np.roll(x, 1, axis=0), N))
             fs.append(from_samples(np.roll(f, 1, axis=0), N))
+            chs.append({k: from_samples(np.roll(v, 1), N) for k, v in cl.capture_channels(U, rec).items()})
         xc, xsn = (np.mean([a[i] for a in xs], axis=0) for i in (0, 1))
         fc, fsn = (np.mean([a[i] for a in fs], axis=0) for i in (0, 1))
-        sol = PeriodicSolution(system=self.system.name, solver="pll", scenario="baseline",
+        channels = {k: tuple(np.mean([c[k][i] for c in chs], axis=0) for i in (0, 1)) for k in chs[0]}
+        (xc, xsn), (fc, fsn), signals = cl.finish_capture((xc, xsn), (fc, fsn), channels)
+        sol = PeriodicSolution(system=self.system.name, solver="pll", scenario=cl.scenario,
                                omega=self.omega_lock, x_cos=xc, x_sin=xsn, f_cos=fc, f_sin=fsn,
                                drive_dof=self.system.drive_dof,
-                               response_dof=self.system.response_dof, status=Status.CONVERGED)
+                               response_dof=self.system.response_dof, status=Status.CONVERGED,
+                               signals=signals)
         return sol, holds
 
     def resume(self, sol, previous):
@@ -250,7 +267,7 @@ class _Runner:
         ``options.schedule`` and its measured plant left the current design point
         (``shooting.pll_schedule``). ``previous`` : ``(F1, X1)`` of the settled level before on
         the same branch, or None."""
-        if self.o.schedule and self.cl.gains.design != "override":
+        if self.o.schedule and self.cl.gains.design != "override" and self.cl.scenario == "baseline":
             m = measure(self.cl.plant, sol.omega, sol.force_amplitude, sol.amplitude, previous)
             if m is not None and m.far_from(self.design_point,
                                             amplitude_loop=self.mode == "amplitude"):
@@ -297,25 +314,32 @@ def _is_jump(points, new, ratio, floor):
     return False
 
 
-def run_experiment(system: System, levels, *, mode: str = "force",
+def run_experiment(system: System, levels, *, mode: str = "force", shaker=None,
                    options: ExperimentOptions | None = None, progress=None) -> PLLRun:
-    """Simulate a stepped PLL test of ``system`` at ``levels`` (N in force mode, m in amplitude
-    mode; positive, finite). ``progress`` : optional callable taking one line per level.
+    """Simulate a stepped PLL test of ``system`` at ``levels`` (N in force mode, V in voltage
+    mode, m in amplitude mode; positive, finite). ``shaker`` : a ``systems.ShakerParams`` to
+    drive the structure through (module docstring), None for an ideal exciter.
+    ``progress`` : optional callable taking one line per level.
 
     Raises
     ------
     InputError
-        Unknown ``mode``, empty or non-positive ``levels``, or invalid options.
+        Unknown ``mode``, ``"voltage"`` without a shaker or ``"force"`` with one, empty or
+        non-positive ``levels``, or invalid options.
     """
     if mode not in MODES:
         raise InputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if (mode == "voltage") != (shaker is not None) and mode != "amplitude":
+        raise InputError(f"mode {mode!r} " + ("needs a shaker (the level is its voltage)" if shaker is None
+                         else "is not available with a shaker: the level is the voltage, "
+                              "use mode='voltage' or 'amplitude'"))
     lv = np.atleast_1d(np.asarray(levels, dtype=float))
     if lv.ndim != 1 or lv.size == 0:
         raise InputError(f"levels must be a non-empty list of numbers, got shape {lv.shape}")
     for x in lv:
         check_positive("level", x)
     o = options or ExperimentOptions()
-    run = _Runner(system, mode, o, progress)
+    run = _Runner(system, mode, o, progress, shaker)
     results, sols, trend = [], [], []
     stop, message = Status.TARGET_REACHED, ""
     for i, target in enumerate(lv):
@@ -324,7 +348,8 @@ def run_experiment(system: System, levels, *, mode: str = "force",
         sol, holds = None, 0
         if status is Status.CONVERGED:
             sol, holds = run.capture(float(target))
-            level_now = sol.force_amplitude if mode == "force" else sol.amplitude
+            level_now = {"force": sol.force_amplitude, "amplitude": sol.amplitude,
+                         "voltage": float(target)}[mode]
             point = (level_now, sol.amplitude, sol.omega)
             # the trend of the settled levels, also across a level that lost the resonance
             if i > 0 and (max_eps > o.jump_phase
@@ -340,6 +365,8 @@ def run_experiment(system: System, levels, *, mode: str = "force",
             lag_err = sol.phase_lag - math.pi / 2
             settings = dict(o.as_dict(), mode=mode, level=float(target), gains=run.cl.gains.__dict__,
                             settle_periods=periods, hold_periods=holds, t_end=run.cl.t)
+            if shaker is not None:
+                settings.update(shaker=asdict(shaker), steps_last_period=run.cl.last_steps)
             sol = replace(sol, status=status, residual=abs(lag_err), settings=settings)
             sols.append(sol)
             run.resume(sol, previous)
@@ -349,7 +376,7 @@ def run_experiment(system: System, levels, *, mode: str = "force",
                                    t_end=run.cl.t, settle_periods=periods, hold_periods=holds,
                                    max_eps=max_eps, message=msg))
         if progress:
-            unit = "N" if mode == "force" else "m"
+            unit = UNITS[mode]
             if sol is not None:
                 progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value}; "
                          f"omega {sol.omega:.10g} rad/s, X1 {sol.amplitude:.8g} m, "
@@ -374,33 +401,46 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
                 harmonics=15, resonant=None, shaker=None, guess=None,
                 options: ExperimentOptions | None = None) -> PeriodicSolution:
     """The locked orbit of a one-level PLL test, with the signature of the solver contract
-    (``docs/dev/solver-api.md``): ``force`` steps the force from rest; ``amplitude`` runs the
-    amplitude loop to that X1. A level that does not lock returns a solution-less status as a
-    ``PeriodicSolution`` of zeros with that status.
+    (``docs/dev/solver-api.md``): ``force`` steps the force from rest (baseline); ``voltage``
+    steps the shaker voltage from rest (scenario ``"ec"``, ``shaker`` default
+    ``systems.make_shaker()``); ``amplitude`` runs the amplitude loop to that X1 (either
+    scenario). A level that does not lock returns a solution-less status as a
+    ``PeriodicSolution`` of zeros with that status. ``guess`` is not used (a test starts from rest).
 
     Raises
     ------
     InputError
-        Not exactly one of ``amplitude``/``force``; ``voltage``, a shaker, a scenario other
-        than baseline or resonant harmonics other than (1,) (the PLL controls the fundamental
-        of an ideal exciter).
+        Not exactly one level; ``voltage`` or a shaker outside scenario ``"ec"``, ``force`` in
+        it, another scenario, or resonant harmonics other than (1,) (the PLL controls the
+        fundamental).
     """
-    if voltage is not None or shaker is not None or scenario != "baseline":
-        raise InputError("the simulated PLL drives an ideal exciter: scenario must be 'baseline' "
-                         "without voltage or shaker")
+    if scenario not in ("baseline", "ec"):
+        raise InputError(f"the simulated PLL runs scenario 'baseline' (ideal exciter) or 'ec' "
+                         f"(shaker), got {scenario!r}")
+    if scenario == "baseline" and (voltage is not None or shaker is not None):
+        raise InputError("voltage and shaker are for scenario 'ec' (the baseline PLL drives an "
+                         "ideal exciter)")
+    if scenario == "ec" and force is not None:
+        raise InputError("with the shaker the PLL steps the voltage: give voltage or amplitude")
     if resonant not in (None, (1,), [1]):
         raise InputError(f"the PLL controls the fundamental only: resonant must be (1,), got {resonant!r}")
-    if (amplitude is None) == (force is None):
-        raise InputError("give exactly one of amplitude, force")
+    given = [(k, v) for k, v in (("force", force), ("voltage", voltage), ("amplitude", amplitude))
+             if v is not None]
+    if len(given) != 1:
+        raise InputError("give exactly one of amplitude, " + ("voltage" if scenario == "ec" else "force"))
+    if scenario == "ec" and shaker is None:
+        from systems import make_shaker
+
+        shaker = make_shaker()
     o = options or ExperimentOptions()
     o = replace(o, harmonics=check_int("harmonics", harmonics, 1, o.pll.steps_per_period // 2 - 1))
-    mode, level = ("force", force) if force is not None else ("amplitude", amplitude)
-    run = run_experiment(system, [check_positive(mode, level)], mode=mode, options=o)
+    (mode, level), = given
+    run = run_experiment(system, [check_positive(mode, level)], mode=mode, shaker=shaker, options=o)
     lv = run.levels[0]
     if lv.solution is not None:
         return lv.solution
     z = np.zeros((o.harmonics + 1, system.n_dof))
-    return PeriodicSolution(system=system.name, solver="pll", scenario="baseline",
+    return PeriodicSolution(system=system.name, solver="pll", scenario=scenario,
                             omega=float("nan"), x_cos=z, x_sin=z, f_cos=z, f_sin=z,
                             drive_dof=system.drive_dof, response_dof=system.response_dof,
                             status=lv.status, settings=dict(o.as_dict(), mode=mode,

@@ -81,6 +81,28 @@ class PLLOptions:
         return d
 
 
+def loop_parameters(K, gains: PLLGains, omega0: float, o: PLLOptions) -> np.ndarray:
+    """The loop's parameter vector (``shooting._pll_kernels.P_*``) at rest, level 0."""
+    p = np.zeros(K.N_PARAMS)
+    p[K.P_OMEGA0], p[K.P_KP], p[K.P_KI] = omega0, gains.kp, gains.ki
+    p[K.P_MU], p[K.P_OMEGA_LP] = 2.0 * gains.omega_lp, gains.omega_lp
+    p[K.P_THETA_REF] = TARGETS[o.target]
+    p[K.P_OMEGA_MIN], p[K.P_OMEGA_MAX] = o.band[0] * omega0, o.band[1] * omega0
+    p[K.P_KPA], p[K.P_KIA] = gains.kp_amp, gains.ki_amp
+    p[K.P_DEMOD] = 1.0 if o.detector == "demod" else 0.0
+    p[K.P_STEP] = 2.0 * np.pi / o.steps_per_period
+    p[K.P_TR] = 1.0
+    return p
+
+
+def tableau_arrays(name: str) -> tuple:
+    """``(a, c, b, e, e_aux, dense, error_order)`` of a tableau as writable arrays (the kernel
+    signature takes mutable arrays; the tableau is frozen)."""
+    tab = TABLEAUX[name]
+    return tuple(np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")) \
+        + (float(tab.error_order),)
+
+
 class ClosedLoop:
     """State and parameters of one closed-loop simulation of ``system`` (plant at rest, filter
     empty, ``Omega = omega_0``, level 0).
@@ -119,22 +141,37 @@ class ClosedLoop:
         lay[K.L_FORCE] = SL.FP_HDR + 3 * m.n_dof ** 2 + 2 * m.n_el
         self._lay = lay
         self.ip = np.concatenate([ip_s, lay, [ip_s.size]]).astype(np.int64)
-        p = np.zeros(K.N_PARAMS)
-        p[K.P_OMEGA0], p[K.P_KP], p[K.P_KI] = self.omega0, self.gains.kp, self.gains.ki
-        p[K.P_MU], p[K.P_OMEGA_LP] = 2.0 * self.gains.omega_lp, self.gains.omega_lp
-        p[K.P_THETA_REF] = TARGETS[o.target]
-        p[K.P_OMEGA_MIN], p[K.P_OMEGA_MAX] = o.band[0] * self.omega0, o.band[1] * self.omega0
-        p[K.P_KPA], p[K.P_KIA] = self.gains.kp_amp, self.gains.ki_amp
-        p[K.P_DEMOD] = 1.0 if o.detector == "demod" else 0.0
-        p[K.P_STEP] = 2.0 * np.pi / o.steps_per_period
-        p[K.P_TR] = 1.0
-        self.p = p
+        self.p = loop_parameters(K, self.gains, self.omega0, o)
         self.u = np.zeros(self.n_u)
         self.modes = np.zeros(m.n_el, dtype=np.int64)
-        tab = TABLEAUX[o.tableau]
-        # writable copies: the kernel signature takes mutable arrays, the tableau is frozen
-        self._tableau = tuple(np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")) \
-            + (float(tab.error_order),)
+        self._tableau = tableau_arrays(o.tableau)
+
+    # --- what the experiment needs to know about the plant -------------------------------
+    scenario = "baseline"
+
+    @property
+    def rate(self) -> float:
+        """Rate (1/s) that scales the experiment's ramps, time budgets and hold test: the
+        plant's decay rate ``delta_p``."""
+        return self.plant.delta_p
+
+    def measured_force_amplitude(self) -> float:
+        """Fundamental force amplitude (N), the reference of the force noise: the command."""
+        return self.level()
+
+    def capture_samples(self) -> int:
+        """Uniform samples a captured period: the step grid ``steps_per_period``."""
+        return self.options.steps_per_period
+
+    def capture_channels(self, U, rec) -> dict:
+        """Further measured channels ``{name: samples (S,)}`` of one captured period (states
+        ``U`` and records ``rec`` of :meth:`advance`); none for the ideal exciter."""
+        return {}
+
+    def finish_capture(self, x, f, channels):
+        """The captured ``(cos, sin)`` of displacement, force and channels -> ``(x, f,
+        signals)`` of the record; the ideal exciter's force is already ``F cos(tau)``."""
+        return x, f, {}
 
     # --- controls -------------------------------------------------------------------------
     @property

@@ -22,12 +22,34 @@ maximum phase error equals the relative maximum frequency overshoot (Hippold et 
 The amplitude PI loop (level from the response-amplitude error) uses the same real part with
 ``lambda_I = 0`` and the plant constant ``chi = (1 + mu_ex) phi_p^2 / (2 omega_s omega_LP)``.
 
-All frequencies in rad/s; force-level gains in N/m (N/(m s)) for an ideal exciter.
+The amplitude loop's plant is the slow flow ``X' = -delta_p X + b U`` of the level ``U``; for an
+ideal exciter ``b = (1 + mu_ex) phi_p^2 / (2 omega_s)`` and ``chi = b / omega_LP``.
+
+With the shaker in the loop (:func:`shaker_plant`; paper Section 6) the phase is measured
+between the *stinger force* and the response, so the structure alone relates them: the
+steady-state slope ``d theta / d Omega = 1 / delta_s`` holds exactly and the armature mass does
+not enter it (``mu_ex = 0``). What the shaker changes is the rate at which the lag relaxes after
+a change: the slowest decay rate ``delta_p = -max Re(lambda)`` of the coupled
+structure-stinger-shaker system (3.3 1/s for ``sandia_50lbf`` on the 1 kg, 1 N/m structure,
+where the structure alone has 0.025 1/s: the back-EMF damper ``G^2/R`` dominates). The level is
+the voltage, ``b = delta_p |H_v(omega_s)|`` with ``H_v`` the voltage-to-displacement transfer
+(``shared/reference/shaker.md``), so the amplitude gains are in V/m (V/(m s)).
+
+A plant that fast (``dbar_p = 33`` for ``sandia_50lbf``, 1200 for ``modal_shop_100lbf``) puts the
+designed poles at ``(dbar_p + 1)/3`` filter cut-offs, at or above the excitation frequency,
+where the filter is no longer a first-order low-pass of the phase: simulated, the
+``sandia_50lbf`` loop rings at those gains and diverges at twice them. :func:`design_plant` caps
+``dbar_p`` at ``DBAR_MAX`` for the design (the plant is then quasi-static for the loop);
+measured, the settling rate is set by the filter for every ``dbar_p`` from 4 to 24, so nothing
+is lost. The optimal ``lambda_I`` has no solution for ``dbar_p >= 2``; the design is then
+conservative.
+
+All frequencies in rad/s; level gains in N/m (N/(m s)) for an ideal exciter.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,6 +61,10 @@ DESIGNS = ("optimal", "conservative")
 # The adaptive filter's cut-off as a fraction of the linear natural frequency (NLtest default):
 # high enough to lock in tens of periods, low enough that the 2 Omega ripple stays small.
 DEFAULT_LP_RATIO = 0.1
+
+# Largest plant decay rate, in filter cut-offs, the phase-loop design takes at face value (a
+# faster plant is designed for as quasi-static at this rate; module docstring).
+DBAR_MAX = 10.0
 
 # The 5 % settling time of a first-order decay, -ln(0.05), used for the half-cosine ramps.
 LN_FIVE_PERCENT = -math.log(0.05)
@@ -57,6 +83,7 @@ class LinearPlant:
     zeta_p: float
     phi_p: float
     m_ex: float = 0.0
+    input_gain: float | None = None
 
     @property
     def delta_s(self) -> float:
@@ -70,6 +97,14 @@ class LinearPlant:
     def delta_p(self) -> float:
         """Plant decay rate ``zeta_p omega_p (1 + mu_ex)`` in 1/s."""
         return self.zeta_p * self.omega_p * (1.0 + self.mu_ex)
+
+    @property
+    def amplitude_gain(self) -> float:
+        """``b`` of the amplitude slow flow (module docstring), m/s per unit level:
+        ``input_gain`` when given, else the ideal exciter's ``(1 + mu_ex) phi_p^2 / (2 omega_s)``."""
+        if self.input_gain is not None:
+            return self.input_gain
+        return (1.0 + self.mu_ex) * self.phi_p ** 2 / (2.0 * self.omega_s)
 
 
 def linear_plant(system: System, mode: int = 0) -> LinearPlant:
@@ -85,6 +120,85 @@ def linear_plant(system: System, mode: int = 0) -> LinearPlant:
                          f"design, got {z!r}")
     phi = float(modes.phi[system.drive_dof, mode])
     return LinearPlant(omega_s=w, zeta_s=z, phi_ex=phi, omega_p=w, zeta_p=z, phi_p=phi)
+
+
+def design_plant(plant: LinearPlant, omega_lp: float | None = None) -> LinearPlant:
+    """``plant`` with its decay rate capped at ``DBAR_MAX omega_LP`` (module docstring);
+    ``omega_lp`` defaults as in :func:`design_gains`."""
+    wl = DEFAULT_LP_RATIO * plant.omega_s if omega_lp is None else check_positive("omega_lp", omega_lp)
+    cap = DBAR_MAX * wl
+    if plant.delta_p <= cap:
+        return plant
+    return replace(plant, zeta_p=cap / (plant.omega_p * (1.0 + plant.mu_ex)))
+
+
+def shaker_state_matrix(system: System, shaker) -> np.ndarray:
+    """The small-amplitude coupled system ``y' = A y`` with ``y = [x (n), x' (n), x_a, x_a', i]``
+    (``i`` omitted when ``L = 0``: then ``i = (G_A v - G x_a') / R``), elements at their
+    small-amplitude tangent (``System.small_amplitude_stiffness``)."""
+    n, d = system.n_dof, system.drive_dof
+    Mi = np.linalg.inv(system.M)
+    K0, C = system.small_amplitude_stiffness(), np.asarray(system.C, dtype=float)
+    sh = shaker
+    m = 2 * n + (3 if sh.L > 0.0 else 2)
+    A = np.zeros((m, m))
+    ja, jv = 2 * n, 2 * n + 1
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -Mi @ K0
+    A[n:2 * n, n:2 * n] = -Mi @ C
+    # stinger force f = k_s2 (x_a - x_d) + c_s2 (x_a' - x_d') on the structure, -f on the armature
+    A[n:2 * n, ja] += Mi[:, d] * sh.k_s2
+    A[n:2 * n, jv] += Mi[:, d] * sh.c_s2
+    A[n:2 * n, d] -= Mi[:, d] * sh.k_s2
+    A[n:2 * n, n + d] -= Mi[:, d] * sh.c_s2
+    A[ja, jv] = 1.0
+    A[jv, ja] = -(sh.k_s1 + sh.k_s2) / sh.m_a
+    A[jv, jv] = -(sh.c_s1 + sh.c_s2) / sh.m_a
+    A[jv, d] = sh.k_s2 / sh.m_a
+    A[jv, n + d] = sh.c_s2 / sh.m_a
+    if sh.L > 0.0:
+        ji = 2 * n + 2
+        A[jv, ji] = sh.G / sh.m_a
+        A[ji, ji] = -sh.R / sh.L
+        A[ji, jv] = -sh.G / sh.L
+    else:
+        A[jv, jv] -= sh.G ** 2 / (sh.R * sh.m_a)
+    return A
+
+
+def voltage_transfer(system: System, shaker, omega: float) -> complex:
+    """``H_v = X_d / V`` (m/V) at ``omega`` (rad/s), small amplitude: ``[K_0 - w^2 M + i w C +
+    Z(w) e_d e_d^T] X = T(w) V e_d`` with the shaker impedance ``Z`` and voltage-to-force
+    transfer ``T`` of ``shared/reference/shaker.md``."""
+    sh, w, d = shaker, omega, system.drive_dof
+    S = sh.k_s2 + 1j * w * sh.c_s2
+    E = sh.R + 1j * w * sh.L
+    Da = -w ** 2 * sh.m_a + 1j * w * sh.c_s1 + sh.k_s1 + 1j * w * sh.G ** 2 / E
+    Z, T = S * Da / (S + Da), S * sh.G * sh.G_A / (E * (S + Da))
+    D = system.small_amplitude_stiffness() - w ** 2 * system.M + 1j * w * np.asarray(system.C)
+    D[d, d] += Z
+    e = np.zeros(system.n_dof, dtype=complex)
+    e[d] = T
+    return complex(np.linalg.solve(D, e)[d])
+
+
+def shaker_plant(system: System, shaker, mode: int = 0) -> LinearPlant:
+    """The plant of a PLL that drives ``system`` through ``shaker`` (a ``systems.ShakerParams``)
+    with the voltage and measures the stinger force (module docstring): the structure's mode
+    ``mode`` for ``delta_s``, the coupled system's slowest eigenvalue ``lambda`` for
+    ``omega_p = |lambda|``, ``zeta_p = -Re(lambda) / |lambda|``, ``mu_ex = 0``, and
+    ``input_gain = delta_p |H_v(omega_s)|`` (m/(V s))."""
+    s = linear_plant(system, mode)
+    lam = np.linalg.eigvals(shaker_state_matrix(system, shaker))
+    slow = lam[np.argmax(lam.real)]
+    if not slow.real < 0.0:
+        raise InputError(f"the structure on the shaker must be asymptotically stable for a PLL "
+                         f"design, got the eigenvalue {slow!r}")
+    w_p = float(abs(slow))
+    delta_p = float(-slow.real)
+    return LinearPlant(omega_s=s.omega_s, zeta_s=s.zeta_s, phi_ex=s.phi_ex, omega_p=w_p,
+                       zeta_p=delta_p / w_p, phi_p=s.phi_ex,
+                       input_gain=delta_p * abs(voltage_transfer(system, shaker, s.omega_s)))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -162,7 +276,7 @@ def design_gains(plant: LinearPlant, *, omega_lp: float | None = None,
     ratio = plant.delta_s / plant.delta_p
     kbar_p = ratio * (3.0 * lam_r ** 2 + lam_i ** 2 - dbar)
     kbar_i = ratio * (-lam_r * (lam_r ** 2 + lam_i ** 2))
-    chi = (1.0 + plant.mu_ex) * plant.phi_p ** 2 / (2.0 * plant.omega_s * wl)
+    chi = plant.amplitude_gain / wl
     return PLLGains(kp=kbar_p * wl / (1.0 + plant.mu_ex), ki=kbar_i * wl ** 2 / (1.0 + plant.mu_ex),
                     kp_amp=(3.0 * lam_r ** 2 - dbar) / chi, ki_amp=(-lam_r ** 3) / chi * wl,
                     omega_lp=wl, lambda_R=lam_r, lambda_I=lam_i, design=design)
@@ -175,8 +289,6 @@ def ramp_time(plant: LinearPlant) -> float:
 
 def override_gains(gains: PLLGains, *, kp=None, ki=None, kp_amp=None, ki_amp=None) -> PLLGains:
     """``gains`` with any of the four gains replaced (each finite, >= 0)."""
-    from dataclasses import replace
-
     new = {}
     for name, v in (("kp", kp), ("ki", ki), ("kp_amp", kp_amp), ("ki_amp", ki_amp)):
         if v is not None:

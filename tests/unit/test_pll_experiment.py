@@ -75,7 +75,7 @@ def test_band_edge_and_budget_are_reported_not_recorded():
 def test_validation_errors():
     system = make_system("duffing")
     with pytest.raises(InputError, match="mode must be one of"):
-        run_experiment(system, [0.01], mode="voltage")
+        run_experiment(system, [0.01], mode="velocity")
     with pytest.raises(InputError, match="level must be positive"):
         run_experiment(system, [0.01, -1.0])
     with pytest.raises(InputError, match="levels must be a non-empty"):
