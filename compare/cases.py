@@ -243,10 +243,9 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
 MATCH_FACTOR = 3.0
 MATCH_FLOOR = 1e-6
 # Harmonics of the extra hb guesses tried, in turn, when neither the N_h nor the N_ref orbit leads
-# shooting to the matched orbit (Jenkins, where the curve winds, neighbouring orbits at one X1
-# have tiny, interleaved basins: guesses from the N_h = 63 reference led shooting to a
-# neighbour at X1 = 0.0263 m where N_h = 31 guesses did not; near grazing points
-# X1 = 0.01435 m needed N_h = 127).
+# shooting to the matched orbit. Since shooting starts a guess's Jenkins sliders where the
+# orbit's own history leaves them (commit 7bc6d03) the first guess matches on the report's grid;
+# the closer guesses remain for orbits near grazing switches, where the basins are small.
 FINE_HARMONICS = (31, 127)
 
 
