@@ -20,12 +20,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from systems import Branch, InputError, PeriodicSolution, make_system
+from systems import Branch, PeriodicSolution, make_system
 from systems.scenarios import amplitude_range
 
-# Exceptions a solver raises when it does not (yet) support a request: the case is reported as
-# "not available". Anything else is a failure of a supported request and counts as such.
-UNSUPPORTED = (ImportError, AttributeError, NotImplementedError, TypeError, InputError)
+# The exception a solver raises for a request it does not support: the case is reported as "not
+# available". Anything else (an InputError or TypeError included) is a failure of a supported
+# request and counts as such: a bug must not pass as a missing feature.
+UNSUPPORTED = (NotImplementedError,)
 
 
 class NotAvailable(Exception):

@@ -106,7 +106,7 @@ class ECResidual:
 
     # --- evaluation ---------------------------------------------------------------------------
     def __call__(self, z):
-        sh, b = self.shaker, self.basis
+        sh = self.shaker
         q, u, cur, v, w = self.unpack(z)
         x = q.ravel()
         nc, I, D, N2 = self.nc, np.eye(self.nc), self.D, self.N2

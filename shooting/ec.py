@@ -33,7 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from systems.errors import InputError
-from systems.oscillators import ContactSpring, JenkinsElement
 from systems.shaker import ShakerParams
 from systems.solution import Status
 
@@ -252,7 +251,7 @@ def _integrator(model, omega, options):
 def _scales(model, per: ECPeriod, omega, v, amplitude_ref):
     """Natural sizes of ``[y (n_y), omega, V_c, V_s]`` at the current orbit."""
     st, sh = model.structure, model.shaker
-    n, d = st.n_dof, st.drive_dof
+    n = st.n_dof
     A = max(float(np.hypot(per.x_cos[1:], per.x_sin[1:]).max()), amplitude_ref, 1e-12)
     F = max(float(np.hypot(per.sig_cos[1:, 0], per.sig_sin[1:, 0]).max()), 1e-12)
     # the shaker states are measured by the armature's force balance, whose terms are

@@ -6,7 +6,7 @@ import pytest
 import shooting
 from compare.identifiers import identify
 from shooting import ShootingOptions
-from systems import Branch, make_system
+from systems import make_system
 from systems.solution import Status
 
 COARSE = ShootingOptions(rtol=1e-10, atol=1e-10)
