@@ -16,6 +16,15 @@ output (Illinois regula falsi) and the step is *retaken* from its start to exact
 the solution keeps the method's order across the switch (Hairer, Norsett, Wanner, Sec. II.6).
 ``events`` may read only ``u[:n_event_state]`` (the interpolant fills just those entries).
 
+A switching function can also dip below zero and come back inside one step (a contact closing
+briefly at a peak, a slip interval nucleating inside a stick phase), with ``g > 0`` at both
+ends. The slope ``dg/dt`` is therefore taken at both ends of every step, as the difference of
+``g`` along the vector field over ``DELTA`` of the step (exact for the switching functions
+linear in ``u`` of ``shooting._structure``; only its sign is used). When it goes from ``< 0``
+to ``> 0`` the minimum is located on the dense output (regula falsi on the slope of ``g``
+along the interpolant's derivative); if ``g <= 0`` there, the event fires at the first root,
+between the step's start and the minimum.
+
 ``integrate_fourier`` also accumulates, for the components ``u[q_index]``, the integrals
 
     I_0 = int u dt,   I_k = int u cos(k t) dt,   I_{N+k} = int u sin(k t) dt   (k = 1..N)
@@ -49,6 +58,9 @@ _SAFETY = 0.9
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
 _EPS = 2.220446049250313e-16
+# slopes of the switching functions: difference over this fraction of the step (a fraction
+# well above rounding, small against the curvature of g over a step)
+DELTA = 1e-6
 
 
 @njit(cache=True)
@@ -119,10 +131,12 @@ def _dense_eval(u, h, K, dense, theta, n_lead, out):
 
 
 @njit(cache=True)
-def _locate(events, k, t, u, h, K, dense, n_lead, g_lo, g_hi, fp, ip, modes, buf, gbuf):
-    """Smallest ``theta`` in (0, 1] with ``g_k <= 0`` on the dense output, by the Illinois
-    variant of regula falsi, to rounding. ``g_lo > 0 >= g_hi``."""
-    lo, hi = 0.0, 1.0
+def _locate(events, k, t, u, h, K, dense, n_lead, th_lo, th_hi, g_lo, g_hi, fp, ip, modes,
+            buf, gbuf):
+    """Smallest ``theta`` in (th_lo, th_hi] with ``g_k <= 0`` on the dense output, by the
+    Illinois variant of regula falsi, to rounding. ``g_lo = g_k(th_lo) > 0 >= g_hi =
+    g_k(th_hi)``."""
+    lo, hi = th_lo, th_hi
     flo, fhi = g_lo, g_hi
     side = 0
     for _ in range(200):
@@ -147,6 +161,84 @@ def _locate(events, k, t, u, h, K, dense, n_lead, g_lo, g_hi, fp, ip, modes, buf
             if g == 0.0:
                 break
     return hi
+
+
+@njit(cache=True)
+def _slopes(events, t, u, f, dt, n_lead, g, fp, ip, modes, buf, gbuf, dg):
+    """``dg = (g(t + dt, u + dt f) - g) / dt``: the slopes of the switching functions ``g``
+    (at ``t, u``) along the vector field ``f``."""
+    for m in range(n_lead):
+        buf[m] = u[m] + dt * f[m]
+    events(t + dt, buf, fp, ip, modes, gbuf)
+    for k in range(dg.shape[0]):
+        dg[k] = (gbuf[k] - g[k]) / dt
+
+
+@njit(cache=True)
+def _dense_slope(events, k, t, u, h, K, dense, n_lead, th, fp, ip, modes, buf, dbuf, gbuf):
+    """``(g_k, dg_k/dtheta)`` on the dense output at ``theta = th``, the slope along the
+    interpolant's derivative ``du/dtheta`` (left in ``dbuf``)."""
+    n_st, q = dense.shape
+    _dense_eval(u, h, K, dense, th, n_lead, buf)
+    for m in range(n_lead):
+        acc = 0.0
+        for i in range(n_st):
+            wi = 0.0
+            p = 1.0
+            for j in range(q):
+                wi += (j + 1) * dense[i, j] * p
+                p *= th
+            acc += wi * K[i, m]
+        dbuf[m] = h * acc
+    events(t + th * h, buf, fp, ip, modes, gbuf)
+    g = gbuf[k]
+    for m in range(n_lead):
+        buf[m] += DELTA * dbuf[m]
+    events(t + (th + DELTA) * h, buf, fp, ip, modes, gbuf)
+    return g, (gbuf[k] - g) / DELTA
+
+
+@njit(cache=True)
+def _extremum(events, k, t, u, h, K, dense, n_lead, sgn, fp, ip, modes, buf, dbuf, gbuf):
+    """An iterate ``theta`` in (0, 1) with ``sgn g_k(theta) > 0`` (``g_k <= 0`` past a minimum
+    for ``sgn = -1``, ``g_k > 0`` before a maximum for ``sgn = +1``), searched on the dense
+    output towards the extremum of ``g_k`` where the slope changes sign (the Illinois variant
+    of regula falsi on the slope); ``(theta, g_k(theta))``, or ``(-1, 0)`` if ``g_k`` stays on
+    the other side of zero."""
+    lo, hi = 0.0, 1.0
+    _, slo = _dense_slope(events, k, t, u, h, K, dense, n_lead, 0.0, fp, ip, modes, buf, dbuf,
+                          gbuf)
+    _, shi = _dense_slope(events, k, t, u, h, K, dense, n_lead, 1.0, fp, ip, modes, buf, dbuf,
+                          gbuf)
+    # search the minimum of -sgn g: its slope goes from < 0 to > 0
+    slo, shi = -sgn * slo, -sgn * shi
+    if not (slo < 0.0 < shi):
+        return -1.0, 0.0  # the interpolant's slopes disagree with the step ends'
+    side = 0
+    for _ in range(100):
+        if hi - lo <= 1e-12:
+            break
+        th = (lo * shi - hi * slo) / (shi - slo)
+        if not (lo < th < hi):
+            th = 0.5 * (lo + hi)
+        g, sl = _dense_slope(events, k, t, u, h, K, dense, n_lead, th, fp, ip, modes, buf,
+                             dbuf, gbuf)
+        if (g > 0.0) == (sgn > 0):
+            return th, g
+        sl *= -sgn
+        if sl < 0.0:
+            lo, slo = th, sl
+            if side == 1:
+                shi *= 0.5
+            side = 1
+        else:
+            hi, shi = th, sl
+            if side == -1:
+                slo *= 0.5
+            side = -1
+            if sl == 0.0:
+                break
+    return -1.0, 0.0
 
 
 @njit(cache=True)
@@ -240,6 +332,9 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
     g0 = np.ones(ng)
     g1 = np.ones(ng)
     gbuf = np.ones(ng)
+    dg0 = np.zeros(ng)
+    dg1 = np.zeros(ng)
+    dbuf = np.zeros(n)
     u = u0.copy()
     quad = q_index.shape[0] > 0
     vals = np.empty(q_index.shape[0])
@@ -252,15 +347,17 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
     t = t0
     rhs(t, u, fp, ip, modes, K[0])
     nfev = 1
+    h = h_fixed if fixed else min(h0, t1 - t0)
     if n_events > 0:
         events(t, u, fp, ip, modes, g0)
+        _slopes(events, t, u, K[0], DELTA * h, n_event_state, g0, fp, ip, modes, buf, gbuf, dg0)
     io = 0
     while io < t_out.shape[0] and t_out[io] <= t0:
         for m in range(u_out.shape[1]):
             u_out[io, m] = u[m]
         io += 1
-    h = h_fixed if fixed else min(h0, t1 - t0)
     grid = 0
+    k_new = -1
     t_target = t1
     attempts = 0
     while t < t1:
@@ -295,16 +392,39 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
         theta = 2.0
         if n_events > 0:
             events(t + h, unew, fp, ip, modes, g1)
+            _slopes(events, t + h, unew, K[s], DELTA * h, n_event_state, g1, fp, ip, modes, buf,
+                    gbuf, dg1)
             for k in range(n_events):
-                if g0[k] > 0.0 and g1[k] <= 0.0:
-                    if not have_dense:
-                        _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
-                        nfev += n_ext - s - 1
-                        have_dense = True
-                    th = _locate(events, k, t, u, h, K, dense, n_event_state, g0[k], g1[k],
-                                 fp, ip, modes, buf, gbuf)
-                    if th < theta:
-                        theta, k_ev = th, k
+                crossing = g0[k] > 0.0 and g1[k] <= 0.0
+                # a function that has just switched starts at zero (either side, by rounding)
+                # and rises: its crossing is the one after its maximum
+                rebound = (k == k_new and not g0[k] > 0.0 and g1[k] <= 0.0
+                           and dg0[k] > 0.0 and dg1[k] < 0.0)
+                dip = g0[k] > 0.0 and g1[k] > 0.0 and dg0[k] < 0.0 and dg1[k] > 0.0
+                if not (crossing or rebound or dip):
+                    continue
+                if not have_dense:
+                    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
+                    nfev += n_ext - s - 1
+                    have_dense = True
+                th = 2.0
+                if crossing:
+                    th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, 1.0, g0[k],
+                                 g1[k], fp, ip, modes, buf, gbuf)
+                elif rebound:
+                    tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, 1.0, fp,
+                                       ip, modes, buf, dbuf, gbuf)
+                    if tm > 0.0:
+                        th = _locate(events, k, t, u, h, K, dense, n_event_state, tm, 1.0, gm,
+                                     g1[k], fp, ip, modes, buf, gbuf)
+                else:
+                    tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, -1.0, fp,
+                                       ip, modes, buf, dbuf, gbuf)
+                    if tm > 0.0:
+                        th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, tm,
+                                     g0[k], gm, fp, ip, modes, buf, gbuf)
+                if th < theta:
+                    theta, k_ev = th, k
         if k_ev >= 0:
             h_e = theta * h
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h_e)
@@ -334,8 +454,11 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
                     u[m] = unew[m]
                 t = t + h_e
             apply_event(t, u, fp, ip, modes, k_ev)
+            k_new = k_ev
             rhs(t, u, fp, ip, modes, K[0])
             events(t, u, fp, ip, modes, g0)
+            _slopes(events, t, u, K[0], DELTA * h, n_event_state, g0, fp, ip, modes, buf, gbuf,
+                    dg0)
             nfev += 1
             stats[ST_EVENTS] += 1
             stats[ST_STEPS] += 1
@@ -359,8 +482,10 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
         for m in range(n):
             u[m] = unew[m]
             K[0, m] = K[s, m]
+        k_new = -1
         for k in range(ng):
             g0[k] = g1[k]
+            dg0[k] = dg1[k]
         stats[ST_STEPS] += 1
         if not fixed:
             if err == 0.0:

@@ -63,9 +63,10 @@ def test_arc_point_acceptance_needs_a_small_residual():
 
 def test_jenkins_arc_passes_slip_onset_and_the_folds_in_amplitude():
     # from the stuck state: slip onset at F_s / k_T, then the curve winds; the first folds in X
-    # lie at X = 0.0281 and 0.0121 m (hb and shooting agree on them to 1e-3)
+    # lie at X = 0.0281 and 0.0121 m (hb and shooting agree on them to 1e-3). The second fold
+    # takes ~20 short steps (it is sharp in (ln X, ln omega, ln F1)): it is the 119th point
     system = make_system("jenkins")
-    br = shooting.continuation(system, stop_amplitude=0.03, max_points=120)
+    br = shooting.continuation(system, stop_amplitude=0.03, max_points=140)
     assert all(s.converged for s in br)
     X, w = br.amplitude, br.omega
     turns = np.flatnonzero(np.diff(np.sign(np.diff(X))) != 0) + 1
