@@ -10,6 +10,7 @@ in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orb
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -144,6 +145,13 @@ def _newton(model, resonant, guess, options, harmonics, *, amplitude=None,
                            fixed_omega=fixed_omega)
 
 
+@lru_cache(maxsize=64)
+def _settings_of(options: ShootingOptions) -> dict:
+    """``asdict(options)``, once per options object (it deep-copies every field: ~0.1 ms).
+    Callers copy it."""
+    return asdict(options)
+
+
 def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -> PeriodicSolution:
     n, d = system.n_dof, system.drive_dof
     per = res.period
@@ -156,7 +164,7 @@ def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -
         mu = multipliers(res.reduced_monodromy)
         stable = is_stable(mu, options.stability_tol)
     st = per.stats if per is not None else None
-    settings = dict(asdict(options), harmonics=harmonics, resonant=list(resonant),
+    settings = dict(_settings_of(options), harmonics=harmonics, resonant=list(resonant),
                     newton_iterations=res.iterations,
                     steps=st.steps if st else 0, rejected_steps=st.rejected if st else 0,
                     events=st.events if st else 0, rhs_evaluations=st.fev if st else 0)

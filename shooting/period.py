@@ -116,7 +116,9 @@ class PeriodMap:
         ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
         self._funcs = (_address(k.rhs, _rk.RHS_SIG), _address(k.events, _rk.RHS_SIG),
                        _address(k.apply_event, _rk.APPLY_SIG))
-        self._n_ev = model.n_el if options.locate_events else 0
+        # cubic elements never switch: no switching functions to evaluate at every step
+        switching = bool(np.any(model.etype != L.CUBIC))
+        self._n_ev = model.n_el if options.locate_events and switching else 0
         self._stats = np.zeros(5, dtype=np.int64)
         scale = np.full((2 * N + 1, 1), 1.0 / np.pi)
         scale[0] = 1.0 / TWO_PI

@@ -42,6 +42,12 @@ LOOSE_UPDATE = 1e-4
 # ... or as soon as an update is not below LOOSE_RATE times the previous one (a kink of the
 # period map at slip onset, or the loose integration's noise): no loose iterations wasted there
 LOOSE_RATE = 0.5
+# Smooth models: once an update at the requested tolerance has size^2 <= VERIFY_FACTOR newton_tol
+# (Newton's next update is then below newton_tol for a quadratic constant up to 1 / VERIFY_FACTOR;
+# Duffing: 0.75), the new point is checked by the record pass itself (no sensitivities): the
+# chord update from its residual and the last Jacobian decides convergence, and that pass is the
+# returned record; one Jacobian pass fewer than converging on a Jacobian pass first.
+VERIFY_FACTOR = 0.1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -130,6 +136,20 @@ class _Equations:
         return np.concatenate([Jz, Jy[:, self.par_cols]], axis=1)
 
 
+def _update(dz, nf: int, y_free, point: OrbitGuess, amplitude, fixed_omega: bool):
+    """``(dz, df, size)``: the solution ``dz`` of ``J dz = -R`` with omega's entry (0 when
+    it is prescribed) at ``nf``, the force update ``df`` (len(R), 0 for a prescribed F_1) and the
+    update's size ``max |dz_i| / (1 + |z_i|)``."""
+    if fixed_omega:
+        dz = np.concatenate([dz[:nf], [0.0], dz[nf:]])
+    df = dz[nf + 1:]
+    if amplitude is None and not fixed_omega:
+        df = np.concatenate([[0.0], df])  # F_1 is prescribed
+    step = np.concatenate([dz[:nf + 1], df])
+    z = np.concatenate([y_free, [point.omega], point.forces])
+    return dz, df, float(np.max(np.abs(step) / (1.0 + np.abs(z))))
+
+
 def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, amplitude=None,
                     integrator: IntegratorOptions, newton_tol: float, max_iterations: int,
                     harmonics: int, fixed_omega: bool = False) -> NewtonResult:
@@ -141,6 +161,10 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     newton_tol : converged when an update computed from a period integrated at the
     ``integrator`` tolerances has ``|dz_i| <= newton_tol (1 + |z_i|)`` for all i; the update is
     applied and the record (``harmonics`` coefficients, the residual) integrated at the new point.
+    For smooth models the record pass at a point Newton expects converged (``VERIFY_FACTOR``)
+    comes first: when the chord update from its residual and the last Jacobian is below
+    ``newton_tol``, that point is returned unchanged with that record (its residual from the same
+    pass), else Newton goes on from it.
     max_iterations : cap on the updates.
 
     Inexact Newton (the converged point does not depend on how it was reached): while the
@@ -152,13 +176,16 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     n_h = max(resonant)
     eq = _Equations(model, resonant, amplitude, fixed_omega)
     loose = integrator
-    if np.all(model.etype == L.CUBIC):
+    smooth = bool(np.all(model.etype == L.CUBIC))
+    if smooth:
         loose = replace(integrator, rtol=max(integrator.rtol, LOOSE_TOL),
                         atol=max(integrator.atol, LOOSE_TOL))
     pm = _period_map(model, resonant, n_h, True, loose)
+    record = _period_map(model, resonant, max(harmonics, n_h), False, integrator)
     point = start
     status = Status.MAX_ITERATIONS
     reduced = None
+    final = None
     it = 0
     last = np.inf
     for it in range(1, max_iterations + 1):
@@ -167,7 +194,8 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         R = eq.residual(y0, u, c, n_h, free)
         J = eq.jacobian(u, c, n_h, free, E)
         # the last iterate's monodromy, in free coordinates, gives the Floquet multipliers;
-        # the final update moves the point by less than newton_tol
+        # the final update moves the point by less than newton_tol (sqrt(VERIFY_FACTOR
+        # newton_tol) when the record pass verified the point)
         reduced = u[model.n_y:].reshape(model.n_y, -1)[free, :model.n_y] @ E
         if not pm.stats.ok or not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
             status = Status.NOT_FINITE
@@ -181,14 +209,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
             status = Status.SINGULAR
             break
         nf = int(free.sum())
-        if fixed_omega:
-            dz = np.concatenate([dz[:nf], [0.0], dz[nf:]])
-        df = dz[nf + 1:]
-        if amplitude is None and not fixed_omega:
-            df = np.concatenate([[0.0], df])  # F_1 is prescribed
-        step = np.concatenate([dz[:nf + 1], df])
-        z = np.concatenate([y0[free], [point.omega], point.forces])
-        size = np.max(np.abs(step) / (1.0 + np.abs(z)))
+        dz, df, size = _update(dz, nf, y0[free], point, amplitude, fixed_omega)
         # far from the orbit a full step can throw omega across zero: cap its relative change
         cap = min(1.0, MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300))
         point = OrbitGuess(y0=y0 + cap * (E @ dz[:nf]), omega=point.omega + cap * dz[nf],
@@ -199,14 +220,27 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
         if pm.options == integrator and size <= newton_tol:
             status = Status.CONVERGED
             break
+        if smooth and pm.options == integrator and size * size <= VERIFY_FACTOR * newton_tol:
+            out = record.run(point.y0, point.omega, point.forces)
+            Rv = eq.residual(out[0], out[3], out[4], record.harmonics, free)
+            if record.stats.ok and np.all(np.isfinite(Rv)):
+                chord = _update(np.linalg.solve(J, -Rv), nf, out[0][free], point, amplitude,
+                                fixed_omega)[2]
+                if chord <= newton_tol:
+                    final = record.result(*out)
+                    residual = float(np.max(np.abs(Rv)))
+                    status = Status.CONVERGED
+                    break
         if size <= LOOSE_UPDATE or size > LOOSE_RATE * last:
             pm = _period_map(model, resonant, n_h, True, integrator)
         last = size
+    if final is not None:
+        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
+        return NewtonResult(point=point, status=status, residual=residual, iterations=it,
+                            period=final, reduced_monodromy=reduced)
     # the record pass at the returned point: its residual says how well it solves the equations
     residual = float("nan")
-    final = None
     if point.omega > 0.0 and np.all(np.isfinite(point.vector())):
-        record = _period_map(model, resonant, max(harmonics, n_h), False, integrator)
         out = record.run(point.y0, point.omega, point.forces)
         final = record.result(*out)
         free, _ = eq.free(final.modes0, final.modes_end)

@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 
 import shooting
+import shooting.solve as solve_module
 from compare.identifiers import identify
 from shooting import ShootingOptions
+from shooting.api import _guess_from_solution
+from shooting.integrator import IntegratorOptions
+from shooting.model import model_of
+from shooting.period import prepared_map
+from shooting.solve import _Equations, phase_resonance
 from systems import make_system
 from systems.solution import Status
 
@@ -136,3 +142,44 @@ def test_duffing2dof_backbone():
     assert br.omega[0] == pytest.approx(1.0, rel=1e-3)
     assert np.all(np.diff(br.omega) < 0)  # softening
     assert all(s.stable for s in br)
+
+
+# a point verified by its own record pass is within one Newton update (<= newton_tol) of the
+# orbit converged with a further Jacobian pass; omega ~0.87 rad/s, X 0.8 m
+VERIFIED_AGREEMENT = 1e-10
+
+
+@pytest.mark.parametrize("form", ["force", "amplitude", "omega"])
+def test_record_pass_verified_point_is_the_orbit_and_its_residual_is_its_own(form):
+    sys_ = make_system("duffing")
+    model = model_of(sys_)
+    target = shooting.solve_point(sys_, amplitude=0.8)
+    g = _guess_from_solution(shooting.solve_point(sys_, amplitude=0.78), model, (1,))
+    if form == "force":
+        g = type(g)(y0=g.y0, omega=g.omega, forces=np.array([target.force_amplitude]))
+    elif form == "omega":
+        g = type(g)(y0=g.y0, omega=target.omega, forces=g.forces)
+    kw = dict(amplitude=0.8 if form == "amplitude" else None, fixed_omega=form == "omega")
+    opts = IntegratorOptions()
+    res = phase_resonance(model, (1,), g, integrator=opts, newton_tol=1e-10, max_iterations=25,
+                          harmonics=15, **kw)
+    assert res.status is Status.CONVERGED
+    # the returned point and residual: re-integrating the record there gives the same residual
+    rec = prepared_map(model, (1,), harmonics=15, sensitivities=False, options=opts)
+    out = rec.run(res.point.y0, res.point.omega, res.point.forces)
+    eq = _Equations(model, (1,), kw["amplitude"], kw["fixed_omega"])
+    R = eq.residual(out[0], out[3], out[4], 15, np.ones(model.n_y, dtype=bool))
+    assert float(np.max(np.abs(R))) == res.residual
+    assert np.array_equal(out[4][:16, 0], res.period.x_cos[:, 0])
+    # without the verification shortcut (a factor no update meets), the same orbit
+    old = solve_module.VERIFY_FACTOR
+    try:
+        solve_module.VERIFY_FACTOR = 0.0
+        ref = phase_resonance(model, (1,), g, integrator=opts, newton_tol=1e-10,
+                              max_iterations=25, harmonics=15, **kw)
+    finally:
+        solve_module.VERIFY_FACTOR = old
+    assert old > 0.0 and ref.status is Status.CONVERGED
+    assert ref.iterations == res.iterations + 1  # one Jacobian pass saved
+    assert res.point.omega == pytest.approx(ref.point.omega, rel=VERIFIED_AGREEMENT)
+    assert res.point.forces[0] == pytest.approx(ref.point.forces[0], rel=VERIFIED_AGREEMENT)
