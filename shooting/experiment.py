@@ -22,6 +22,16 @@ is not the continuation of the previous ones (the PLL lost lock on the way, or t
 frequency left the trend of the last two points by more than ``jump_ratio`` times the last
 increment plus ``jump_floor`` relative) is recorded with status ``JUMPED``, as a real test shows a jump.
 
+Lock supervisor (amplitude mode, once the run has locked): the phase loop is the fast inner loop
+and the amplitude loop must not act on an unlocked phase. Past a fold in X1 the locked orbit
+leaves its sheet; when a period's ``|eps|`` exceeds ``unlock_phase`` while its mean ``Omega``
+moves by more than ``unlock_drift`` relative, the amplitude loop is frozen and the force of the
+last locked period held; the phase loop re-acquires resonance at that force (period-mean
+``|eps| < relock_tol`` for ``settle_periods`` periods), the gains are redesigned from the
+re-acquired orbit, and the amplitude loop resumes towards the level (at most ``max_reacquire``
+times). A level that then settles more than ``jump_floor`` relative in Omega away from where
+lock was lost is ``JUMPED``; its message lists every loss and re-acquisition.
+
 With a shaker (``run_experiment(..., shaker=ShakerParams)``, paper Section 6) the plant is the
 structure on the stinger and shaker (``shooting.pll_ec``): the level is the DAQ voltage
 amplitude (``mode="voltage"``, V) or the amplitude loop sets it (``mode="amplitude"``), the
@@ -42,7 +52,7 @@ from systems.fourier import from_samples
 
 from .pll import ClosedLoop, PLLOptions
 from .pll_design import LN_FIVE_PERCENT
-from .pll_schedule import linear_design_point, measure, scheduled_gains
+from .pll_schedule import DELTA_INC_FLOOR, linear_design_point, measure, scheduled_gains
 
 MODES = ("force", "amplitude", "voltage")
 UNITS = {"force": "N", "amplitude": "m", "voltage": "V"}
@@ -58,8 +68,13 @@ class ExperimentOptions:
     ``1/delta_p``.  capture_periods : periods averaged.  harmonics : N of the records.
     jump_phase : |eps| (rad) during a transition that counts as loss of lock.  jump_ratio,
     jump_floor : a jump leaves the trend by more than ``jump_ratio`` increments plus
-    ``jump_floor`` relative.  snr_db : measurement signal-to-noise ratio in dB (None: no noise) on
-    force and response, relative to their fundamental rms.  seed : noise seed.
+    ``jump_floor`` relative.  unlock_phase, unlock_drift : |eps| (rad) and relative change of
+    the period-mean Omega in one period above which the amplitude loop is frozen and the force
+    held while the phase loop re-acquires (lock supervisor, module docstring).
+    relock_tol : period-mean |eps| (rad) for ``settle_periods`` periods that counts as
+    re-acquired.  max_reacquire : re-acquisitions a level may take.  snr_db : measurement
+    signal-to-noise ratio in dB (None: no noise) on force and response, relative to their
+    fundamental rms.  seed : noise seed.
     record_per_period : history samples per period (divides ``pll.steps_per_period``).
     schedule : redesign the gains from the plant measured at each settled level
     (``shooting.pll_schedule``); off when ``pll`` overrides a gain.
@@ -78,6 +93,10 @@ class ExperimentOptions:
     jump_phase: float = 0.5 * math.pi
     jump_ratio: float = 3.0
     jump_floor: float = 0.1
+    unlock_phase: float = 0.1
+    unlock_drift: float = 0.04
+    relock_tol: float = 1e-3
+    max_reacquire: int = 8
     snr_db: float | None = None
     seed: int = 0
     record_per_period: int = 8
@@ -87,10 +106,12 @@ class ExperimentOptions:
         if not isinstance(self.pll, PLLOptions):
             raise InputError(f"pll must be a PLLOptions, got {type(self.pll).__name__}")
         for name in ("settle_tol", "drift_tol", "ramp_factor", "budget_factor", "hold_tol",
-                     "max_hold_factor", "jump_phase", "jump_ratio", "jump_floor"):
+                     "max_hold_factor", "jump_phase", "jump_ratio", "jump_floor",
+                     "unlock_phase", "unlock_drift", "relock_tol"):
             check_positive(name, getattr(self, name))
         check_int("settle_periods", self.settle_periods, 1)
         check_int("capture_periods", self.capture_periods, 1)
+        check_int("max_reacquire", self.max_reacquire, 0)
         check_int("harmonics", self.harmonics, 1, self.pll.steps_per_period // 2 - 1)
         check_int("seed", self.seed, 0)
         check_int("record_per_period", self.record_per_period, 1, self.pll.steps_per_period)
@@ -167,6 +188,9 @@ class _Runner:
         self.design_point = linear_design_point(self.cl.plant)
         self.rng = np.random.default_rng(options.seed)
         self.hist = {k: [] for k in ("t", "omega", "eps", "amplitude", "force")}
+        # the lock supervisor acts once the run has locked (from rest the filters are empty)
+        self.locked = False
+        self.reacquired = []
 
     def _period(self, samples):
         from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA, R_T, R_XEST
@@ -182,16 +206,20 @@ class _Runner:
         return U, rec
 
     def settle(self, target):
-        """Ramp to ``target`` and wait for lock. Returns (status, periods, max_eps, message)."""
+        """Ramp to ``target`` and wait for lock. Returns (status, periods, max_eps, message);
+        ``self.reacquired`` lists the lock supervisor's re-acquisitions of this level as
+        ``((X1 m, Omega rad/s, F N) where lock was lost, the same where it was re-acquired)``."""
         from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA
 
         cl, o = self.cl, self.o
+        supervised = self.mode == "amplitude" and self.locked
         t_r = o.ramp_factor * LN_FIVE_PERCENT / self.delta
         cl.ramp_to(target, t_r, amplitude_mode=self.mode == "amplitude")
         t_end_ramp = cl.t + t_r
         deadline = cl.t + t_r + o.budget_factor / self.delta
         lo, hi = (b * cl.omega0 for b in cl.options.band)
         count, periods, max_eps, last, eps_mean = 0, 0, 0.0, None, float("nan")
+        self.reacquired, gated, state = [], False, self._state()
         while cl.t < deadline:
             t0, z0 = cl.t, cl.u[cl.i_z]
             U, rec = self._period(o.record_per_period)
@@ -199,14 +227,42 @@ class _Runner:
             if not np.all(np.isfinite(cl.u)):
                 return Status.NOT_FINITE, periods, max_eps, "the simulation diverged"
             om = rec[:, R_OMEGA]
-            max_eps = max(max_eps, float(np.abs(rec[:, R_EPS]).max()))
-            if om.min() <= lo * (1 + 1e-12) or om.max() >= hi * (1 - 1e-12):
-                return (Status.OUT_OF_BAND, periods, max_eps,
-                        f"Omega reached the band edge ({om.min():.6g}..{om.max():.6g} rad/s)")
+            eps_max = float(np.abs(rec[:, R_EPS]).max())
+            max_eps = max(max_eps, eps_max)
             # exact period means from the integrated states: z' = eps, t over one 2 pi of tau
             dt = cl.t - t0
             eps_mean = (cl.u[cl.i_z] - z0) / dt
             om_mean = 2.0 * math.pi / dt
+            if om.min() <= lo * (1 + 1e-12) or om.max() >= hi * (1 - 1e-12):
+                return (Status.OUT_OF_BAND, periods, max_eps,
+                        f"Omega reached the band edge ({om.min():.6g}..{om.max():.6g} rad/s)")
+            if (supervised and not gated and eps_max > o.unlock_phase and last is not None
+                    and abs(om_mean - last) > o.unlock_drift * last):
+                # the phase is unlocked and Omega runs away (the orbit left its sheet: Jenkins
+                # past its first fold, 9 % a period at |eps| = 0.1 rad; a normal ramp past the
+                # Duffing force maximum reaches 0.29 rad but at most 2 % a period): freeze the
+                # amplitude loop, hold the force of the last locked period, let the phase loop
+                # re-acquire
+                if len(self.reacquired) >= o.max_reacquire:
+                    return (Status.NOT_SETTLED, periods, max_eps,
+                            f"lost lock {len(self.reacquired) + 1} times")
+                lost, gated, count, last = state, True, 0, None
+                cl.ramp_to(lost[2], 1.0, amplitude_mode=False)
+                deadline = cl.t + o.budget_factor / self.delta
+                continue
+            if gated:
+                count = count + 1 if abs(eps_mean) < o.relock_tol else 0
+                if count >= o.settle_periods:
+                    # re-acquired at this force: gains for the new orbit, amplitude loop resumed
+                    state = self._state()
+                    self.reacquired.append((lost, state))
+                    self._retune(om_mean, state[2], state[0])
+                    cl.ramp_to(target, t_r, amplitude_mode=True)
+                    t_end_ramp = cl.t + t_r
+                    deadline = cl.t + t_r + o.budget_factor / self.delta
+                    gated, count, last = False, 0, None
+                continue
+            state = self._state()
             ok = (cl.t >= t_end_ramp and abs(eps_mean) < o.settle_tol
                   and last is not None and abs(om_mean - last) < o.drift_tol * cl.omega0)
             count = count + 1 if ok else 0
@@ -214,9 +270,32 @@ class _Runner:
             if count >= o.settle_periods:
                 self.omega_lock = om_mean
                 self.force_lock = float(np.mean(rec[:, R_LEVEL]))
+                self.locked = True
                 return Status.CONVERGED, periods, max_eps, ""
+        what = "re-acquiring lock" if gated else "period-mean phase error"
         return (Status.NOT_SETTLED, periods, max_eps,
-                f"period-mean phase error {eps_mean:.3g} rad after {periods} periods")
+                f"{what}: {eps_mean:.3g} rad after {periods} periods")
+
+    def _state(self):
+        """(X1 estimate m, Omega rad/s, F N) now."""
+        return (self.cl.amplitude_estimate(), self.cl.frequency(), self.cl.level())
+
+    def _retune(self, omega, force, amplitude):
+        """Gains for the plant measured at a re-acquired orbit (filter estimates) when its
+        frequency or secant rate left the design point (as after a settled level); the
+        amplitude loop is designed for the slowest incremental rate (``DELTA_INC_FLOOR``): there
+        is no second point on this sheet yet."""
+        cl = self.cl
+        if not (self.o.schedule and cl.gains.design != "override" and cl.scenario == "baseline"):
+            return
+        m = measure(cl.plant, omega, force, amplitude, None)
+        if m is None or not m.far_from(self.design_point, amplitude_loop=False):
+            return
+        m = replace(m, delta_inc=DELTA_INC_FLOOR * m.delta)
+        cl.hold(omega, force)
+        cl.set_gains(scheduled_gains(cl.plant, m, cl.options.design))
+        cl.release()
+        self.design_point = m
 
     def capture(self, target):
         """Hold, wait for periodicity, capture; returns (PeriodicSolution, hold periods)."""
@@ -266,9 +345,13 @@ class _Runner:
         """Close the loops after the capture of ``sol``, with gains redesigned from it when
         ``options.schedule`` and its measured plant left the current design point
         (``shooting.pll_schedule``). ``previous`` : ``(F1, X1)`` of the settled level before on
-        the same branch, or None."""
+        the same branch, or None. After a jump the sheet's incremental rate is unknown: the
+        amplitude loop is designed for the slowest one (``DELTA_INC_FLOOR``), as after a
+        re-acquisition."""
         if self.o.schedule and self.cl.gains.design != "override" and self.cl.scenario == "baseline":
             m = measure(self.cl.plant, sol.omega, sol.force_amplitude, sol.amplitude, previous)
+            if m is not None and sol.status is Status.JUMPED:
+                m = replace(m, delta_inc=DELTA_INC_FLOOR * m.delta)
             if m is not None and m.far_from(self.design_point,
                                             amplitude_loop=self.mode == "amplitude"):
                 self.cl.set_gains(scheduled_gains(self.cl.plant, m, self.cl.options.design))
@@ -281,6 +364,13 @@ def _jump_message(before, after, why) -> str:
                                             f"{before.omega:.6g} rad/s")
     return (f"{head} to X1 = {after.amplitude:.6g} m, omega = {after.omega:.6g} rad/s "
             f"(F1 {after.force_amplitude:.6g} N; {why})")
+
+
+def _reacquired_message(reacquired) -> str:
+    """The lock supervisor's re-acquisitions ``[((X1, Omega, F) lost, (X1, Omega, F) found)]``."""
+    return "; ".join(f"lost lock at X1 = {a[0]:.6g} m, Omega = {a[1]:.6g} rad/s, force held at "
+                     f"{a[2]:.6g} N, re-acquired at X1 = {b[0]:.6g} m, Omega = {b[1]:.6g} rad/s"
+                     for a, b in reacquired)
 
 
 def _lost_message(before, hist) -> str:
@@ -352,12 +442,18 @@ def run_experiment(system: System, levels, *, mode: str = "force", shaker=None,
                          "voltage": float(target)}[mode]
             point = (level_now, sol.amplitude, sol.omega)
             # the trend of the settled levels, also across a level that lost the resonance
-            if i > 0 and (max_eps > o.jump_phase
-                          or _is_jump(trend, point, o.jump_ratio, o.jump_floor)):
+            # re-acquired away from where lock was lost: on another sheet of the curve
+            away = bool(run.reacquired) and (abs(sol.omega - run.reacquired[0][0][1])
+                                             > o.jump_floor * run.reacquired[0][0][1])
+            if away or (i > 0 and (max_eps > o.jump_phase
+                                   or _is_jump(trend, point, o.jump_ratio, o.jump_floor))):
                 status = Status.JUMPED
-                why = (f"lost lock on the way, max |eps| {max_eps:.3g} rad" if max_eps > o.jump_phase
+                why = (_reacquired_message(run.reacquired) if run.reacquired
+                       else f"lost lock on the way, max |eps| {max_eps:.3g} rad" if max_eps > o.jump_phase
                        else "left the trend of the previous points")
                 msg = _jump_message(sols[-1] if sols else None, sol, why)
+            elif run.reacquired:
+                msg = _reacquired_message(run.reacquired)
             # the incremental plant comes from two settled levels on the same branch
             same = status is Status.CONVERGED and i > 0 and results[-1].solution is not None
             previous = (sols[-1].force_amplitude, sols[-1].amplitude) if same else None

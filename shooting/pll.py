@@ -32,7 +32,9 @@ class PLLOptions:
     """Controller and integration settings of a simulated PLL.
 
     filter_harmonics : H of the LMS regressor (>= 3: with H = 1 higher harmonics leak into the
-    fundamental).  detector : ``"lms"`` or ``"demod"`` (synchronous demodulation).
+    fundamental; at H = 9 the harmonics above 9 of the Jenkins stick-slip orbits still bias the
+    locked lag by up to 1.6e-6 rad, at H = 15 by 2e-8).  detector : ``"lms"`` or ``"demod"``
+    (synchronous demodulation).
     omega_lp : filter cut-off, rad/s (None: ``omega_0 / 10``).  design : gain design
     (``shooting.pll_design.DESIGNS``).  kp, ki, kp_amp, ki_amp : gain overrides (None: designed).
     target : measured quantity whose 90-degree (or 0, -90) lag is the set point; the simulation
@@ -41,7 +43,7 @@ class PLLOptions:
     band : allowed ``Omega / omega_0`` range; leaving it ends a level as out of band.
     """
 
-    filter_harmonics: int = 9
+    filter_harmonics: int = 15
     detector: str = "lms"
     omega_lp: float | None = None
     design: str = "optimal"

@@ -122,3 +122,43 @@ def test_jenkins_run_is_rescheduled(jenkins_force_run):
     # the stuck-mode design (omega_lp 0.714 rad/s) is replaced by one from the measured plant
     assert jenkins_force_run.gains["design"] == "scheduled"
     assert jenkins_force_run.gains["omega_lp"] < 0.2
+
+
+@pytest.fixture(scope="module")
+def jenkins_past_the_fold():
+    """Amplitude steps across the first fold in X1 of the Jenkins curve (0.02812 m). (From
+    0.02 m instead the re-acquired orbit falls into the limit cycle near X1 = 0.09 m, Omega =
+    0.52 rad/s: docs/findings.md.)"""
+    return run_experiment(make_system("jenkins"), [0.0193, 0.0307], mode="amplitude")
+
+
+def test_lock_supervisor_reacquires_past_a_fold_and_reports_the_jump(jenkins_past_the_fold):
+    """Past the fold the orbit leaves its sheet; with the force held the phase loop re-acquires
+    resonance elsewhere, the amplitude loop resumes and X1 = 0.0307 m settles on another sheet of
+    the wound curve (omega < 1 rad/s, where the stuck-side sheet ended at 1.73 rad/s)."""
+    before, past = jenkins_past_the_fold.levels
+    assert before.status is Status.CONVERGED
+    assert past.status is Status.JUMPED and jenkins_past_the_fold.jumped
+    sol = past.solution
+    assert sol.amplitude == pytest.approx(0.0307, rel=X1) and sol.omega < 1.0
+    assert past.message.startswith(f"jumped from X1 = {before.solution.amplitude:.6g} m")
+    assert "force held at" in past.message and "re-acquired at X1 = " in past.message
+    # where it re-acquired is an orbit of the curve at that force: check the settled level
+    ref = shooting.solve_point(make_system("jenkins"), amplitude=sol.amplitude, guess=sol)
+    assert ref.converged and sol.omega == pytest.approx(ref.omega, rel=OMEGA)
+
+
+def test_without_reacquisitions_the_level_says_it_lost_lock():
+    run = run_experiment(make_system("jenkins"), [0.0193, 0.0307], mode="amplitude",
+                         options=ExperimentOptions(max_reacquire=0))
+    past = run.levels[-1]
+    assert past.status is Status.NOT_SETTLED and past.solution is None
+    assert past.message.startswith("lost lock 1 times")
+
+
+@pytest.mark.parametrize("kw,msg", [(dict(unlock_phase=0.0), "unlock_phase must be positive"),
+                                    (dict(relock_tol=-1.0), "relock_tol must be positive"),
+                                    (dict(max_reacquire=-1), "max_reacquire must be >= 0")])
+def test_lock_supervisor_options_are_validated(kw, msg):
+    with pytest.raises(InputError, match=msg):
+        ExperimentOptions(**kw)
