@@ -48,7 +48,7 @@ class Plan:
 
     hb_points: int = 20
     shooting_points: int = 7
-    ec_shooting_points: int = 4
+    ec_shooting_points: int = 3
     pll_levels: int = 4
     harmonics: int = 15
     convergence_harmonics: tuple = (1, 3, 5, 7, 9, 11, 15, 21, 31)

@@ -28,7 +28,7 @@ from systems.scenarios import SCENARIOS
 from . import plots
 from .cases import run_curves
 from .convergence import study
-from .crosscheck import FULL, Plan, run_caseset
+from .crosscheck import FULL, Plan, evaluate, run_caseset
 from .findings import SYSTEMS, all_findings
 from .tolerances import REFERENCE_HARMONICS
 
@@ -117,35 +117,35 @@ def _run_all(pool, jobs, say, seconds):
 def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, scenarios=SCENARIOS) -> Report:
     """Compute everything (see the module docstring). ``progress`` takes one line of text.
 
-    The convergence studies and the Jenkins curve organization run first, then the cases, each
-    in a worker process (two cores: about half the wall time).
+    The cases, the Jenkins curve organization and the convergence studies run as independent
+    jobs in worker processes (two cores: about half the wall time); the checks, which need the
+    measured convergence rates, are evaluated when all are in.
     """
     say = progress or (lambda line: None)
     t0 = time.perf_counter()
     seconds = {}
     pool = _pool(solvers)
     try:
-        jobs = {f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
-                for name in systems}
-        if "jenkins" in systems and "baseline" in scenarios:
-            jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
-        first = _run_all(pool, jobs, say, seconds)
-        convergence = {name: first[f"convergence study: {name}"] for name in systems}
-        curves = first.get("curve organization: jenkins/baseline")
-        # the costliest first (measured): the winding Jenkins baseline (the PLL at its light
-        # damping, shooting's matching), then the shaker cases (shooting with the shaker)
-        cost = {("jenkins", "baseline"): 0, "ec": 1}
-        order = sorted(((n, s) for n in systems for s in scenarios), key=lambda c: cost.get(c, cost.get(c[1], 2)))
+        # one batch, the costliest first (measured): the winding Jenkins baseline (the PLL at its
+        # light damping), the shaker cases (shooting with the shaker), the curve organization
         jobs = {}
-        for name, scenario in order:
-            own = tuple(curves.shooting.values()) if curves is not None and (name, scenario) == ("jenkins", "baseline") else ()
-            jobs[f"case {name}/{scenario}"] = (run_caseset, (name, scenario, plan),
-                                               dict(solvers=solvers, rate=convergence[name].algebraic_rate, curves=own))
+        cost = {("jenkins", "baseline"): 0, "ec": 1}
+        for name, scenario in sorted(((n, s) for n in systems for s in scenarios),
+                                     key=lambda c: cost.get(c, cost.get(c[1], 3))):
+            jobs[f"case {name}/{scenario}"] = (run_caseset, (name, scenario, plan), dict(solvers=solvers))
+            if (name, scenario) == ("jenkins", "baseline"):
+                jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
+        jobs.update({f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
+                     for name in systems})
         done = _run_all(pool, jobs, say, seconds)
     finally:
         if pool is not None:
             pool.shutdown()
-    results = {(n, s): done[f"case {n}/{s}"] for n in systems for s in scenarios}
+    convergence = {name: done[f"convergence study: {name}"] for name in systems}
+    curves = done.get("curve organization: jenkins/baseline")
+    # the checks need the measured convergence rates: evaluated once everything is in
+    results = {(n, s): evaluate(done[f"case {n}/{s}"], rate=convergence[n].algebraic_rate,
+                                harmonics=plan.harmonics) for n in systems for s in scenarios}
     say("findings")
     t1 = time.perf_counter()
     findings = all_findings(results, solvers, curves)
