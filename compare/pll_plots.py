@@ -24,8 +24,10 @@ def pll_figure(run, reference=None) -> Figure:
     ax.set_title(f"{run.system}: stepped PLL ({run.mode} mode)")
     ax.legend()
     h = run.history
+    # with the shaker the level history is the DAQ voltage amplitude (shooting.pll_ec)
+    level = "V, V" if _has_shaker(run) else "F, N"
     for i, (key, label) in enumerate((("omega", "Omega, rad/s"), ("eps", "phase error, rad"),
-                                      ("amplitude", "|X1| estimate, m"), ("force", "F, N"))):
+                                      ("amplitude", "|X1| estimate, m"), ("force", level))):
         a = fig.add_subplot(gs[i, 1])
         a.plot(h["t"], h[key], lw=0.8)
         a.set_ylabel(label)
@@ -33,6 +35,11 @@ def pll_figure(run, reference=None) -> Figure:
             a.set_yscale("symlog", linthresh=1e-6)
     a.set_xlabel("t, s")
     return fig
+
+
+def _has_shaker(run) -> bool:
+    """Voltage mode needs the shaker; in amplitude mode its records are scenario ``"ec"``."""
+    return run.mode == "voltage" or any(s.scenario == "ec" for s in run.branch)
 
 
 def save_pll_figure(run, path, reference=None) -> None:

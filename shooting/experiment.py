@@ -37,7 +37,9 @@ structure on the stinger and shaker (``shooting.pll_ec``): the level is the DAQ 
 amplitude (``mode="voltage"``, V) or the amplitude loop sets it (``mode="amplitude"``), the
 phase is locked on the measured stinger force, and the records are ``scenario="ec"`` with the
 stinger force in ``f_*`` and the voltage, armature and current in ``signals``. The time scales
-come from the slower of the coupled plant and the filter (``ShakerClosedLoop.rate``).
+come from the slower of the coupled plant and the filter (``ShakerClosedLoop.rate``). After the
+first settled level the gains follow the plant the filters measure also during a transition
+(``shooting.pll_ec``, Gain scheduling): slip onset changes it 40x within one voltage step.
 """
 from __future__ import annotations
 
@@ -185,7 +187,10 @@ class _Runner:
 
             self.cl = ShakerClosedLoop(system, shaker, options.pll)
         self.delta = self.cl.rate
-        self.design_point = linear_design_point(self.cl.plant)
+        self.design_point = (linear_design_point(self.cl.plant) if shaker is None
+                             else self.cl.design_point())
+        self.omega_lock = None
+        self._amplitude_before = None   # (t s, X1 m) at the last period end, online scheduling
         self.rng = np.random.default_rng(options.seed)
         self.hist = {k: [] for k in ("t", "omega", "eps", "amplitude", "force")}
         # the lock supervisor acts once the run has locked (from rest the filters are empty)
@@ -262,6 +267,14 @@ class _Runner:
                     deadline = cl.t + t_r + o.budget_factor / self.delta
                     gated, count, last = False, 0, None
                 continue
+            if self._retune_online(om_mean):
+                # the gains follow the plant through the transition (slip onset: the
+                # structural rate grows 40x within one level); the level ramp restarts
+                cl.ramp_to(target, max(t_end_ramp - cl.t, dt), amplitude_mode=self.mode == "amplitude")
+                t_end_ramp = max(t_end_ramp, cl.t + dt)
+                deadline = max(deadline, cl.t + o.budget_factor / self.delta)
+                count, last = 0, None
+                continue
             state = self._state()
             ok = (cl.t >= t_end_ramp and abs(eps_mean) < o.settle_tol
                   and last is not None and abs(om_mean - last) < o.drift_tol * cl.omega0)
@@ -275,6 +288,27 @@ class _Runner:
         what = "re-acquiring lock" if gated else "period-mean phase error"
         return (Status.NOT_SETTLED, periods, max_eps,
                 f"{what}: {eps_mean:.3g} rad after {periods} periods")
+
+    def _retune_online(self, omega) -> bool:
+        """With the shaker, once a level has settled (from rest the filters' estimates are not
+        a plant yet): redesign the gains for the plant the filters measure now
+        (``ShakerClosedLoop.measured_plant``, the growth of X1 over the last period) when it
+        left the design point (the ideal-exciter loop reschedules at settled levels only).
+        True when it did."""
+        cl = self.cl
+        if not (self.o.schedule and cl.gains.design != "override" and cl.scenario == "ec"
+                and self.omega_lock is not None):
+            return False
+        now, before = (cl.t, cl.amplitude_estimate()), self._amplitude_before
+        self._amplitude_before = now
+        if before is None or not (now[1] > 0.0 and before[1] > 0.0):
+            return False
+        m = cl.measured_plant(omega, math.log(now[1] / before[1]) / (now[0] - before[0]))
+        if m is None or not m.far_from(self.design_point, amplitude_loop=False):
+            return False
+        cl.retune(m)
+        self.design_point, self.delta = m, cl.rate
+        return True
 
     def _state(self):
         """(X1 estimate m, Omega rad/s, F N) now."""
@@ -348,14 +382,18 @@ class _Runner:
         the same branch, or None. After a jump the sheet's incremental rate is unknown: the
         amplitude loop is designed for the slowest one (``DELTA_INC_FLOOR``), as after a
         re-acquisition."""
-        if self.o.schedule and self.cl.gains.design != "override" and self.cl.scenario == "baseline":
+        if self.o.schedule and self.cl.gains.design != "override":
             m = measure(self.cl.plant, sol.omega, sol.force_amplitude, sol.amplitude, previous)
             if m is not None and sol.status is Status.JUMPED:
                 m = replace(m, delta_inc=DELTA_INC_FLOOR * m.delta)
             if m is not None and m.far_from(self.design_point,
                                             amplitude_loop=self.mode == "amplitude"):
-                self.cl.set_gains(scheduled_gains(self.cl.plant, m, self.cl.options.design))
+                self.cl.set_gains(self.cl.scheduled_gains(m) if self.cl.scenario == "ec"
+                                  else scheduled_gains(self.cl.plant, m, self.cl.options.design))
                 self.design_point = m
+                # with the shaker the filter sets the time scales, and it follows omega
+                self.delta = self.cl.rate
+        self._amplitude_before = None
         self.cl.release()
 
 

@@ -42,7 +42,9 @@ where the filter is no longer a first-order low-pass of the phase: simulated, th
 ``dbar_p`` at ``DBAR_MAX`` for the design (the plant is then quasi-static for the loop);
 measured, the settling rate is set by the filter for every ``dbar_p`` from 4 to 24, so nothing
 is lost. The optimal ``lambda_I`` has no solution for ``dbar_p >= 2``; the design is then
-conservative.
+conservative (:func:`shaker_gains`). For gain scheduling at a locked nonlinear orbit
+(``shooting.pll_ec``) :func:`equivalent_shaker_plant` is the coupled plant of the single-mode
+equivalent linear structure (measured ``omega`` and structural rate ``delta_s``).
 
 All frequencies in rad/s; level gains in N/m (N/(m s)) for an ideal exciter.
 """
@@ -132,13 +134,10 @@ def design_plant(plant: LinearPlant, omega_lp: float | None = None) -> LinearPla
     return replace(plant, zeta_p=cap / (plant.omega_p * (1.0 + plant.mu_ex)))
 
 
-def shaker_state_matrix(system: System, shaker) -> np.ndarray:
-    """The small-amplitude coupled system ``y' = A y`` with ``y = [x (n), x' (n), x_a, x_a', i]``
-    (``i`` omitted when ``L = 0``: then ``i = (G_A v - G x_a') / R``), elements at their
-    small-amplitude tangent (``System.small_amplitude_stiffness``)."""
-    n, d = system.n_dof, system.drive_dof
-    Mi = np.linalg.inv(system.M)
-    K0, C = system.small_amplitude_stiffness(), np.asarray(system.C, dtype=float)
+def _coupled_matrix(M, K0, C, d: int, shaker) -> np.ndarray:
+    """:func:`shaker_state_matrix` of the structure ``M x'' + C x' + K0 x = f e_d``."""
+    n = M.shape[0]
+    Mi = np.linalg.inv(M)
     sh = shaker
     m = 2 * n + (3 if sh.L > 0.0 else 2)
     A = np.zeros((m, m))
@@ -166,20 +165,51 @@ def shaker_state_matrix(system: System, shaker) -> np.ndarray:
     return A
 
 
-def voltage_transfer(system: System, shaker, omega: float) -> complex:
-    """``H_v = X_d / V`` (m/V) at ``omega`` (rad/s), small amplitude: ``[K_0 - w^2 M + i w C +
-    Z(w) e_d e_d^T] X = T(w) V e_d`` with the shaker impedance ``Z`` and voltage-to-force
-    transfer ``T`` of ``shared/reference/shaker.md``."""
-    sh, w, d = shaker, omega, system.drive_dof
+def _coupled_transfer(M, K0, C, d: int, shaker, omega: float) -> complex:
+    """:func:`voltage_transfer` of the structure ``M x'' + C x' + K0 x = f e_d``."""
+    sh, w = shaker, omega
     S = sh.k_s2 + 1j * w * sh.c_s2
     E = sh.R + 1j * w * sh.L
     Da = -w ** 2 * sh.m_a + 1j * w * sh.c_s1 + sh.k_s1 + 1j * w * sh.G ** 2 / E
     Z, T = S * Da / (S + Da), S * sh.G * sh.G_A / (E * (S + Da))
-    D = system.small_amplitude_stiffness() - w ** 2 * system.M + 1j * w * np.asarray(system.C)
+    D = K0 - w ** 2 * M + 1j * w * C
+    D = D.astype(complex)
     D[d, d] += Z
-    e = np.zeros(system.n_dof, dtype=complex)
+    e = np.zeros(M.shape[0], dtype=complex)
     e[d] = T
     return complex(np.linalg.solve(D, e)[d])
+
+
+def _matrices(system: System):
+    return (np.asarray(system.M, dtype=float), system.small_amplitude_stiffness(),
+            np.asarray(system.C, dtype=float), system.drive_dof)
+
+
+def shaker_state_matrix(system: System, shaker) -> np.ndarray:
+    """The small-amplitude coupled system ``y' = A y`` with ``y = [x (n), x' (n), x_a, x_a', i]``
+    (``i`` omitted when ``L = 0``: then ``i = (G_A v - G x_a') / R``), elements at their
+    small-amplitude tangent (``System.small_amplitude_stiffness``)."""
+    return _coupled_matrix(*_matrices(system), shaker)
+
+
+def voltage_transfer(system: System, shaker, omega: float) -> complex:
+    """``H_v = X_d / V`` (m/V) at ``omega`` (rad/s), small amplitude: ``[K_0 - w^2 M + i w C +
+    Z(w) e_d e_d^T] X = T(w) V e_d`` with the shaker impedance ``Z`` and voltage-to-force
+    transfer ``T`` of ``shared/reference/shaker.md``."""
+    return _coupled_transfer(*_matrices(system), shaker, omega)
+
+
+def _coupled_plant(M, K0, C, d, shaker, omega_s, zeta_s, phi) -> LinearPlant:
+    lam = np.linalg.eigvals(_coupled_matrix(M, K0, C, d, shaker))
+    slow = lam[np.argmax(lam.real)]
+    if not slow.real < 0.0:
+        raise InputError(f"the structure on the shaker must be asymptotically stable for a PLL "
+                         f"design, got the eigenvalue {slow!r}")
+    w_p = float(abs(slow))
+    delta_p = float(-slow.real)
+    return LinearPlant(omega_s=omega_s, zeta_s=zeta_s, phi_ex=phi, omega_p=w_p,
+                       zeta_p=delta_p / w_p, phi_p=phi,
+                       input_gain=delta_p * abs(_coupled_transfer(M, K0, C, d, shaker, omega_s)))
 
 
 def shaker_plant(system: System, shaker, mode: int = 0) -> LinearPlant:
@@ -189,16 +219,20 @@ def shaker_plant(system: System, shaker, mode: int = 0) -> LinearPlant:
     ``omega_p = |lambda|``, ``zeta_p = -Re(lambda) / |lambda|``, ``mu_ex = 0``, and
     ``input_gain = delta_p |H_v(omega_s)|`` (m/(V s))."""
     s = linear_plant(system, mode)
-    lam = np.linalg.eigvals(shaker_state_matrix(system, shaker))
-    slow = lam[np.argmax(lam.real)]
-    if not slow.real < 0.0:
-        raise InputError(f"the structure on the shaker must be asymptotically stable for a PLL "
-                         f"design, got the eigenvalue {slow!r}")
-    w_p = float(abs(slow))
-    delta_p = float(-slow.real)
-    return LinearPlant(omega_s=s.omega_s, zeta_s=s.zeta_s, phi_ex=s.phi_ex, omega_p=w_p,
-                       zeta_p=delta_p / w_p, phi_p=s.phi_ex,
-                       input_gain=delta_p * abs(voltage_transfer(system, shaker, s.omega_s)))
+    return _coupled_plant(*_matrices(system), shaker, s.omega_s, s.zeta_s, s.phi_ex)
+
+
+def equivalent_shaker_plant(shaker, *, omega: float, delta_s: float, phi: float) -> LinearPlant:
+    """:func:`shaker_plant` of the single-mode equivalent linear structure of a locked orbit:
+    modal mass ``1/phi^2`` (kg; ``phi`` the mass-normalized shape at the drive DOF), stiffness
+    ``omega^2/phi^2`` and damping ``2 delta_s/phi^2`` (the measured frequency ``omega``, rad/s,
+    and structural rate ``delta_s = phi^2 F_1 / (2 omega X_1)``, 1/s). For a single-DOF system
+    at its linear mode it is :func:`shaker_plant` itself."""
+    m = 1.0 / check_positive("phi", abs(phi)) ** 2
+    omega, delta_s = check_positive("omega", omega), check_positive("delta_s", delta_s)
+    one = np.ones((1, 1))
+    return _coupled_plant(m * one, m * omega ** 2 * one, 2.0 * m * delta_s * one, 0, shaker,
+                          omega, delta_s / omega, phi)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -280,6 +314,21 @@ def design_gains(plant: LinearPlant, *, omega_lp: float | None = None,
     return PLLGains(kp=kbar_p * wl / (1.0 + plant.mu_ex), ki=kbar_i * wl ** 2 / (1.0 + plant.mu_ex),
                     kp_amp=(3.0 * lam_r ** 2 - dbar) / chi, ki_amp=(-lam_r ** 3) / chi * wl,
                     omega_lp=wl, lambda_R=lam_r, lambda_I=lam_i, design=design)
+
+
+def shaker_gains(plant: LinearPlant, *, omega_lp: float | None = None,
+                 design: str = "optimal") -> PLLGains:
+    """Gains of a shaker plant (:func:`shaker_plant`, :func:`equivalent_shaker_plant`):
+    :func:`design_gains` of :func:`design_plant` (the decay rate capped at ``DBAR_MAX
+    omega_LP``); ``"optimal"`` falls back to ``"conservative"`` where the optimal ``lambda_I``
+    does not exist (``gains.design`` records the one used)."""
+    capped = design_plant(plant, omega_lp)
+    try:
+        return design_gains(capped, omega_lp=omega_lp, design=design)
+    except InputError:
+        if design != "optimal":
+            raise
+        return design_gains(capped, omega_lp=omega_lp, design="conservative")
 
 
 def ramp_time(plant: LinearPlant) -> float:

@@ -25,6 +25,26 @@ While the loops are held (the hold test and the capture) the steps are ``CAPTURE
 times finer: the captured samples are step-end values, which for the stiff shaker states are
 accurate only well inside the stability region.
 
+Gain scheduling. The linear design has the structure's linear rate ``delta_s`` (0.005 1/s for
+the stuck Jenkins oscillator); once the element slips the measured rate grows by two to three
+orders of magnitude within one voltage step (0.21 1/s at 1.0 V, 1.8 1/s at 2.3 V) and the
+stuck gains slew far too slowly to follow. After the first settled level, each period of a
+transition the loop measures the plant from its filters
+(:meth:`ShakerClosedLoop.measured_plant`: ``omega`` the period-mean frequency, ``delta_s =
+phi^2 F_1 sin(theta) / (2 omega X_1) - X_1'/X_1`` from the slow flow of the fundamental:
+steady, the equivalent viscous damping, at the 90 degree lock
+``shooting.pll_schedule.measure``'s secant rate; the growth term matters while the level
+ramps, when the stinger force leads the response), and when ``omega`` or ``delta_s`` left the design point by more than ``pll_schedule.RETUNE_RATIO`` it redesigns
+(:meth:`ShakerClosedLoop.scheduled_gains`): the coupled plant of the single-mode equivalent
+linear structure (``pll_design.equivalent_shaker_plant``: modal stiffness ``omega^2``, damping
+``2 delta_s``) on the shaker gives ``delta_p`` and the amplitude input gain, the filter cut-off
+is ``DEFAULT_LP_RATIO omega`` and the gains are the linear design's
+(``pll_design.shaker_gains``: ``delta_p`` capped at ``DBAR_MAX omega_LP``, conservative where
+the optimal ``lambda_I`` does not exist), so at the linear mode they are the linear gains. The
+switch is bumpless (:meth:`ShakerClosedLoop.retune`) and the experiment restarts the level's
+ramp. From rest the filters are empty and measure nothing, so the first level keeps the linear
+design.
+
 Records. The captured orbit is shifted in time so that the stinger-force fundamental is a
 positive cosine (the record convention of ``docs/dev/solver-api.md``); ``signals`` carries
 ``"voltage"``, ``"armature"`` (``x_a``, m) and ``"current"`` (A) sampled with the orbit.
@@ -32,6 +52,7 @@ positive cosine (the record convention of ``docs/dev/solver-api.md``); ``signals
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -42,7 +63,10 @@ from systems.shaker import ShakerParams
 from . import _layout as SL
 from .ec import ShakerModel
 from .pll import ClosedLoop, PLLOptions, loop_parameters, tableau_arrays
-from .pll_design import design_gains, design_plant, override_gains, shaker_plant
+from .pll_design import (DEFAULT_LP_RATIO, equivalent_shaker_plant, override_gains, shaker_gains,
+                         shaker_plant)
+from .pll_design import PLLGains
+from .pll_schedule import MeasuredPlant
 
 # The frequency may fall by this fraction within one chunk before the fixed step leaves the
 # stability region (ShakerModel.fixed_step already keeps a 0.8 safety factor).
@@ -84,13 +108,7 @@ class ShakerClosedLoop(ClosedLoop):
         self.system, self.shaker = system, shaker
         self.options = o = options or PLLOptions()
         self.plant = shaker_plant(system, shaker)
-        design = design_plant(self.plant, o.omega_lp)
-        try:
-            g = design_gains(design, omega_lp=o.omega_lp, design=o.design)
-        except InputError:
-            if o.design != "optimal":
-                raise
-            g = design_gains(design, omega_lp=o.omega_lp, design="conservative")
+        g = shaker_gains(self.plant, omega_lp=o.omega_lp, design=o.design)
         self.gains = override_gains(g, kp=o.kp, ki=o.ki, kp_amp=o.kp_amp, ki_amp=o.ki_amp)
         self.omega0 = self.plant.omega_s
         self.ec_model = ShakerModel.from_system(system, shaker)
@@ -121,6 +139,46 @@ class ShakerClosedLoop(ClosedLoop):
         self.last_steps = 0
 
     # --- what the experiment needs to know about the plant -------------------------------
+    def design_point(self) -> MeasuredPlant:
+        """The measured plant the linear gains are designed for: the structure's linear mode
+        (``shooting.pll_schedule.measure`` gives the *structural* rate from the stinger force)."""
+        p = self.plant
+        return MeasuredPlant(omega=p.omega_s, delta=p.delta_s, delta_inc=p.delta_s)
+
+    def scheduled_gains(self, m: MeasuredPlant) -> PLLGains:
+        """Gains for the plant ``m`` measured at a locked orbit (module docstring, Gain
+        scheduling): :func:`shaker_gains` of the coupled plant of the equivalent linear
+        structure (``omega = m.omega``, ``delta_s = m.delta``) with the filter cut-off
+        ``DEFAULT_LP_RATIO m.omega``, as the linear design at the linear mode."""
+        plant = equivalent_shaker_plant(self.shaker, omega=m.omega, delta_s=m.delta,
+                                        phi=self.plant.phi_ex)
+        g = shaker_gains(plant, omega_lp=DEFAULT_LP_RATIO * m.omega, design=self.options.design)
+        return replace(g, design="scheduled")
+
+    def measured_plant(self, omega: float, growth: float = 0.0) -> MeasuredPlant | None:
+        """The plant from the filters now, locked or not: the structural rate from the slow
+        flow of the fundamental, ``2 omega (X_1' + delta_s X_1) = phi^2 F_1 sin(theta)``, i.e.
+        ``delta_s = phi^2 F_1 sin(theta) / (2 omega X_1) - growth`` with ``growth = X_1'/X_1``
+        (1/s; the stinger force leads the response while it grows). Steady, it is the
+        fundamental's equivalent viscous damping, and at the 90 degree lock
+        ``shooting.pll_schedule.measure``'s secant rate. ``omega`` (rad/s) the period-mean
+        frequency. None while the filters give no positive rate (empty, lag outside (0, pi))."""
+        F1, X1 = self.measured_force_amplitude(), self.amplitude_estimate()
+        lag = self.p[self._K.P_THETA_REF] - self.phase_error()
+        d = self.plant.phi_ex ** 2 * F1 * math.sin(lag) / (2.0 * omega * X1) if X1 > 0.0 else 0.0
+        d -= growth
+        if not (d > 0.0 and omega > 0.0):
+            return None
+        return MeasuredPlant(omega=omega, delta=d, delta_inc=d)
+
+    def retune(self, m: MeasuredPlant) -> None:
+        """Switch to :meth:`scheduled_gains` of ``m`` while running, without a bump in
+        ``Omega`` (the loops are held at the current frequency and level for the switch; the
+        caller restarts a ramp of the level)."""
+        self.hold(self.frequency(), self.level())
+        self.set_gains(self.scheduled_gains(m))
+        self.release()
+
     @property
     def rate(self) -> float:
         """The slower of the coupled plant's decay rate and the filter cut-off (1/s): the

@@ -41,3 +41,33 @@ def test_pll_ec_default_settings_lock_on_hb_and_shooting_orbits(name, mode, leve
             z_ref = identify(ref, system)
             for key in z_ref:
                 assert z_pll[key] == pytest.approx(z_ref[key], rel=ZETA), (ref.solver, key)
+
+
+# Jenkins past slip onset (voltages from hb's EC backbone, hb.continuation(jenkins, "ec")):
+# stuck at 0.735 and 0.9 V (X1 0.0030, 0.0037 m), slip from 0.958 V on, X1 0.0042 .. 0.0206 m
+# at 1.0 .. 2.72 V, where the structural rate F1/(2 m omega X1) grows from 0.005 to 1.8 1/s and
+# omega falls from 7.14 to 2.78 rad/s. Steps close enough that the settled points keep their
+# trend (experiment._is_jump). 1.3 and 1.45 V are left out: there shooting.solve_point from
+# rest converges to an orbit 1.3e-3 (1.3 V) and 7e-6 (1.45 V) away in omega from hb's and
+# the PLL's, which agree to 6e-7.
+JENKINS_VOLTAGES = [0.735, 0.9, 1.0, 1.1, 1.2, 1.65, 2.0, 2.26, 2.72]
+
+
+@pytest.mark.slow
+def test_pll_ec_jenkins_default_settings_lock_past_slip_onset_on_shooting_orbits():
+    """The gains are rescheduled from the measured plant (shooting.pll_ec, Gain scheduling);
+    with the stuck design the first slipping level does not settle."""
+    system = make_system("jenkins")
+    run = run_experiment(system, JENKINS_VOLTAGES, mode="voltage", shaker=make_shaker())
+    assert all(lv.status is Status.CONVERGED for lv in run.levels), [lv.message for lv in run.levels]
+    amps = [sol.amplitude for sol in run.branch]
+    assert amps[0] < 0.0031 and amps[-1] > 0.02
+    assert run.branch[-1].settings["gains"]["design"] == "scheduled"
+    for sol, V in zip(run.branch, JENKINS_VOLTAGES):
+        ref = shooting.solve_point(system, scenario="ec", voltage=V)
+        assert ref.converged, V
+        assert sol.omega == pytest.approx(ref.omega, rel=OMEGA), V
+        assert sol.amplitude == pytest.approx(ref.amplitude, rel=X1), V
+        z_pll, z_ref = identify(sol, system), identify(ref, system)
+        for key in z_ref:
+            assert z_pll[key] == pytest.approx(z_ref[key], rel=ZETA), (V, key)
