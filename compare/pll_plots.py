@@ -2,7 +2,6 @@
 reference curve, and the time histories of Omega, phase error, amplitude and force."""
 from __future__ import annotations
 
-import numpy as np
 from matplotlib.figure import Figure
 
 

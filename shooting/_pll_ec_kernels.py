@@ -19,8 +19,6 @@ structure's element arrays. The layout's force slot ``L_FORCE`` points at ``V_c`
 """
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
 from ._layout import FP_HDR, FP_OMEGA, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN

@@ -49,7 +49,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from systems import Branch, InputError, PeriodicSolution, Status, System
-from systems.errors import check_finite, check_int, check_nonnegative, check_positive
+from systems.errors import check_finite, check_int, check_positive
 from systems.fourier import from_samples
 
 from .pll import ClosedLoop, PLLOptions

@@ -241,6 +241,27 @@ class ClosedLoop:
         self.gains = gains
 
     # --- integration ----------------------------------------------------------------------
+    def _segment(self, n_periods: int, samples_per_period: int, noise, n_noise: int):
+        """Set up one integration segment of :meth:`advance`: the noise layout (``noise`` None or
+        (2, n_noise + 2), on a grid of ``n_noise`` steps), the float parameters and the uniform
+        phase samples. Returns ``(fp, tau, U, stats)``, ``U`` zeros at the samples."""
+        K, lay = self._K, self._lay
+        if noise is None:
+            lay[K.L_NOISE], lay[K.L_NNOISE] = -1, 0
+            extra = np.zeros(0)
+        else:
+            noise = np.asarray(noise, dtype=float)
+            if noise.shape != (2, n_noise + 2):
+                raise InputError(f"noise must have shape (2, {n_noise + 2}), got {noise.shape}")
+            lay[K.L_NOISE], lay[K.L_NNOISE] = self._fp0 + K.N_PARAMS, n_noise
+            extra = noise.ravel()
+        off = self.ip.size - 1 - K.N_LAYOUT
+        self.ip[off:off + K.N_LAYOUT] = lay
+        fp = np.ascontiguousarray(np.concatenate([self._fp_plant, self.p, extra]))
+        tau = np.arange(1, n_periods * samples_per_period + 1) * (2.0 * np.pi / samples_per_period)
+        tau[-1] = 2.0 * np.pi * n_periods
+        return fp, tau, np.zeros((tau.size, self.n_u)), np.zeros(5, dtype=np.int64)
+
     def advance(self, n_periods: int, samples_per_period: int, noise=None):
         """Integrate ``n_periods`` periods of ``tau``; return ``(tau, U, rec)``.
 
@@ -257,26 +278,9 @@ class ClosedLoop:
         S = self.options.steps_per_period
         if S % samples_per_period:
             raise InputError(f"samples_per_period must divide steps_per_period={S}, got {samples_per_period}")
-        n_steps = n_periods * S
-        lay = self._lay
-        if noise is None:
-            lay[K.L_NOISE], lay[K.L_NNOISE] = -1, 0
-            extra = np.zeros(0)
-        else:
-            noise = np.asarray(noise, dtype=float)
-            if noise.shape != (2, n_steps + 2):
-                raise InputError(f"noise must have shape (2, {n_steps + 2}), got {noise.shape}")
-            lay[K.L_NOISE], lay[K.L_NNOISE] = self._fp0 + K.N_PARAMS, n_steps
-            extra = noise.ravel()
-        n_ip = self.ip.size - 1 - K.N_LAYOUT
-        self.ip[n_ip:n_ip + K.N_LAYOUT] = lay
-        fp = np.ascontiguousarray(np.concatenate([self._fp_plant, self.p, extra]))
-        tau1 = 2.0 * np.pi * n_periods
-        tau = np.arange(1, n_periods * samples_per_period + 1) * (2.0 * np.pi / samples_per_period)
-        tau[-1] = tau1
+        fp, tau, U, stats = self._segment(n_periods, samples_per_period, noise, n_periods * S)
+        tau1 = tau[-1]
         a, c, b, e, e_aux, dense, order = self._tableau
-        U = np.zeros((tau.size, self.n_u))
-        stats = np.zeros(5, dtype=np.int64)
         n_y = self.model.n_y
         u = _integrate(K.loop_rhs, events, apply_event, self.model.n_el, n_y, 0.0, tau1,
                        np.ascontiguousarray(self.u), fp, self.ip, self.modes,

@@ -244,24 +244,9 @@ class ShakerClosedLoop(ClosedLoop):
             raise InputError(f"samples_per_period must divide steps_per_period={S0} or be the "
                              f"current step count, got {samples_per_period}")
         lay = self._lay
-        if noise is None:
-            lay[K.L_NOISE], lay[K.L_NNOISE] = -1, 0
-            extra = np.zeros(0)
-        else:
-            noise = np.asarray(noise, dtype=float)
-            if noise.shape != (2, n_periods * S0 + 2):
-                raise InputError(f"noise must have shape (2, {n_periods * S0 + 2}), got {noise.shape}")
-            lay[K.L_NOISE], lay[K.L_NNOISE] = self._fp0 + K.N_PARAMS, n_periods * S0
-            extra = noise.ravel()
-        off = self.ip.size - 1 - K.N_LAYOUT
-        self.ip[off:off + K.N_LAYOUT] = lay
-        fp = np.ascontiguousarray(np.concatenate([self._fp_plant, self.p, extra]))
-        tau1 = 2.0 * np.pi * n_periods
-        tau = np.arange(1, n_periods * samples_per_period + 1) * (2.0 * np.pi / samples_per_period)
-        tau[-1] = tau1
+        fp, tau, U, stats = self._segment(n_periods, samples_per_period, noise, n_periods * S0)
+        tau1 = tau[-1]
         a, c, b, e, e_aux, dense, order = self._tableau
-        U = np.zeros((tau.size, self.n_u))
-        stats = np.zeros(5, dtype=np.int64)
         u = np.ascontiguousarray(self.u)
         steps = 0
         for k in range(n_periods * CHUNKS_PER_PERIOD):
