@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import importlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -377,6 +377,18 @@ def _state(b: Branch):
     return np.array([s.amplitude, s.omega, s.force_amplitude])
 
 
+def _below_start(branch: Branch, start: float) -> Branch:
+    """The downward branch up to where it first rises past its start amplitude: past a corner
+    (a slip interval nucleating at a fold) shooting's continuation can leap onto a neighbouring
+    sheet that climbs back up, genuine orbits but not the branch it was asked to follow."""
+    above = np.flatnonzero(branch.amplitude > start * (1.0 + 1e-9))
+    if above.size == 0:
+        return branch
+    k = int(above[0])
+    return replace(branch[:k], message=f"{branch.message}; cut at X1 = {branch.amplitude[k]:.4g} m, where it "
+                                       f"rose past its start {start:g} m (a neighbouring sheet)")
+
+
 def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> Curves:
     """hb (``CURVE_HARMONICS``) and shooting continuation of the baseline curve from the small-
     amplitude end upward, and from the first-order orbit at ``LARGE_SLIP_START`` down to the small
@@ -405,6 +417,8 @@ def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> 
                                                      stop_amplitude=stop, **kw, **extra)
         except UNSUPPORTED as exc:
             messages[solver] = f"{type(exc).__name__}: {exc}"
+        if "large_down" in out[solver]:
+            out[solver]["large_down"] = _below_start(out[solver]["large_down"], LARGE_SLIP_START)
         for name, b in out[solver].items():
             messages[(solver, name)] = f"{len(b)} points, {b.stop.name}: {b.message}"
             if progress:
