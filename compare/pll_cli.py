@@ -15,6 +15,7 @@ from __future__ import annotations
 import sys
 
 from systems.errors import check_int, check_positive
+from systems.scenarios import amplitude_range
 
 
 def add_pll_parser(sub) -> None:
@@ -91,5 +92,18 @@ def run_pll_cli(args) -> int:
     if args.plot:
         from .pll_plots import save_pll_figure
 
-        save_pll_figure(run, args.plot)
+        save_pll_figure(run, args.plot, _reference(system, run, shaker))
     return 0 if all(lv.status.ok for lv in run.levels) else 1
+
+
+def _reference(system, run, shaker):
+    """hb's backbone over the amplitudes the run reached, to plot the PLL points on (None when
+    nothing settled)."""
+    import hb
+
+    amps = [s.amplitude for s in run.branch]
+    if not amps:
+        return None
+    lo = min(amplitude_range(system)[0], min(amps))
+    return hb.continuation(system, scenario="ec" if shaker is not None else "baseline", shaker=shaker,
+                           start_amplitude=lo, stop_amplitude=1.05 * max(amps))
