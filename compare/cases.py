@@ -191,6 +191,15 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
 ORBIT_MATCH = 1e-2
 
 
+def _done(base: dict, points, t0: float, progress, label: str) -> CaseResult:
+    """The CaseResult of a finished run of points, with one progress line."""
+    res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
+    if progress:
+        progress(f"  {label} {base['system']}/{base['scenario']}: {len(res.solutions)}/"
+                 f"{len(points)} points ({res.seconds:.1f} s)")
+    return res
+
+
 def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None, options=None,
                   solvers=None, progress=None, system_name: str, scenario: str, label: str = "") -> CaseResult:
     """``solver`` at the amplitudes of ``hb_points`` (Points), each started from hb's orbit.
@@ -230,11 +239,7 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
             points.append(pt)
     except NotAvailable as exc:
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
-    res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
-    if progress:
-        progress(f"  {solver} (N_h={harmonics}{label}) {system_name}/{scenario}: {len(res.solutions)}/"
-                 f"{len(points)} points ({res.seconds:.1f} s)")
-    return res
+    return _done(base, points, t0, progress, f"{solver} (N_h={harmonics}{label})")
 
 
 # Shooting started from hb's orbit is taken to be on the same orbit when its omega lies within
@@ -313,11 +318,7 @@ def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, pr
                           Point(amplitude=p.amplitude, match=p.match, solution=None, message=", ".join(tried)))
     except NotAvailable as exc:
         return CaseResult(**base, available=False, message=str(exc), seconds=time.perf_counter() - t0)
-    res = CaseResult(**base, available=True, points=tuple(points), seconds=time.perf_counter() - t0)
-    if progress:
-        progress(f"  shooting (N_h={harmonics}) {system_name}/{scenario}: {len(res.solutions)}/"
-                 f"{len(points)} points ({res.seconds:.1f} s)")
-    return res
+    return _done(base, points, t0, progress, f"shooting (N_h={harmonics})")
 
 
 def subset(points, n: int) -> tuple:

@@ -27,9 +27,9 @@ only ``x, v, w`` at the same positions).
 import numpy as np
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL, IP_NJEN
+from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN
 from ._rk import RHS_SIG
-from ._structure import element_force
+from ._structure import accelerate, restoring_force
 
 _TWO_PI = 2.0 * np.pi
 N_SHAKER_PAR = 11
@@ -41,9 +41,7 @@ def _ec_rhs(tau, u, fp, ip, modes, out):
     nh = ip[ip.shape[0] - 1]
     d = ip[IP_DRIVE]
     om = fp[FP_OMEGA]
-    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
-    mo = FP_HDR + 3 * n * n
-    so = mo + 2 * ne
+    so = FP_HDR + 3 * n * n + 2 * ne
     m_a, k_s1, c_s1 = fp[so], fp[so + 1], fp[so + 2]
     R, L, G = fp[so + 3], fp[so + 4], fp[so + 5]
     k_s2, c_s2, G_A = fp[so + 6], fp[so + 7], fp[so + 8]
@@ -51,28 +49,10 @@ def _ec_rhs(tau, u, fp, ip, modes, out):
     ny = 2 * n + nj
     s, sv = u[ny], u[ny + 1]
     f_st = k_s2 * s + c_s2 * sv
-    r = np.empty(n)
-    for i in range(n):
-        acc = 0.0
-        for k in range(n):
-            acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
-        r[i] = acc
-    r[d] += f_st
-    for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        w = u[2 * n + slot] if slot >= 0 else 0.0
-        r[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
-        if slot >= 0:
-            out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
-    acc_d = 0.0
-    for i in range(n):
-        out[i] = u[n + i] / om
-        acc = 0.0
-        for k in range(n):
-            acc += fp[mi + i * n + k] * r[k]
-        out[n + i] = acc / om
-        if i == d:
-            acc_d = acc
+    restoring_force(u, fp, ip, modes, out)
+    out[d] += f_st
+    accelerate(u, fp, ip, out)
+    acc_d = out[n + d] * om   # the drive point's acceleration (m/s^2)
     xa = s + u[d]
     va = sv + u[n + d]
     if L > 0.0:

@@ -129,36 +129,54 @@ def state_modes(u, fp, ip, modes):
 
 
 @njit(inline="always")
-def base_rhs(tau, u, fp, ip, modes, out):
-    """``out[:n_y]``: the equations of motion (module docstring). ``out[:n]`` serves as scratch
-    for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
+def restoring_force(u, fp, ip, modes, out):
+    """``out[:n]`` = ``-(C x' + K x) - sum_e f_e`` (N, the structure's own forces, external
+    forces not included) and the slider rates ``out[2n + slot]``. Shared by every plant built on
+    the structure (ideal exciter, shaker in the loop)."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     om = fp[FP_OMEGA]
-    nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
-    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
+    co, ko = FP_HDR + n * n, FP_HDR + 2 * n * n
     mo = FP_HDR + 3 * n * n
-    fo = mo + 2 * ne
     for i in range(n):
         acc = 0.0
         for k in range(n):
             acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
         out[i] = acc
-    for k in range(nf):
-        hk = ip[IP_HDR + 3 * ne + k]
-        out[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
         w = u[2 * n + slot] if slot >= 0 else 0.0
         out[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
         if slot >= 0:
             out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
+
+
+@njit(inline="always")
+def accelerate(u, fp, ip, out):
+    """From the net force in ``out[:n]``: ``out[n:2n] = M^-1 force / omega`` and
+    ``out[:n] = x' / omega`` (time in units of the phase ``tau``)."""
+    n = ip[IP_NDOF]
+    om = fp[FP_OMEGA]
     for i in range(n):
         acc = 0.0
         for k in range(n):
-            acc += fp[mi + i * n + k] * out[k]
+            acc += fp[FP_HDR + i * n + k] * out[k]
         out[n + i] = acc / om
     for i in range(n):
         out[i] = u[n + i] / om
+
+
+@njit(inline="always")
+def base_rhs(tau, u, fp, ip, modes, out):
+    """``out[:n_y]``: the equations of motion (module docstring). ``out[:n]`` serves as scratch
+    for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
+    nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
+    fo = FP_HDR + 3 * n * n + 2 * ne
+    restoring_force(u, fp, ip, modes, out)
+    for k in range(nf):
+        hk = ip[IP_HDR + 3 * ne + k]
+        out[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
+    accelerate(u, fp, ip, out)
 
 
 @njit(inline="always")

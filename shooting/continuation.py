@@ -39,6 +39,13 @@ class MarchResult:
     message: str
 
 
+def _report(progress, x: float, res) -> None:
+    """One progress line per accepted point."""
+    if progress is not None:
+        progress(f"X = {x:.6g} m  omega = {res.point.omega:.10g} rad/s  "
+                 f"F1 = {res.point.forces[0]:.6g} N  ({res.iterations} Newton iterations)")
+
+
 def march(solve: Callable, first, x_start: float, x_stop: float, *, step: float,
           min_step: float, max_step: float, max_points: int,
           progress: Callable[[str], None] | None = None,
@@ -74,9 +81,7 @@ def march(solve: Callable, first, x_start: float, x_stop: float, *, step: float,
             continue
         xs.append(x_next)
         rs.append(res)
-        if progress is not None:
-            progress(f"X = {x_next:.6g} m  omega = {res.point.omega:.10g} rad/s  "
-                     f"F1 = {res.point.forces[0]:.6g} N  ({res.iterations} Newton iterations)")
+        _report(progress, x_next, res)
         if stop_when is not None and stop_when(res):
             message = "the stop condition was met"
             break
@@ -220,9 +225,7 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
         xs.append(x_new)
         rs.append(res)
         ps.append(p_new)
-        if progress is not None:
-            progress(f"X = {x_new:.6g} m  omega = {res.point.omega:.10g} rad/s  "
-                     f"F1 = {res.point.forces[0]:.6g} N  ({res.iterations} Newton iterations)")
+        _report(progress, x_new, res)
         if stop_when is not None and stop_when(res):
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.TARGET_REACHED,
                                message="the stop condition was met" + "".join(notes))
