@@ -1,8 +1,9 @@
 """numba kernels of the explicit embedded Runge-Kutta integrator with event location.
 
 The integrator is generic over the right-hand side: ``integrate_fourier`` (and ``integrate``,
-the same kernel without quadrature) takes three first-class functions with fixed signatures (so one cached compilation serves every
-model; the call through the pointer costs ~20 ns against ~100-300 ns for an evaluation),
+the same kernel without quadrature) calls three functions with fixed signatures through
+pointers, so one cached compilation serves every model (``function_addresses`` gives the
+pointers; the call through one costs a few ns against ~50-150 ns for an evaluation),
 
     rhs(t, u, fp, ip, modes, out)       out = du/dt                       (RHS_SIG)
     events(t, u, fp, ip, modes, g)      g[k], switching functions         (RHS_SIG)
@@ -42,6 +43,8 @@ imports it lazily so that ``import shooting`` compiles nothing.
 import numpy as np
 from numba import njit, types
 
+from ._intrinsics import function_at
+
 F1 = types.float64[::1]
 F2 = types.float64[:, ::1]
 I1 = types.int64[::1]
@@ -58,12 +61,19 @@ _SAFETY = 0.9
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
 _EPS = 2.220446049250313e-16
+# The integrator's loop and its helpers run without numba's reference counting (NRT): every
+# array they touch is allocated by the entry point (integrate_fourier) and outlives the call.
+# With NRT every array handed to a call is counted up and down, an atomic operation behind a
+# function call each; numba's pruning pass does not reach into these branchy loops, and the
+# counting cost as much as the arithmetic (~15 right-hand side calls per step, six arrays each).
+hot = njit(cache=True, _nrt=False)
+
 # slopes of the switching functions: difference over this fraction of the step (a fraction
 # well above rounding, small against the curvature of g over a step)
 DELTA = 1e-6
 
 
-@njit(cache=True)
+@hot
 def _stages(rhs, t, u, h, fp, ip, modes, a, c, K, first, last, tmp):
     """Fill ``K[first:last]`` (``K[:first]`` known): ``K_i = f(t + c_i h, u + h sum a_ij K_j)``."""
     n = u.shape[0]
@@ -78,7 +88,7 @@ def _stages(rhs, t, u, h, fp, ip, modes, a, c, K, first, last, tmp):
         rhs(t + c[i] * h, tmp, fp, ip, modes, K[i])
 
 
-@njit(cache=True)
+@hot
 def _combine(u, h, w, K, s, out):
     """``out = u + h sum_{i<s} w_i K_i``."""
     n = u.shape[0]
@@ -89,7 +99,7 @@ def _combine(u, h, w, K, s, out):
         out[m] = u[m] + h * acc
 
 
-@njit(cache=True)
+@hot
 def _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol):
     """Scaled RMS error of the embedded estimate; DOP853's combined 5th/3rd-order form when
     ``has_aux`` (``dop853.f``: ``err5^2 / sqrt(err5^2 + 0.01 err3^2)``)."""
@@ -114,7 +124,7 @@ def _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol):
     return abs(h) * np.sqrt(sq5 / n)
 
 
-@njit(cache=True)
+@hot
 def _dense_eval(u, h, K, dense, theta, n_lead, out):
     """``out[:n_lead] = u(t + theta h)`` from the interpolation weights ``dense``."""
     n_st, q = dense.shape
@@ -130,7 +140,7 @@ def _dense_eval(u, h, K, dense, theta, n_lead, out):
         out[m] = u[m] + h * acc
 
 
-@njit(cache=True)
+@hot
 def _locate(events, k, t, u, h, K, dense, n_lead, th_lo, th_hi, g_lo, g_hi, fp, ip, modes,
             buf, gbuf):
     """Smallest ``theta`` in (th_lo, th_hi] with ``g_k <= 0`` on the dense output, by the
@@ -163,7 +173,7 @@ def _locate(events, k, t, u, h, K, dense, n_lead, th_lo, th_hi, g_lo, g_hi, fp, 
     return hi
 
 
-@njit(cache=True)
+@hot
 def _slopes(events, t, u, f, dt, n_lead, g, fp, ip, modes, buf, gbuf, dg):
     """``dg = (g(t + dt, u + dt f) - g) / dt``: the slopes of the switching functions ``g``
     (at ``t, u``) along the vector field ``f``."""
@@ -174,7 +184,7 @@ def _slopes(events, t, u, f, dt, n_lead, g, fp, ip, modes, buf, gbuf, dg):
         dg[k] = (gbuf[k] - g[k]) / dt
 
 
-@njit(cache=True)
+@hot
 def _dense_slope(events, k, t, u, h, K, dense, n_lead, th, fp, ip, modes, buf, dbuf, gbuf):
     """``(g_k, dg_k/dtheta)`` on the dense output at ``theta = th``, the slope along the
     interpolant's derivative ``du/dtheta`` (left in ``dbuf``)."""
@@ -198,7 +208,7 @@ def _dense_slope(events, k, t, u, h, K, dense, n_lead, th, fp, ip, modes, buf, d
     return g, (gbuf[k] - g) / DELTA
 
 
-@njit(cache=True)
+@hot
 def _extremum(events, k, t, u, h, K, dense, n_lead, sgn, fp, ip, modes, buf, dbuf, gbuf):
     """An iterate ``theta`` in (0, 1) with ``sgn g_k(theta) > 0`` (``g_k <= 0`` past a minimum
     for ``sgn = -1``, ``g_k > 0`` before a maximum for ``sgn = +1``), searched on the dense
@@ -241,7 +251,7 @@ def _extremum(events, k, t, u, h, K, dense, n_lead, sgn, fp, ip, modes, buf, dbu
     return -1.0, 0.0
 
 
-@njit(cache=True)
+@hot
 def _write_outputs(t_out, u_out, io, t, h, u, K, dense, upto):
     """Interpolate every output time in ``(t, upto]`` (inside the step ``[t, t + h]``)."""
     n_out = t_out.shape[0]
@@ -252,7 +262,7 @@ def _write_outputs(t_out, u_out, io, t, h, u, K, dense, upto):
     return io
 
 
-@njit(cache=True)
+@hot
 def _dense_weights(dense, th, w):
     """``w[i] = sum_k dense[i, k] th^(k+1)``: the interpolation weights at ``theta = th``."""
     n_st, nd = dense.shape
@@ -265,57 +275,80 @@ def _dense_weights(dense, th, w):
         w[i] = wi
 
 
-@njit(cache=True)
-def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, vals, W1, w):
+@njit(cache=True, _nrt=False, fastmath={"reassoc", "contract"})
+def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W1, Wp, vals,
+                  rot):
     """Add the step's share ``int_t^{t+h} u_q [1, cos k s, sin k s] ds`` to ``coef``
     (2 n_harm + 1, len(q_index)); ``K`` holds every dense-output stage of the step. ``W1``
-    (n_gauss, n_ext): the interpolation weights at the nodes of a one-panel step."""
+    (n_ext, n_gauss): the interpolation weights at the nodes of a one-panel step, node index
+    last; work arrays ``Wp`` (same shape), ``vals`` (len(q_index), n_gauss), ``rot`` (4,
+    n_gauss).
+
+    Every inner loop runs over the nodes, contiguous, and the sums over the nodes stay in
+    registers with one update of ``coef`` per harmonic and component (reassociated: the
+    reductions vectorize)."""
     n_st = dense.shape[0]
     nq = q_index.shape[0]
+    ng = gx.shape[0]
     panels = max(1, int(np.ceil(n_harm * abs(h) / max_phase)))
     hp = h / panels
+    c1, s1, ck, sk = rot[0], rot[1], rot[2], rot[3]
     for j in range(panels):
-        for g in range(gx.shape[0]):
-            th = (j + gx[g]) / panels
-            if panels == 1:
+        W = W1
+        if panels > 1:
+            for g in range(ng):
+                _dense_weights(dense, (j + gx[g]) / panels, rot[2])
                 for i in range(n_st):
-                    w[i] = W1[g, i]
-            else:
-                _dense_weights(dense, th, w)
-            for q in range(nq):
-                vals[q] = 0.0
+                    Wp[i, g] = rot[2, i]
+            W = Wp
+        # vals[q, g]: u_q at node g times the node's weight
+        for q in range(nq):
+            uq = u[q_index[q]]
+            for g in range(ng):
+                vals[q, g] = 0.0
             for i in range(n_st):
-                wi = w[i]
-                if wi != 0.0:
-                    for q in range(nq):
-                        vals[q] += wi * K[i, q_index[q]]
-            wq = gw[g] * hp
+                hk = h * K[i, q_index[q]]
+                if hk != 0.0:
+                    for g in range(ng):
+                        vals[q, g] += W[i, g] * hk
+            for g in range(ng):
+                vals[q, g] = (uq + vals[q, g]) * (gw[g] * hp)
+        for g in range(ng):
+            ts = t + (j + gx[g]) / panels * h
+            c1[g], s1[g] = np.cos(ts), np.sin(ts)
+            ck[g], sk[g] = 1.0, 0.0
+        for q in range(nq):
+            acc = 0.0
+            for g in range(ng):
+                acc += vals[q, g]
+            coef[0, q] += acc
+        for k in range(1, n_harm + 1):
+            for g in range(ng):
+                ck[g], sk[g] = ck[g] * c1[g] - sk[g] * s1[g], sk[g] * c1[g] + ck[g] * s1[g]
             for q in range(nq):
-                vals[q] = (u[q_index[q]] + h * vals[q]) * wq
-                coef[0, q] += vals[q]
-            ts = t + th * h
-            c1, s1 = np.cos(ts), np.sin(ts)
-            ck, sk = 1.0, 0.0
-            for k in range(1, n_harm + 1):
-                ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
-                for q in range(nq):
-                    coef[k, q] += vals[q] * ck
-                    coef[n_harm + k, q] += vals[q] * sk
+                ac = 0.0
+                asn = 0.0
+                for g in range(ng):
+                    ac += vals[q, g] * ck[g]
+                    asn += vals[q, g] * sk[g]
+                coef[k, q] += ac
+                coef[n_harm + k, q] += asn
 
 
-@njit(cache=True)
-def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
-        tableau, control, t_out, u_out, quadrature, stats):
+@hot
+def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, modes,
+        tableau, control, t_out, u_out, quadrature, stats, work):
     """The integrator: arguments of :func:`integrate` with ``tableau = (a, c, b, e, e_aux,
     dense, error_order)`` and ``control = (rtol, atol, h0, h_fixed, max_steps)`` as tuples (an
     inlined call takes fewer than 30 arguments), plus ``quadrature = (q_index, n_harm, gx, gw,
     max_phase, coef)``: the Fourier integrals of ``u[q_index]`` are added to ``coef``
     (2 n_harm + 1, len(q_index)); gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
-    max_phase : radians of ``cos(n_harm t)`` per panel."""
+    max_phase : radians of ``cos(n_harm t)`` per panel. ``u`` (the state at ``t0``) is advanced
+    in place to ``t1``; ``work``: zeros of :func:`work_size`."""
     a, c, b, e, e_aux, dense, error_order = tableau
     rtol, atol, h0, h_fixed, max_steps = control
     q_index, n_harm, gx, gw, max_phase, coef = quadrature
-    n = u0.shape[0]
+    n = u.shape[0]
     s = b.shape[0]
     n_ext = a.shape[0]
     has_aux = False
@@ -324,24 +357,34 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
             has_aux = True
     expo = -1.0 / (error_order + 1.0)
     fixed = h_fixed > 0.0
-    K = np.empty((n_ext, n))
-    tmp = np.empty(n)
-    unew = np.empty(n)
-    buf = np.zeros(n)
     ng = max(n_events, 1)
-    g0 = np.ones(ng)
-    g1 = np.ones(ng)
-    gbuf = np.ones(ng)
-    dg0 = np.zeros(ng)
-    dg1 = np.zeros(ng)
-    dbuf = np.zeros(n)
-    u = u0.copy()
-    quad = q_index.shape[0] > 0
-    vals = np.empty(q_index.shape[0])
-    w_node = np.empty(dense.shape[0])
-    W1 = np.empty((gx.shape[0], dense.shape[0]))
-    for g in range(gx.shape[0]):
-        _dense_weights(dense, gx[g], W1[g])
+    nq = q_index.shape[0]
+    n_st, n_gx = dense.shape[0], gx.shape[0]
+    K = work[:n_ext * n].reshape((n_ext, n))
+    o = n_ext * n
+    tmp, unew, buf, dbuf = (work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 3 * n],
+                            work[o + 3 * n:o + 4 * n])
+    o += 4 * n
+    g0, g1, gbuf, dg0, dg1 = (work[o:o + ng], work[o + ng:o + 2 * ng],
+                              work[o + 2 * ng:o + 3 * ng], work[o + 3 * ng:o + 4 * ng],
+                              work[o + 4 * ng:o + 5 * ng])
+    for k in range(ng):
+        g0[k] = 1.0
+        g1[k] = 1.0
+        gbuf[k] = 1.0
+    o += 5 * ng
+    W1 = work[o:o + n_st * n_gx].reshape((n_st, n_gx))
+    o += n_st * n_gx
+    Wp = work[o:o + n_st * n_gx].reshape((n_st, n_gx))
+    o += n_st * n_gx
+    vals = work[o:o + nq * n_gx].reshape((nq, n_gx))
+    o += nq * n_gx
+    rot = work[o:o + 4 * max(n_gx, n_st)].reshape((4, max(n_gx, n_st)))
+    quad = nq > 0
+    for g in range(n_gx):
+        _dense_weights(dense, gx[g], rot[0])
+        for i in range(n_st):
+            W1[i, g] = rot[0, i]
     for k in range(stats.shape[0]):
         stats[k] = 0
     t = t0
@@ -431,7 +474,7 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
             if theta >= 1.0:
                 if quad:
                     _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef,
-                                  vals, W1, w_node)
+                                  W1, Wp, vals, rot)
                 for m in range(n):
                     u[m] = unew[m]
                 if fixed:
@@ -449,7 +492,7 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
                     _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
                     nfev += n_ext - s
                     _fourier_step(t, h_e, u, K, dense, q_index, n_harm, gx, gw, max_phase,
-                                  coef, vals, W1, w_node)
+                                  coef, W1, Wp, vals, rot)
                 for m in range(n):
                     u[m] = unew[m]
                 t = t + h_e
@@ -470,8 +513,8 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
         if want_out:
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h)
         if quad:
-            _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, vals,
-                          W1, w_node)
+            _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W1,
+                          Wp, vals, rot)
         if fixed:
             grid += 1
             t = t_target
@@ -493,27 +536,60 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, m
             else:
                 h *= min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err ** expo))
     stats[ST_FEV] = nfev
+
+
+@njit(cache=True)
+def work_size(n, n_ext, n_events, n_gauss, n_dense, n_q):
+    """Length of :func:`run`'s work array for ``n`` states, ``n_ext`` stages, ``n_events``
+    switching functions, ``n_gauss`` nodes, ``n_dense`` interpolation stages, ``n_q``
+    quadratures."""
+    ng = max(n_events, 1)
+    return (n_ext * n + 4 * n + 5 * ng + 2 * n_gauss * n_dense + n_gauss * n_q
+            + 4 * max(n_gauss, n_dense))
+
+
+_rhs_at = function_at(RHS_TYPE)
+_apply_at = function_at(APPLY_TYPE)
+
+
+@njit(types.float64[::1](I1, types.int64, types.int64, types.float64, types.float64, F1, F1, I1,
+                         I1, F2, F1, F1, F1, F1, F2, types.float64, types.float64,
+                         types.float64, types.float64, types.float64, types.int64, F1, F2,
+                         I1, types.int64, F1, F1, types.float64, F2, I1), cache=True)
+def integrate_fourier(funcs, n_events, n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e,
+                      e_aux, dense, error_order, rtol, atol, h0, h_fixed, max_steps, t_out,
+                      u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
+    """:func:`integrate` with the three functions as their addresses ``funcs``
+    (:func:`function_addresses`), plus the Fourier integrals of ``u[q_index]`` (module
+    docstring) added to ``coef`` (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes
+    and weights on ``[0, 1]``; max_phase : radians of ``cos(n_harm t)`` per panel."""
+    u = u0.copy()
+    work = np.zeros(work_size(u.shape[0], a.shape[0], n_events, gx.shape[0], dense.shape[0],
+                              q_index.shape[0]))
+    run(_rhs_at(funcs[0], funcs[1]), _rhs_at(funcs[2], funcs[3]), _apply_at(funcs[4], funcs[5]),
+        n_events, n_event_state, t0, t1, u, fp, ip, modes,
+        (a, c, b, e, e_aux, dense, error_order), (rtol, atol, h0, h_fixed, max_steps), t_out,
+        u_out, (q_index, n_harm, gx, gw, max_phase, coef), stats, work)
     return u
 
 
-_SIG_COMMON = (RHS_TYPE, RHS_TYPE, APPLY_TYPE, types.int64, types.int64,
-               types.float64, types.float64, F1, F1, I1, I1,
-               F2, F1, F1, F1, F1, F2, types.float64,
-               types.float64, types.float64, types.float64, types.float64, types.int64,
-               F1, F2)
+_FUNCTIONS: dict = {}
 
 
-@njit(types.float64[::1](*_SIG_COMMON, I1, types.int64, F1, F1, types.float64, F2, I1),
-      cache=True)
-def integrate_fourier(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip,
-                      modes, a, c, b, e, e_aux, dense, error_order, rtol, atol, h0, h_fixed,
-                      max_steps, t_out, u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
-    """:func:`integrate`, plus the Fourier integrals of ``u[q_index]`` (module docstring) added
-    to ``coef`` (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes and weights on
-    ``[0, 1]``; max_phase : radians of ``cos(n_harm t)`` per panel."""
-    return run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
-               (a, c, b, e, e_aux, dense, error_order), (rtol, atol, h0, h_fixed, max_steps),
-               t_out, u_out, (q_index, n_harm, gx, gw, max_phase, coef), stats)
+def function_addresses(rhs, events, apply_event) -> np.ndarray:
+    """int64 (6,): the C-wrapper and native addresses of three kernels compiled with
+    ``RHS_SIG``, ``RHS_SIG``, ``APPLY_SIG``, for :func:`integrate_fourier`. Passed as integers,
+    not as numba function values: unboxing a function value looks its address up in Python on
+    every call (~10 us each). The kernels are kept referenced here, so the addresses stay valid."""
+    key = (id(rhs), id(events), id(apply_event))
+    if key not in _FUNCTIONS:
+        from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
+
+        addresses = [get(f, sig) for f, sig in ((rhs, RHS_SIG), (events, RHS_SIG),
+                                                (apply_event, APPLY_SIG))
+                     for get in (_get_wrapper_address, _get_jit_address)]
+        _FUNCTIONS[key] = (rhs, events, apply_event, np.array(addresses, dtype=np.int64))
+    return _FUNCTIONS[key][3]
 
 
 _NO_INDEX = np.zeros(0, dtype=np.int64)
@@ -535,7 +611,7 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
 
     :func:`integrate_fourier` without quadrature (one compiled kernel serves both).
     """
-    return integrate_fourier(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
-                             ip, modes, a, c, b, e, e_aux, dense, error_order, rtol, atol, h0,
-                             h_fixed, max_steps, t_out, u_out, _NO_INDEX, 0, _NO_NODES,
-                             _NO_NODES, 1.0, _NO_COEF, stats)
+    return integrate_fourier(function_addresses(rhs, events, apply_event), n_events,
+                             n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e, e_aux, dense,
+                             error_order, rtol, atol, h0, h_fixed, max_steps, t_out, u_out,
+                             _NO_INDEX, 0, _NO_NODES, _NO_NODES, 1.0, _NO_COEF, stats)

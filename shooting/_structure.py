@@ -107,25 +107,16 @@ def element_next_mode(et, x, w, mode):
 
 
 @njit(cache=True)
-def state_modes(u, fp, ip, modes):
-    """Modes implied by the state alone: contact closed iff ``x >= x_g``; Jenkins slipping iff
-    ``|k_T (x - w)| >= F_s`` and the mass moves away from the slider."""
-    n, ne = ip[IP_NDOF], ip[IP_NEL]
-    mo = FP_HDR + 3 * n * n
-    for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
-        x, v = u[dof], u[n + dof]
-        if et == CONTACT:
-            modes[e] = 1 if x >= p1 else 0
-        elif et == JENKINS:
-            f = p0 * (x - u[2 * n + slot])
-            if abs(f) >= p1 and v * f > 0.0:
-                modes[e] = 1 if f > 0.0 else -1
-            else:
-                modes[e] = 0
-        else:
-            modes[e] = 0
+def element_state_mode(et, p0, p1, x, v, w):
+    """The mode implied by the state alone: contact closed iff ``x >= x_g``; Jenkins slipping
+    iff ``|k_T (x - w)| >= F_s`` and the mass moves away from the slider."""
+    if et == CONTACT:
+        return 1 if x >= p1 else 0
+    if et == JENKINS:
+        f = p0 * (x - w)
+        if abs(f) >= p1 and v * f > 0.0:
+            return 1 if f > 0.0 else -1
+    return 0
 
 
 @njit(inline="always")
@@ -142,12 +133,15 @@ def restoring_force(u, fp, ip, modes, out):
         for k in range(n):
             acc -= fp[co + i * n + k] * u[n + k] + fp[ko + i * n + k] * u[k]
         out[i] = acc
+    derive = ip[IP_STATE_MODES] != 0
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        out[dof] -= element_force(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        mode = element_state_mode(et, p0, p1, u[dof], u[n + dof], w) if derive else modes[e]
+        out[dof] -= element_force(et, p0, p1, u[dof], w, mode)
         if slot >= 0:
-            out[2 * n + slot] = (u[n + dof] if modes[e] != 0 else 0.0) / om
+            out[2 * n + slot] = (u[n + dof] if mode != 0 else 0.0) / om
 
 
 @njit(inline="always")
@@ -174,8 +168,10 @@ def base_rhs(tau, u, fp, ip, modes, out):
     fo = FP_HDR + 3 * n * n + 2 * ne
     restoring_force(u, fp, ip, modes, out)
     for k in range(nf):
-        hk = ip[IP_HDR + 3 * ne + k]
-        out[d] += fp[fo + k] * np.cos(hk * tau) + fp[fo + nf + k] * np.sin(hk * tau)
+        ph = ip[IP_HDR + 3 * ne + k] * tau
+        out[d] += fp[fo + k] * np.cos(ph)
+        if fp[fo + nf + k] != 0.0:  # phase resonance drives with cosines only: no sine to pay
+            out[d] += fp[fo + nf + k] * np.sin(ph)
     accelerate(u, fp, ip, out)
 
 
@@ -217,23 +213,19 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
             out[nb + i * npar + j] = (u[nb + (n + i) * npar + j] - out[i] * dom) / om
 
 
-@njit(RHS_SIG, cache=True)
+# rhs and events run without reference counting (see shooting._rk.hot): they allocate nothing
+@njit(RHS_SIG, cache=True, _nrt=False)
 def rhs(tau, u, fp, ip, modes, out):
     """Equations of motion and (when ``n_p > 0``) variational equations; with
     ``ip[IP_STATE_MODES]`` set, the equations of motion with the modes re-derived from the state
-    at every evaluation (no event location: the vector field is non-smooth inside steps;
-    ``modes`` is left untouched)."""
-    if ip[IP_STATE_MODES] != 0:
-        local = modes.copy()
-        state_modes(u, fp, ip, local)
-        base_rhs(tau, u, fp, ip, local, out)
-        return
+    at every evaluation (:func:`element_state_mode`; no event location: the vector field is
+    non-smooth inside steps; ``modes`` is not read)."""
     base_rhs(tau, u, fp, ip, modes, out)
-    if ip[IP_NPAR] > 0:
+    if ip[IP_NPAR] > 0 and ip[IP_STATE_MODES] == 0:
         tangent_rhs(tau, u, fp, ip, modes, out)
 
 
-@njit(RHS_SIG, cache=True)
+@njit(RHS_SIG, cache=True, _nrt=False)
 def events(tau, u, fp, ip, modes, g):
     """``g[e]``: switching function of element ``e`` in its current mode."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]

@@ -91,36 +91,6 @@ def gauss_panel():
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-class _FunctionAddress:
-    """A compiled kernel as numba's first-class function value, its C address looked up once
-    (passing the dispatcher itself costs a lookup of ~0.1 ms on every call)."""
-
-    def __init__(self, dispatcher, sig):
-        from numba.experimental.function_type import _get_wrapper_address
-
-        self._address = _get_wrapper_address(dispatcher, sig)
-        self._sig = sig
-
-    def __wrapper_address__(self):
-        return self._address
-
-    def signature(self):
-        return self._sig
-
-
-_ADDRESSES: dict = {}
-
-
-def _address(dispatcher, sig):
-    key = id(dispatcher)
-    if key not in _ADDRESSES:
-        from numba.core import types
-
-        cls = type("FunctionAddress", (_FunctionAddress, types.WrapperAddressProtocol), {})
-        _ADDRESSES[key] = (dispatcher, cls(dispatcher, sig))
-    return _ADDRESSES[key][1]
-
-
 _ENTRY_POINTS: dict = {}
 
 
@@ -158,8 +128,7 @@ def integrate(rhs, events, apply_event, n_events: int, n_event_state: int, t0: f
     stats = np.zeros(5, dtype=np.int64)
     n_ev = n_events if options.locate_events else 0
     h0 = options.first_step if options.first_step is not None else (t1 - t0) / 100.0
-    u_end = _rk.integrate(_address(rhs, _rk.RHS_SIG), _address(events, _rk.RHS_SIG),
-                          _address(apply_event, _rk.APPLY_SIG), n_ev, n_event_state, float(t0), float(t1),
+    u_end = _rk.integrate(rhs, events, apply_event, n_ev, n_event_state, float(t0), float(t1),
                           np.ascontiguousarray(u0, dtype=float), fp, ip, modes,
                           *_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
                           options.fixed_step or 0.0, options.max_steps, t_out, u_out, stats)

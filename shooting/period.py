@@ -21,7 +21,7 @@ import numpy as np
 from systems.errors import InputError
 
 from . import _layout as L
-from .integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions, _address,
+from .integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions,
                          _entry_point, _tableau_arrays, gauss_panel, integrate)
 from .model import StructureModel
 
@@ -104,7 +104,8 @@ class PeriodMap:
         fp, ip = model.params(1.0, force_harmonics, np.zeros(len(force_harmonics)),
                               harmonics=N, sensitivities=sensitivities)
         self._fp, self._ip = fp, ip
-        self._n_force = ip[L.IP_NFORCE]
+        self._n_force = nf = int(ip[L.IP_NFORCE])
+        self._f_cos = slice(fp.size - 2 * nf, fp.size - nf)
         ny, n = model.n_y, model.n_dof
         self.n_par = n_par = int(ip[L.IP_NPAR])
         self._u0 = np.zeros(ny + ny * n_par)
@@ -114,8 +115,7 @@ class PeriodMap:
         self._q_index = np.concatenate([np.arange(n), ny + np.arange(n * n_par)]).astype(np.int64)
         self._coef = np.zeros((2 * N + 1, self._q_index.size))
         ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
-        self._funcs = (_address(k.rhs, _rk.RHS_SIG), _address(k.events, _rk.RHS_SIG),
-                       _address(k.apply_event, _rk.APPLY_SIG))
+        self._funcs = _rk.function_addresses(k.rhs, k.events, k.apply_event)
         # cubic elements never switch: no switching functions to evaluate at every step
         switching = bool(np.any(model.etype != L.CUBIC))
         self._n_ev = model.n_el if options.locate_events and switching else 0
@@ -125,7 +125,7 @@ class PeriodMap:
         self._scale = scale
         h0 = options.first_step if options.first_step is not None else TWO_PI / 100.0
         # every argument but the modes, in the kernel's order (prepared once)
-        self._head = (*self._funcs, self._n_ev, ny, 0.0, TWO_PI, self._u0, self._fp, self._ip)
+        self._head = (self._funcs, self._n_ev, ny, 0.0, TWO_PI, self._u0, self._fp, self._ip)
         self._tail = (*_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
                       options.fixed_step or 0.0, options.max_steps, np.zeros(0), np.zeros((0, 0)),
                       self._q_index, N, *gauss_panel(), MAX_PANEL_PHASE, self._coef, self._stats)
@@ -142,18 +142,23 @@ class PeriodMap:
         modes0 = modes.copy()
         f = np.asarray(f_cos, dtype=float).reshape(-1)
         nf = self._n_force
-        if not omega > 0.0 or f.shape != (nf,) or not np.all(np.isfinite(f)):
+        if not omega > 0.0 or f.shape != (nf,) or not np.isfinite(f).all():
             raise InputError(f"omega must be positive and the {nf} force amplitudes finite, "
                              f"got omega={omega!r}, f_cos={f_cos!r}")
         fp = self._fp
         fp[L.FP_OMEGA] = omega
-        fp[fp.size - 2 * nf:fp.size - nf] = f
+        fp[self._f_cos] = f
         self._u0[:y0.shape[0]] = y0
         self._coef[:] = 0.0
-        # the compiled entry point directly: the dispatcher would re-derive the types of the 33
-        # arguments (three first-class functions among them) on every call, ~25 us
+        # the compiled entry point directly: the dispatcher would re-derive the types of the 30
+        # arguments on every call, ~25 us
         u = self._kernel(*self._head, modes, *self._tail)
         return y0, modes0, modes, u, self._coef * self._scale
+
+    @property
+    def ok(self) -> bool:
+        """The last pass reached ``2 pi`` (``stats.ok`` without building the stats)."""
+        return self._stats[4] == 0
 
     @property
     def stats(self) -> IntegrationStats:
