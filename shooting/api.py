@@ -9,8 +9,8 @@ in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orb
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from functools import lru_cache
+from dataclasses import asdict, dataclass, replace
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -28,7 +28,8 @@ from .solve import NewtonResult, OrbitGuess, phase_resonance
 
 
 # Largest residual of an accepted continuation point relative to the orbit's scale, in units of
-# the integrator tolerance: converged orbits sit at ~1e1 of it, an orbit on a kink at ~1e9
+# the integrator tolerance: converged orbits sit at ~1e1 of it, an orbit on a kink at ~1e9. Never
+# below newton_tol: a point whose last (chord) update was newton_tol has a residual of that order.
 RESIDUAL_FACTOR = 1e3
 # Force floor of the continuation's step metric, as a fraction of the stiffness force at the
 # start amplitude: force changes below it count as absolute, not relative (shooting.continuation.arc)
@@ -82,9 +83,12 @@ class ShootingOptions:
             raise InputError(f"max_turn must be in (0, pi/2) rad, got {self.max_turn!r}")
         check_int("max_points", self.max_points, 2)
 
-    @property
+    @cached_property
     def integrator(self) -> IntegratorOptions:
         return IntegratorOptions(rtol=self.rtol, atol=self.atol, tableau=self.tableau)
+
+
+_DEFAULT_OPTIONS = ShootingOptions()
 
 
 def _check_common(system, scenario, harmonics, resonant, shaker, voltage, options):
@@ -104,7 +108,7 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
     if resonant[0] != 1:
         raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
     if options is None:
-        options = ShootingOptions()
+        options = _DEFAULT_OPTIONS
     if not isinstance(options, ShootingOptions):
         raise InputError(f"options must be a ShootingOptions, got {type(options).__name__}")
     return scenario, harmonics, resonant, options
@@ -197,7 +201,8 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
     k_ref = float(np.abs(system.small_amplitude_stiffness()).max())
     control = ArcStep(step=options.arc_step, min_step=options.arc_min_step,
                       max_step=options.arc_max_step, max_turn=options.max_turn,
-                      residual_tol=RESIDUAL_FACTOR * max(options.rtol, options.atol))
+                      residual_tol=max(RESIDUAL_FACTOR * max(options.rtol, options.atol),
+                                       options.newton_tol))
     out = arc(solve, lambda r: r.period.x_sin[1, model.drive_dof], first, x_lo, x_hi,
               control=control, force_floor=FORCE_FLOOR * k_ref * x_lo,
               max_points=max_points or options.max_points, progress=progress,
@@ -239,7 +244,7 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     if guess is not None:
         g = _guess_from_solution(guess, model, resonant)
         if force is not None:
-            g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.r_[force, g.forces[1:]])
+            g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.concatenate(([force], g.forces[1:])))
         res = _newton(model, resonant, g, options, harmonics, amplitude=amplitude)
         return _record(system, scenario, resonant, harmonics, options, res)
     x_lo = amplitude_range(system)[0]
@@ -252,9 +257,7 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
         out, first = _march_to(system, model, resonant, options, harmonics, x_lo, amplitude)
         res = first if out is None else out.results[-1]
         if out is not None and out.stop is not Status.TARGET_REACHED:
-            res = NewtonResult(point=res.point, status=out.stop, residual=res.residual,
-                               iterations=res.iterations, period=res.period,
-                               reduced_monodromy=res.reduced_monodromy)
+            res = replace(res, status=out.stop)
         return _record(system, scenario, resonant, harmonics, options, res)
     lin = _linear_guess(system, model, resonant, force=force)
     res = _newton(model, resonant, lin, options, harmonics)
@@ -265,15 +268,14 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
                            10.0 * amplitude_range(system)[1], stop_force=force)
     if out is None or out.results[-1].point.forces[0] < force:
         last = first if out is None else out.results[-1]
-        failed = NewtonResult(point=last.point, status=Status.BOUNDARY if out else first.status,
-                              residual=float("nan"), iterations=last.iterations, period=None,
-                              reduced_monodromy=None)
+        failed = replace(last, status=Status.BOUNDARY if out else first.status,
+                         residual=float("nan"), period=None, reduced_monodromy=None)
         return _record(system, scenario, resonant, harmonics, options, failed)
     a, b = out.results[-2].point, out.results[-1].point
     s = (force - a.forces[0]) / (b.forces[0] - a.forces[0])
     z = a.vector() + s * (b.vector() - a.vector()) if a.vector().size == b.vector().size else b.vector()
     g = OrbitGuess.from_vector(z, model.n_y)
-    g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.r_[force, g.forces[1:]])
+    g = OrbitGuess(y0=g.y0, omega=g.omega, forces=np.concatenate(([force], g.forces[1:])))
     res = _newton(model, resonant, g, options, harmonics)
     return _record(system, scenario, resonant, harmonics, options, res)
 

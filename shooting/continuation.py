@@ -156,9 +156,10 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
     ``max_turn``: where the curve winds, a corrector landing on a neighbouring sheet turns the
     secant sharply, and a shorter step brings it back onto its own. An accepted step grows by
     ``GROW`` after an easy correction; below ``min_step`` a leap over a corner is tried
-    (:func:`_leap`, noted in the message). The step crossing ``x_stop`` is replaced by an amplitude
-    solve exactly there. Returns a :class:`MarchResult` whose ``stop`` says why it ended
-    (``TARGET_REACHED``, ``MAX_POINTS``, ``STEP_TOO_SMALL``).
+    (:func:`_leap`, noted in the message). The step crossing ``x_stop`` is replaced by an
+    amplitude solve exactly there (a failed one halves the step). Returns a
+    :class:`MarchResult` whose ``stop`` says why it ended (``TARGET_REACHED``, ``MAX_POINTS``,
+    ``STEP_TOO_SMALL``).
     """
     n_y = first.point.y0.shape[0]
     xs, rs = [x_start], [first]
@@ -216,10 +217,11 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
             s = (x_stop - xs[-1]) / (x_new - xs[-1])
             z = v + s * (res.point.vector() - v) if v.size == res.point.vector().size else res.point.vector()
             land = solve("amplitude", x_stop, OrbitGuess.from_vector(z, n_y))
-            if _good(land, x_stop, control.residual_tol):
-                x_new, res = x_stop, land
-            xs.append(x_new)
-            rs.append(res)
+            if not _good(land, x_stop, control.residual_tol):
+                h *= 0.5  # as a failed corrector: a shorter step crosses closer to the target
+                continue
+            xs.append(x_stop)
+            rs.append(land)
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.TARGET_REACHED,
                                message="reached the stop amplitude" + "".join(notes))
         xs.append(x_new)

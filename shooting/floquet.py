@@ -8,13 +8,21 @@ the orbit is asymptotically stable when every ``|mu| < 1``. For a linear oscilla
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg.lapack import dgeev
 
 from systems.errors import check_nonnegative
 
 
 def multipliers(monodromy) -> np.ndarray:
-    """Eigenvalues of ``monodromy`` (n, n), sorted by decreasing modulus."""
-    mu = np.linalg.eigvals(np.asarray(monodromy, dtype=float))
+    """Eigenvalues of ``monodromy`` (n, n), sorted by decreasing modulus (LAPACK ``dgeev``
+    directly: ``numpy.linalg.eigvals`` wraps it in ~6 us of checks, once per orbit)."""
+    m = np.asarray(monodromy, dtype=float)
+    if not np.isfinite(m).all():
+        raise np.linalg.LinAlgError("the monodromy matrix is not finite")
+    wr, wi, _, _, info = dgeev(m, compute_vl=0, compute_vr=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev did not converge (info={info})")
+    mu = wr + 1j * wi
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 

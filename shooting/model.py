@@ -54,6 +54,12 @@ class StructureModel:
         object.__setattr__(self, "_structure", np.concatenate(
             [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar.ravel()]))
         object.__setattr__(self, "_n_jenkins", int(np.sum(self.etype == L.JENKINS)))
+        object.__setattr__(self, "_n_y", 2 * self.M.shape[0] + self._n_jenkins)
+        # the elements that switch (contact, Jenkins), as Python scalars for consistent_state
+        object.__setattr__(self, "_switching", tuple(
+            (e, int(self.etype[e]), int(self.edof[e]), int(self.eslot[e]),
+             float(self.epar[e, 0]), float(self.epar[e, 1]))
+            for e in range(self.etype.shape[0]) if self.etype[e] != L.CUBIC))
         # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
         object.__setattr__(self, "period_maps", {})
 
@@ -97,9 +103,14 @@ class StructureModel:
         return self._n_jenkins
 
     @property
+    def smooth(self) -> bool:
+        """No switching element (contact, Jenkins): the vector field is smooth everywhere."""
+        return not self._switching
+
+    @property
     def n_y(self) -> int:
         """Dynamic states ``2 n + n_j``."""
-        return 2 * self.n_dof + self.n_jenkins
+        return self._n_y
 
     def n_base(self, harmonics: int) -> int:
         """Dynamic states plus the ``(2N + 1) n`` Fourier quadratures."""
@@ -166,17 +177,16 @@ class StructureModel:
         Contact closed iff ``x >= x_g``; a Jenkins element slips iff its spring force is at the
         slip limit (within ``SLIP_SNAP``) and the mass moves away from the slider."""
         y = np.array(y0, dtype=float)
-        if y.shape != (self.n_y,) or not np.all(np.isfinite(y)):
+        if y.shape != (self.n_y,) or not np.isfinite(y).all():
             raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
         n = self.n_dof
         modes = np.zeros(2 * self.n_el, dtype=np.int64)
-        for e in range(self.n_el):
-            x, v = y[self.edof[e]], y[n + self.edof[e]]
-            p0, p1 = self.epar[e]
-            if self.etype[e] == L.CONTACT:
+        for e, etype, dof, slot, p0, p1 in self._switching:
+            x, v = float(y[dof]), float(y[n + dof])
+            if etype == L.CONTACT:
                 modes[e] = 1 if x >= p1 else 0
-            elif self.etype[e] == L.JENKINS:
-                iw = 2 * n + self.eslot[e]
+            else:  # Jenkins
+                iw = 2 * n + slot
                 f = p0 * (x - y[iw])
                 if abs(f) >= p1 or (abs(f) >= p1 * (1.0 - SLIP_SNAP) and v * f > 0.0):
                     y[iw] = x - np.sign(f) * p1 / p0

@@ -18,12 +18,13 @@ Jenkins slider at ``tau = 0`` has ``w = x -+ F_s/k_T``, and one stuck all period
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
+from scipy.linalg.lapack import dgetrf, dgetrs
 
 from systems.solution import Status
 
-from . import _layout as L
 from .integrator import IntegratorOptions
 from .model import StructureModel
 from .period import PeriodMap, PeriodResult, prepared_map
@@ -88,7 +89,9 @@ def _period_map(model, resonant, harmonics: int, sens: bool, opts) -> PeriodMap:
 
 class _Equations:
     """The phase-resonance equations (module docstring) of one form, assembled from the raw
-    output of :meth:`PeriodMap.run` with index arrays prepared once."""
+    output of :meth:`PeriodMap.run` with index arrays prepared once. The unknowns are
+    ``z = [y(0) (free components), p[unknown]]`` with the parameters ``p = [omega, F_h (h in
+    R)]``."""
 
     def __init__(self, model: StructureModel, resonant, amplitude, fixed_omega: bool):
         self.model = model
@@ -97,21 +100,28 @@ class _Equations:
         self.rows = np.array(resonant, dtype=np.int64)
         self.n_par = n_par = model.n_par(len(resonant))
         self.sens_cols = slice(n + d * n_par, n + (d + 1) * n_par)
-        # the parameter columns [omega, F_h (h in R)] that are unknowns
-        cols = np.arange(ny, n_par)
+        # the parameters p = [omega, F_h (h in R)] that are unknowns
+        unknown = list(range(n_par - ny))
         if fixed_omega:
-            cols = cols[1:]  # omega is prescribed, every F_h unknown
+            del unknown[0]  # omega is prescribed, every F_h unknown
         elif amplitude is None:
-            cols = np.delete(cols, 1)  # F_1 is prescribed
-        self.par_cols = cols
-        self._all_free = np.ones(ny, dtype=bool)
-        self._identity = np.eye(ny)
+            del unknown[1]  # F_1 is prescribed
+        self.unknown = unknown = np.array(unknown, dtype=np.int64)
+        self.omega_unknown = not fixed_omega
+        self.par_cols = ny + unknown
+        # every component free: J = dR/d[y(0), p] at the unknown columns, minus the identity of
+        # d(y(2pi) - y(0))/dy(0) in the periodicity rows
+        self._all_cols = np.concatenate([np.arange(ny), self.par_cols])
+        self._identity_pad = np.zeros((ny + len(resonant) + (amplitude is not None),
+                                       ny + unknown.size))
+        self._identity_pad[:ny, :ny] = np.eye(ny)
 
     def free(self, modes0, modes_end):
-        """``(free, E)``: ``StructureModel.free_mask`` and ``free_to_full`` of a pass."""
+        """``(free, E)``: ``StructureModel.free_mask`` and ``free_to_full`` of a pass; without a
+        Jenkins slider every component is free: ``(slice(None), None)`` (views, no copies)."""
         model = self.model
         if model.n_jenkins == 0:
-            return self._all_free, self._identity
+            return _ALL, None
         return model.free_mask(modes0, modes_end), model.free_to_full(modes0, modes_end)
 
     def residual(self, y0, u, c, N: int, free):
@@ -131,23 +141,54 @@ class _Equations:
         if self.amplitude is not None:
             rows.append(c[N + 1:N + 2, self.sens_cols])
         Jy = np.concatenate(rows)
+        if E is None:
+            return Jy[:, self._all_cols] - self._identity_pad
         Jz = Jy[:, :ny] @ E
         Jz[:int(free.sum())] -= E[free]
         return np.concatenate([Jz, Jy[:, self.par_cols]], axis=1)
 
+    def size(self, dz, y0, free, p) -> float:
+        """``max |dz_i| / (1 + |z_i|)``: the update's size relative to the unknowns ``z`` (a
+        handful of numbers: Python floats beat four numpy calls)."""
+        z = y0[free].tolist() + p[self.unknown].tolist()
+        return max(abs(d) / (1.0 + abs(x)) for d, x in zip(dz.tolist(), z))
 
-def _update(dz, nf: int, y_free, point: OrbitGuess, amplitude, fixed_omega: bool):
-    """``(dz, df, size)``: the solution ``dz`` of ``J dz = -R`` with omega's entry (0 when
-    it is prescribed) at ``nf``, the force update ``df`` (len(R), 0 for a prescribed F_1) and the
-    update's size ``max |dz_i| / (1 + |z_i|)``."""
-    if fixed_omega:
-        dz = np.concatenate([dz[:nf], [0.0], dz[nf:]])
-    df = dz[nf + 1:]
-    if amplitude is None and not fixed_omega:
-        df = np.concatenate([[0.0], df])  # F_1 is prescribed
-    step = np.concatenate([dz[:nf + 1], df])
-    z = np.concatenate([y_free, [point.omega], point.forces])
-    return dz, df, float(np.max(np.abs(step) / (1.0 + np.abs(z))))
+    def state_step(self, dz, nf: int, E):
+        """The step of the full ``y(0)`` from the free components of ``dz``."""
+        return dz[:nf] if E is None else E @ dz[:nf]
+
+
+@lru_cache(maxsize=64)
+def _looser(options: IntegratorOptions, tol: float) -> IntegratorOptions:
+    return replace(options, rtol=max(options.rtol, tol), atol=max(options.atol, tol))
+
+
+_ALL = slice(None)
+
+
+def _finite(a) -> bool:
+    return bool(np.isfinite(a).all())
+
+
+# LAPACK directly: numpy's solve / inv on a 3 x 3 system cost ~4 us of wrapping for ~0.1 us of
+# arithmetic, several times per Newton iteration
+def _factor(J):
+    """LU factors of ``J`` (``dgetrf``), or None when it is singular or not finite."""
+    if not _finite(J):
+        return None
+    lu, piv, info = dgetrf(J)
+    return (lu, piv) if info == 0 else None
+
+
+def _solve(lu, R):
+    """``dz`` with ``J dz = -R`` from :func:`_factor`'s factors; None when there are none or
+    the solution is not finite."""
+    if lu is None:
+        return None
+    dz, info = dgetrs(lu[0], lu[1], R)
+    if info != 0 or not _finite(dz):
+        return None
+    return -dz
 
 
 def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, amplitude=None,
@@ -175,79 +216,79 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     resonant = tuple(int(h) for h in resonant)
     n_h = max(resonant)
     eq = _Equations(model, resonant, amplitude, fixed_omega)
-    loose = integrator
-    smooth = bool(np.all(model.etype == L.CUBIC))
-    if smooth:
-        loose = replace(integrator, rtol=max(integrator.rtol, LOOSE_TOL),
-                        atol=max(integrator.atol, LOOSE_TOL))
+    smooth = model.smooth
+    loose = _looser(integrator, LOOSE_TOL) if smooth else integrator
     pm = _period_map(model, resonant, n_h, True, loose)
     record = _period_map(model, resonant, max(harmonics, n_h), False, integrator)
-    point = start
+    y0 = start.y0
+    p = np.concatenate([[start.omega], start.forces])  # [omega, F_h]
     status = Status.MAX_ITERATIONS
     reduced = None
-    final = None
     it = 0
     last = np.inf
     for it in range(1, max_iterations + 1):
-        y0, modes0, modes, u, c = pm.run(point.y0, point.omega, point.forces)
+        y0, modes0, modes, u, c = pm.run(y0, p[0], p[1:])
         free, E = eq.free(modes0, modes)
         R = eq.residual(y0, u, c, n_h, free)
         J = eq.jacobian(u, c, n_h, free, E)
         # the last iterate's monodromy, in free coordinates, gives the Floquet multipliers;
         # the final update moves the point by less than newton_tol (sqrt(VERIFY_FACTOR
         # newton_tol) when the record pass verified the point)
-        reduced = u[model.n_y:].reshape(model.n_y, -1)[free, :model.n_y] @ E
-        if not pm.stats.ok or not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
+        S = u[model.n_y:].reshape(model.n_y, -1)[free, :model.n_y]
+        reduced = S if E is None else S @ E
+        if not pm.ok:
             status = Status.NOT_FINITE
             break
-        try:
-            dz = np.linalg.solve(J, -R)
-        except np.linalg.LinAlgError:
-            status = Status.SINGULAR
+        # factored once: solved for this residual and, when it verifies, the record's
+        lu = _factor(J)
+        dz = _solve(lu, R)
+        if dz is None:  # a non-finite residual or Jacobian, or a singular Jacobian
+            status = Status.SINGULAR if _finite(R) and _finite(J) else Status.NOT_FINITE
             break
-        if not np.all(np.isfinite(dz)):
-            status = Status.SINGULAR
-            break
-        nf = int(free.sum())
-        dz, df, size = _update(dz, nf, y0[free], point, amplitude, fixed_omega)
-        # far from the orbit a full step can throw omega across zero: cap its relative change
-        cap = min(1.0, MAX_OMEGA_CHANGE * point.omega / max(abs(dz[nf]), 1e-300))
-        point = OrbitGuess(y0=y0 + cap * (E @ dz[:nf]), omega=point.omega + cap * dz[nf],
-                           forces=point.forces + cap * df)
-        if not point.omega > 0.0:
+        nf = dz.shape[0] - eq.unknown.shape[0]
+        size = eq.size(dz, y0, free, p)
+        y0, p = _step(eq, y0, p, dz, nf, E)
+        if not p[0] > 0.0:
             status = Status.NOT_FINITE
             break
-        if pm.options == integrator and size <= newton_tol:
+        full = pm.options == integrator
+        if full and size <= newton_tol:
             status = Status.CONVERGED
             break
-        if smooth and pm.options == integrator and size * size <= VERIFY_FACTOR * newton_tol:
-            out = record.run(point.y0, point.omega, point.forces)
+        if smooth and full and size * size <= VERIFY_FACTOR * newton_tol:
+            out = record.run(y0, p[0], p[1:])
             Rv = eq.residual(out[0], out[3], out[4], record.harmonics, free)
-            if record.stats.ok and np.all(np.isfinite(Rv)):
-                chord = _update(np.linalg.solve(J, -Rv), nf, out[0][free], point, amplitude,
-                                fixed_omega)[2]
-                if chord <= newton_tol:
-                    final = record.result(*out)
-                    residual = float(np.max(np.abs(Rv)))
-                    status = Status.CONVERGED
-                    break
-        if size <= LOOSE_UPDATE or size > LOOSE_RATE * last:
+            dv = _solve(lu, Rv)
+            if record.ok and dv is not None and eq.size(dv, out[0], free, p) <= newton_tol:
+                point = OrbitGuess(y0=out[0], omega=float(p[0]), forces=p[1:].copy())
+                return NewtonResult(point=point, status=Status.CONVERGED,
+                                    residual=float(np.abs(Rv).max()), iterations=it,
+                                    period=record.result(*out), reduced_monodromy=reduced)
+        if not full and (size <= LOOSE_UPDATE or size > LOOSE_RATE * last):
             pm = _period_map(model, resonant, n_h, True, integrator)
         last = size
-    if final is not None:
-        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
-        return NewtonResult(point=point, status=status, residual=residual, iterations=it,
-                            period=final, reduced_monodromy=reduced)
     # the record pass at the returned point: its residual says how well it solves the equations
     residual = float("nan")
-    if point.omega > 0.0 and np.all(np.isfinite(point.vector())):
-        out = record.run(point.y0, point.omega, point.forces)
+    final = None
+    if p[0] > 0.0 and _finite(y0) and _finite(p):
+        out = record.run(y0, p[0], p[1:])
         final = record.result(*out)
         free, _ = eq.free(final.modes0, final.modes_end)
         R = eq.residual(out[0], out[3], out[4], record.harmonics, free)
-        residual = float(np.max(np.abs(R)))  # max norm: no overflow on a diverged iterate
-        point = OrbitGuess(y0=final.y0, omega=point.omega, forces=point.forces)
+        residual = float(np.abs(R).max())  # max norm: no overflow on a diverged iterate
+        y0 = final.y0
         if not final.stats.ok:
             status = Status.NOT_FINITE
+    point = OrbitGuess(y0=y0, omega=float(p[0]), forces=p[1:].copy())
     return NewtonResult(point=point, status=status, residual=residual, iterations=it,
                         period=final, reduced_monodromy=reduced)
+
+
+def _step(eq: _Equations, y0, p, dz, nf: int, E):
+    """``(y0, p)`` after the update ``dz``; far from the orbit a full step can throw omega across
+    zero, so omega's relative change is capped at ``MAX_OMEGA_CHANGE``."""
+    d_omega = dz[nf] if eq.omega_unknown else 0.0
+    cap = min(1.0, MAX_OMEGA_CHANGE * p[0] / max(abs(d_omega), 1e-300))
+    p = p.copy()
+    p[eq.unknown] += cap * dz[nf:]
+    return y0 + cap * eq.state_step(dz, nf, E), p
