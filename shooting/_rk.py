@@ -100,10 +100,9 @@ def _combine(u, h, w, K, s, out):
 
 
 @hot
-def _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol):
-    """Scaled RMS error of the embedded estimate; DOP853's combined 5th/3rd-order form when
-    ``has_aux`` (``dop853.f``: ``err5^2 / sqrt(err5^2 + 0.01 err3^2)``)."""
-    n = u.shape[0]
+def _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol, n):
+    """Scaled RMS error of the embedded estimate over ``u[:n]``; DOP853's combined
+    5th/3rd-order form when ``has_aux`` (``dop853.f``: ``err5^2 / sqrt(err5^2 + 0.01 err3^2)``)."""
     s1 = e.shape[0]
     sq5 = 0.0
     sq3 = 0.0
@@ -339,14 +338,15 @@ def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W
 def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, modes,
         tableau, control, t_out, u_out, quadrature, stats, work):
     """The integrator: arguments of :func:`integrate` with ``tableau = (a, c, b, e, e_aux,
-    dense, error_order)`` and ``control = (rtol, atol, h0, h_fixed, max_steps)`` as tuples (an
-    inlined call takes fewer than 30 arguments), plus ``quadrature = (q_index, n_harm, gx, gw,
+    dense, error_order)`` and ``control = (rtol, atol, h0, h_fixed, max_steps, n_err)`` as
+    tuples (an inlined call takes fewer than 30 arguments; ``n_err``: the leading components
+    whose error controls the step), plus ``quadrature = (q_index, n_harm, gx, gw,
     max_phase, coef)``: the Fourier integrals of ``u[q_index]`` are added to ``coef``
     (2 n_harm + 1, len(q_index)); gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
     max_phase : radians of ``cos(n_harm t)`` per panel. ``u`` (the state at ``t0``) is advanced
     in place to ``t1``; ``work``: zeros of :func:`work_size`."""
     a, c, b, e, e_aux, dense, error_order = tableau
-    rtol, atol, h0, h_fixed, max_steps = control
+    rtol, atol, h0, h_fixed, max_steps, n_err = control
     q_index, n_harm, gx, gw, max_phase, coef = quadrature
     n = u.shape[0]
     s = b.shape[0]
@@ -419,7 +419,7 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
         nfev += s
         err = 0.0
         if not fixed:
-            err = _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol)
+            err = _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol, n_err)
             if not (err <= 1.0):
                 if np.isfinite(err):
                     h *= max(_MIN_FACTOR, _SAFETY * err ** expo)
@@ -554,22 +554,24 @@ _apply_at = function_at(APPLY_TYPE)
 
 @njit(types.float64[::1](I1, types.int64, types.int64, types.float64, types.float64, F1, F1, I1,
                          I1, F2, F1, F1, F1, F1, F2, types.float64, types.float64,
-                         types.float64, types.float64, types.float64, types.int64, F1, F2,
-                         I1, types.int64, F1, F1, types.float64, F2, I1), cache=True)
+                         types.float64, types.float64, types.float64, types.int64,
+                         types.int64, F1, F2, I1, types.int64, F1, F1, types.float64, F2, I1),
+      cache=True)
 def integrate_fourier(funcs, n_events, n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e,
-                      e_aux, dense, error_order, rtol, atol, h0, h_fixed, max_steps, t_out,
-                      u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
+                      e_aux, dense, error_order, rtol, atol, h0, h_fixed, max_steps, n_err,
+                      t_out, u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
     """:func:`integrate` with the three functions as their addresses ``funcs``
-    (:func:`function_addresses`), plus the Fourier integrals of ``u[q_index]`` (module
-    docstring) added to ``coef`` (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes
-    and weights on ``[0, 1]``; max_phase : radians of ``cos(n_harm t)`` per panel."""
+    (:func:`function_addresses`) and the step size controlled by the error of ``u[:n_err]``
+    only, plus the Fourier integrals of ``u[q_index]`` (module docstring) added to ``coef``
+    (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
+    max_phase : radians of ``cos(n_harm t)`` per panel."""
     u = u0.copy()
     work = np.zeros(work_size(u.shape[0], a.shape[0], n_events, gx.shape[0], dense.shape[0],
                               q_index.shape[0]))
     run(_rhs_at(funcs[0], funcs[1]), _rhs_at(funcs[2], funcs[3]), _apply_at(funcs[4], funcs[5]),
         n_events, n_event_state, t0, t1, u, fp, ip, modes,
-        (a, c, b, e, e_aux, dense, error_order), (rtol, atol, h0, h_fixed, max_steps), t_out,
-        u_out, (q_index, n_harm, gx, gw, max_phase, coef), stats, work)
+        (a, c, b, e, e_aux, dense, error_order), (rtol, atol, h0, h_fixed, max_steps, n_err),
+        t_out, u_out, (q_index, n_harm, gx, gw, max_phase, coef), stats, work)
     return u
 
 
@@ -613,5 +615,6 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
     """
     return integrate_fourier(function_addresses(rhs, events, apply_event), n_events,
                              n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e, e_aux, dense,
-                             error_order, rtol, atol, h0, h_fixed, max_steps, t_out, u_out,
+                             error_order, rtol, atol, h0, h_fixed, max_steps, u0.shape[0],
+                             t_out, u_out,
                              _NO_INDEX, 0, _NO_NODES, _NO_NODES, 1.0, _NO_COEF, stats)

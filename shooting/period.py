@@ -126,9 +126,16 @@ class PeriodMap:
         h0 = options.first_step if options.first_step is not None else TWO_PI / 100.0
         # every argument but the modes, in the kernel's order (prepared once)
         self._head = (self._funcs, self._n_ev, ny, 0.0, TWO_PI, self._u0, self._fp, self._ip)
+        # smooth models: the steps follow the error of the orbit y only, the variational
+        # equations ride along (a Newton step needs a far less accurate Jacobian than residual;
+        # Duffing at 1e-12: 46 steps instead of 59). With switching elements the sensitivities
+        # jump at every event and Newton's path near grazing and slip onset depends on them:
+        # their error keeps its share of the step control.
+        n_err = ny if model.smooth else self._u0.size
         self._tail = (*_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
-                      options.fixed_step or 0.0, options.max_steps, np.zeros(0), np.zeros((0, 0)),
-                      self._q_index, N, *gauss_panel(), MAX_PANEL_PHASE, self._coef, self._stats)
+                      options.fixed_step or 0.0, options.max_steps, n_err, np.zeros(0),
+                      np.zeros((0, 0)), self._q_index, N, *gauss_panel(), MAX_PANEL_PHASE,
+                      self._coef, self._stats)
         self._kernel = _entry_point(_rk.integrate_fourier)
 
     def run(self, y0, omega: float, f_cos):

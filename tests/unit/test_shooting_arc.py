@@ -61,6 +61,39 @@ def test_arc_point_acceptance_needs_a_small_residual():
     assert arc_module._good(R, 4e-3, 1e-9)
 
 
+def test_arc_never_reports_an_overshoot_as_the_target():
+    # the step that crosses the stop amplitude is replaced by a solve exactly there; when that
+    # solve fails, the crossing point (another amplitude) must not come back as TARGET_REACHED
+    system = make_system("duffing")
+    model = StructureModel.from_system(system)
+    x_stop = 0.3
+
+    def solve(kind, value, guess):
+        res = _solve(model, guess, amplitude=value if kind == "amplitude" else None,
+                     fixed_omega=kind == "omega")
+        if kind == "amplitude" and value == x_stop:
+            return type(res)(**{**res.__dict__, "status": Status.MAX_ITERATIONS})
+        return res
+
+    ref = shooting.solve_point(system, amplitude=0.1)
+    first = _solve(model, OrbitGuess(y0=np.array([ref.x_cos[:, 0].sum(), ref.omega * (
+        np.arange(ref.harmonics + 1) * ref.x_sin[:, 0]).sum()]), omega=ref.omega,
+        forces=np.array([ref.force_amplitude])), amplitude=0.1)
+    control = arc_module.ArcStep(step=0.02, min_step=1e-6, max_step=0.1, max_turn=0.3,
+                                 residual_tol=1e-9)
+    out = arc_module.arc(solve, lambda r: r.period.x_sin[1, 0], first, 0.1, x_stop,
+                         control=control, force_floor=1e-3, max_points=500)
+    assert out.stop is not Status.TARGET_REACHED and x_stop not in out.amplitudes
+
+
+def test_solve_point_lands_on_the_amplitude_at_tight_tolerances():
+    # at rtol = 1e-14 the landing solve's residual (~newton_tol) once exceeded the acceptance
+    # threshold and an orbit at X = 0.824 m was returned, converged, for 0.8 m
+    sol = shooting.solve_point(make_system("duffing"), amplitude=0.8,
+                               options=ShootingOptions(rtol=1e-14, atol=1e-14))
+    assert sol.converged and sol.amplitude == pytest.approx(0.8, rel=1e-12)
+
+
 def test_jenkins_arc_passes_slip_onset_and_the_folds_in_amplitude():
     # from the stuck state: slip onset at F_s / k_T, then the curve winds; the first folds in X
     # lie at X = 0.0281 and 0.0121 m (hb and shooting agree on them to 1e-3). The second fold

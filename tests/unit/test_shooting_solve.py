@@ -15,9 +15,11 @@ from shooting.solve import _Equations, phase_resonance
 from systems import make_system
 from systems.solution import Status
 
-COARSE = ShootingOptions(rtol=1e-10, atol=1e-10)
 FINE = ShootingOptions(rtol=1e-12, atol=1e-12)
-# acceptance: omega and zeta self-consistent under tolerance refinement
+# acceptance: omega and zeta self-consistent under tolerance refinement, from the default
+# tolerances (1e-12) to 100 times tighter (rtol = 1e-10 gives Duffing's zeta to ~3e-10: not a
+# setting that claims 1e-10)
+REFINED = ShootingOptions(rtol=1e-14, atol=1e-14)
 SMOOTH_CONSISTENCY = 1e-10
 NONSMOOTH_CONSISTENCY = 1e-8
 # acceptance: linear zeta = c / (2 sqrt(k m)) to 1e-10
@@ -66,8 +68,8 @@ def test_jenkins_stuck_regime_is_linear():
 ])
 def test_self_consistent_under_tolerance_refinement(name, X, tol):
     sys_ = make_system(name)
-    a = shooting.solve_point(sys_, amplitude=X, options=COARSE)
-    b = shooting.solve_point(sys_, amplitude=X, guess=a, options=FINE)
+    a = shooting.solve_point(sys_, amplitude=X)
+    b = shooting.solve_point(sys_, amplitude=X, guess=a, options=REFINED)
     assert a.converged and b.converged
     assert abs(a.omega - b.omega) < tol * b.omega
     assert abs(zeta_eq30(a) - zeta_eq30(b)) < tol * zeta_eq30(b)
