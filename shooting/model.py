@@ -179,8 +179,8 @@ class StructureModel:
         y = np.array(y0, dtype=float)
         if y.shape != (self.n_y,) or not np.isfinite(y).all():
             raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
-        n = self.n_dof
         modes = np.zeros(2 * self.n_el, dtype=np.int64)
+        n = self.M.shape[0]
         for e, etype, dof, slot, p0, p1 in self._switching:
             x, v = float(y[dof]), float(y[n + dof])
             if etype == L.CONTACT:

@@ -17,11 +17,12 @@ Jenkins slider at ``tau = 0`` has ``w = x -+ F_s/k_T``, and one stuck all period
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf, dgetrs
+from scipy.linalg.lapack import dgesv, dgetrs
 
 from systems.solution import Status
 
@@ -106,6 +107,7 @@ class _Equations:
             del unknown[0]  # omega is prescribed, every F_h unknown
         elif amplitude is None:
             del unknown[1]  # F_1 is prescribed
+        self.unknown_list = unknown
         self.unknown = unknown = np.array(unknown, dtype=np.int64)
         self.omega_unknown = not fixed_omega
         self.par_cols = ny + unknown
@@ -167,17 +169,22 @@ _ALL = slice(None)
 
 
 def _finite(a) -> bool:
+    if a.size <= 64:  # the Newton's vectors and matrices: Python floats beat numpy's reduction
+        return all(map(math.isfinite, a.ravel().tolist()))
     return bool(np.isfinite(a).all())
 
 
 # LAPACK directly: numpy's solve / inv on a 3 x 3 system cost ~4 us of wrapping for ~0.1 us of
 # arithmetic, several times per Newton iteration
-def _factor(J):
-    """LU factors of ``J`` (``dgetrf``), or None when it is singular or not finite."""
+def _factor_solve(J, R):
+    """``(LU factors of J, dz)`` with ``J dz = -R`` (``dgesv``); ``dz`` None when ``J`` is
+    singular or the solution is not finite."""
     if not _finite(J):
-        return None
-    lu, piv, info = dgetrf(J)
-    return (lu, piv) if info == 0 else None
+        return None, None
+    lu, piv, dz, info = dgesv(J, R)
+    if info != 0 or not _finite(dz):
+        return None, None
+    return (lu, piv), -dz
 
 
 def _solve(lu, R):
@@ -240,8 +247,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
             status = Status.NOT_FINITE
             break
         # factored once: solved for this residual and, when it verifies, the record's
-        lu = _factor(J)
-        dz = _solve(lu, R)
+        lu, dz = _factor_solve(J, R)
         if dz is None:  # a non-finite residual or Jacobian, or a singular Jacobian
             status = Status.SINGULAR if _finite(R) and _finite(J) else Status.NOT_FINITE
             break
@@ -287,8 +293,9 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
 def _step(eq: _Equations, y0, p, dz, nf: int, E):
     """``(y0, p)`` after the update ``dz``; far from the orbit a full step can throw omega across
     zero, so omega's relative change is capped at ``MAX_OMEGA_CHANGE``."""
-    d_omega = dz[nf] if eq.omega_unknown else 0.0
-    cap = min(1.0, MAX_OMEGA_CHANGE * p[0] / max(abs(d_omega), 1e-300))
+    d_omega = float(dz[nf]) if eq.omega_unknown else 0.0
+    cap = min(1.0, MAX_OMEGA_CHANGE * float(p[0]) / max(abs(d_omega), 1e-300))
     p = p.copy()
-    p[eq.unknown] += cap * dz[nf:]
+    for k, i in enumerate(eq.unknown_list):
+        p[i] += cap * dz[nf + k]
     return y0 + cap * eq.state_step(dz, nf, E), p
