@@ -178,39 +178,56 @@ def base_rhs(tau, u, fp, ip, modes, out):
 @njit(inline="always")
 def tangent_rhs(tau, u, fp, ip, modes, out):
     """``out[n_y:]``: the variational equations; needs ``out[:n_y]`` from :func:`base_rhs`.
-    The x-rows of each column hold the net force variation until ``M^-1`` is applied."""
+    The x-rows hold the net force variation until ``M^-1`` is applied. Rows are contiguous in
+    the columns (the parameters), so every inner loop runs over the columns and each element's
+    tangent is evaluated once."""
     n, ne, nj, ny, nb, npar = layout(ip)
     om = fp[FP_OMEGA]
     d = ip[IP_DRIVE]
     mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
     mo = FP_HDR + 3 * n * n
-    for j in range(npar):
-        dom = 1.0 if j == ny else 0.0
-        for i in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc -= (fp[co + i * n + k] * u[nb + (n + k) * npar + j]
-                        + fp[ko + i * n + k] * u[nb + k * npar + j])
-            out[nb + i * npar + j] = acc
-        if j > ny:
-            out[nb + d * npar + j] += np.cos(ip[IP_HDR + 3 * ne + j - ny - 1] * tau)
-        for e in range(ne):
-            et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-            w = u[2 * n + slot] if slot >= 0 else 0.0
-            fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
-            dx = u[nb + dof * npar + j]
-            dw = u[nb + (2 * n + slot) * npar + j] if slot >= 0 else 0.0
-            out[nb + dof * npar + j] -= fx * dx + fw * dw
-            if slot >= 0:
-                dv = u[nb + (n + dof) * npar + j] if modes[e] != 0 else 0.0
-                out[nb + (2 * n + slot) * npar + j] = (dv - out[2 * n + slot] * dom) / om
-        for i in range(n):
+    # force variation: -(C dv + K dx), plus the drive's cos(h_k tau) in the F_k columns
+    for i in range(n):
+        row = nb + i * npar
+        for j in range(npar):
+            out[row + j] = 0.0
+        for k in range(n):
+            c_ik, k_ik = fp[co + i * n + k], fp[ko + i * n + k]
+            rx, rv = nb + k * npar, nb + (n + k) * npar
+            for j in range(npar):
+                out[row + j] -= c_ik * u[rv + j] + k_ik * u[rx + j]
+    for k in range(npar - ny - 1):
+        out[nb + d * npar + ny + 1 + k] += np.cos(ip[IP_HDR + 3 * ne + k] * tau)
+    for e in range(ne):
+        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        w = u[2 * n + slot] if slot >= 0 else 0.0
+        fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        rx = nb + dof * npar
+        if slot < 0:
+            for j in range(npar):
+                out[rx + j] -= fx * u[rx + j]
+            continue
+        rw, rv = nb + (2 * n + slot) * npar, nb + (n + dof) * npar
+        slips = modes[e] != 0
+        for j in range(npar):
+            out[rx + j] -= fx * u[rx + j] + fw * u[rw + j]
+            out[rw + j] = (u[rv + j] if slips else 0.0) / om
+        out[rw + ny] -= out[2 * n + slot] / om  # d/domega of the 1/omega time scale
+    # v-rows: M^-1 force variation / omega; x-rows: dv / omega (minus the omega derivative of
+    # the time scale in the omega column)
+    for i in range(n):
+        row = nb + (n + i) * npar
+        for j in range(npar):
             acc = 0.0
             for k in range(n):
                 acc += fp[mi + i * n + k] * out[nb + k * npar + j]
-            out[nb + (n + i) * npar + j] = (acc - out[n + i] * dom) / om
-        for i in range(n):
-            out[nb + i * npar + j] = (u[nb + (n + i) * npar + j] - out[i] * dom) / om
+            out[row + j] = acc / om
+        out[row + ny] -= out[n + i] / om
+    for i in range(n):
+        row = nb + i * npar
+        for j in range(npar):
+            out[row + j] = u[nb + (n + i) * npar + j] / om
+        out[row + ny] -= out[i] / om
 
 
 # rhs and events run without reference counting (see shooting._rk.hot): they allocate nothing
