@@ -28,9 +28,9 @@ X_TARGET = 0.8
 X_GUESS = 0.78
 SAMPLES = 64
 REPEAT = 20
-# best of ROUNDS timings (for both methods): other processes on the machine only add time
-ROUNDS = 7
-BASELINE_ROUNDS = 3
+# best of ROUNDS timings of each method, the two interleaved: other processes on the machine
+# only add time, and a burst of them hits both methods' rounds alike
+ROUNDS = 9
 # both methods converge to about 1e-10; their omegas must agree to that
 OMEGA_AGREEMENT = 1e-10
 
@@ -92,21 +92,18 @@ def main() -> None:
     guess = shooting.solve_point(sys_, amplitude=X_GUESS)
     F = target.force_amplitude
 
-    ours = np.inf
+    z0 = [guess.x_cos[:, 0].sum(), guess.omega * (np.arange(16) * guess.x_sin[:, 0]).sum(),
+          guess.omega]
+    ours = base = np.inf
     for _ in range(ROUNDS):
         t = time.perf_counter()
         for _ in range(REPEAT):
             sol = shooting.solve_point(sys_, force=F, guess=guess)
         ours = min(ours, (time.perf_counter() - t) / REPEAT)
-    assert sol.converged
-
-    z0 = [guess.x_cos[:, 0].sum(), guess.omega * (np.arange(16) * guess.x_sin[:, 0]).sum(),
-          guess.omega]
-    base = np.inf
-    for _ in range(BASELINE_ROUNDS):
         t = time.perf_counter()
         z, info = baseline_orbit(F, z0)
         base = min(base, time.perf_counter() - t)
+    assert sol.converged
 
     passes = pass_times(sys_, sol)
     cold = compile_time()
