@@ -88,6 +88,9 @@ def _period_map(model, resonant, harmonics: int, sens: bool, opts) -> PeriodMap:
     return prepared_map(model, resonant, harmonics=harmonics, sensitivities=sens, options=opts)
 
 
+_ALL = slice(None)  # every component of y(0) free (no Jenkins slider)
+
+
 class _Equations:
     """The phase-resonance equations (module docstring) of one form, assembled from the raw
     output of :meth:`PeriodMap.run` with index arrays prepared once. The unknowns are
@@ -165,9 +168,6 @@ def _looser(options: IntegratorOptions, tol: float) -> IntegratorOptions:
     return replace(options, rtol=max(options.rtol, tol), atol=max(options.atol, tol))
 
 
-_ALL = slice(None)
-
-
 def _finite(a) -> bool:
     if a.size <= 64:  # the Newton's vectors and matrices: Python floats beat numpy's reduction
         return all(map(math.isfinite, a.ravel().tolist()))
@@ -188,8 +188,8 @@ def _factor_solve(J, R):
 
 
 def _solve(lu, R):
-    """``dz`` with ``J dz = -R`` from :func:`_factor`'s factors; None when there are none or
-    the solution is not finite."""
+    """``dz`` with ``J dz = -R`` from :func:`_factor_solve`'s factors; None when there are none
+    or the solution is not finite."""
     if lu is None:
         return None
     dz, info = dgetrs(lu[0], lu[1], R)
