@@ -138,6 +138,16 @@ def _leap(solve, amplitude, rs, ps, control: ArcStep, force_floor: float):
     return None
 
 
+def _land(solve, x_stop: float, x_a: float, a, x_b: float, b, residual_tol: float):
+    """The amplitude solve at ``x_stop`` from the point interpolated between the orbits ``a``
+    (at ``x_a``) and ``b`` (at ``x_b``) on either side of it; None unless it is good."""
+    va, vb = a.point.vector(), b.point.vector()
+    s = (x_stop - x_a) / (x_b - x_a)
+    z = va + s * (vb - va) if va.size == vb.size else vb
+    land = solve("amplitude", x_stop, OrbitGuess.from_vector(z, b.point.y0.shape[0]))
+    return land if _good(land, x_stop, residual_tol) else None
+
+
 def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: float, *, control: ArcStep,
         force_floor: float, max_points: int, progress: Callable[[str], None] | None = None,
         stop_when: Callable | None = None) -> MarchResult:
@@ -178,6 +188,22 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
                                    message=f"step {h:.3g} fell below {control.min_step:.3g} after "
                                            f"X = {xs[-1]:.6g} m, omega = {rs[-1].point.omega:.6g} rad/s"
                                            + "".join(notes))
+            if (leapt[0] - x_stop) * (xs[-1] - x_stop) <= 0.0:
+                # leapt over the target: land on it between the last orbit and the leap's
+                land = _land(solve, x_stop, xs[-1], rs[-1], leapt[0], leapt[1],
+                             control.residual_tol)
+                if land is None:
+                    return MarchResult(amplitudes=tuple(xs), results=tuple(rs),
+                                       stop=Status.STEP_TOO_SMALL,
+                                       message=f"leapt from X = {xs[-1]:.6g} m past the stop "
+                                               f"amplitude and could not land on it"
+                                               + "".join(notes))
+                xs.append(x_stop)
+                rs.append(land)
+                return MarchResult(amplitudes=tuple(xs), results=tuple(rs),
+                                   stop=Status.TARGET_REACHED,
+                                   message="reached the stop amplitude after a leap over a "
+                                           "corner" + "".join(notes))
             notes.append(f"; leapt from X = {xs[-1]:.6g} m to {leapt[0]:.6g} m over a corner")
             xs.append(leapt[0])
             rs.append(leapt[1])
@@ -213,11 +239,8 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
             h *= 0.5
             continue
         if (x_new - x_stop) * (xs[-1] - x_stop) <= 0.0:
-            # crossed the target: land exactly on it from the interpolated point
-            s = (x_stop - xs[-1]) / (x_new - xs[-1])
-            z = v + s * (res.point.vector() - v) if v.size == res.point.vector().size else res.point.vector()
-            land = solve("amplitude", x_stop, OrbitGuess.from_vector(z, n_y))
-            if not _good(land, x_stop, control.residual_tol):
+            land = _land(solve, x_stop, xs[-1], rs[-1], x_new, res, control.residual_tol)
+            if land is None:
                 h *= 0.5  # as a failed corrector: a shorter step crosses closer to the target
                 continue
             xs.append(x_stop)

@@ -86,6 +86,36 @@ def test_arc_never_reports_an_overshoot_as_the_target():
     assert out.stop is not Status.TARGET_REACHED and x_stop not in out.amplitudes
 
 
+def test_arc_lands_on_the_target_after_a_leap_over_it():
+    # correctors failing just past the first step shrink the step below min_step; the leap that
+    # follows jumps over the stop amplitude and must land on it, not run on past it
+    system = make_system("duffing")
+    model = StructureModel.from_system(system)
+    calls = []
+
+    def solve(kind, value, guess):
+        calls.append(value)
+        res = _solve(model, guess, amplitude=value if kind == "amplitude" else None,
+                     fixed_omega=kind == "omega")
+        if 2 <= len(calls) <= 6:
+            return type(res)(**{**res.__dict__, "status": Status.MAX_ITERATIONS})
+        return res
+
+    ref = shooting.solve_point(system, amplitude=0.1)
+    first = _solve(model, OrbitGuess(y0=np.array([ref.x_cos[:, 0].sum(), ref.omega * (
+        np.arange(ref.harmonics + 1) * ref.x_sin[:, 0]).sum()]), omega=ref.omega,
+        forces=np.array([ref.force_amplitude])), amplitude=0.1)
+    x1 = 0.1 * np.exp(0.02)               # the first step's amplitude
+    x_stop = x1 * np.exp(0.002)           # between it and the first leap, 4 min_step ahead
+    control = arc_module.ArcStep(step=0.02, min_step=1e-3, max_step=0.1, max_turn=0.3,
+                                 residual_tol=1e-9)
+    out = arc_module.arc(solve, lambda r: r.period.x_sin[1, 0], first, 0.1, x_stop,
+                         control=control, force_floor=1e-3, max_points=50)
+    assert out.stop is Status.TARGET_REACHED and "leap" in out.message
+    assert out.amplitudes[-1] == x_stop and len(out.amplitudes) == 3
+    assert out.results[-1].period.x_sin[1, 0] == pytest.approx(x_stop, rel=1e-12)
+
+
 def test_solve_point_lands_on_the_amplitude_at_tight_tolerances():
     # at rtol = 1e-14 the landing solve's residual (~newton_tol) once exceeded the acceptance
     # threshold and an orbit at X = 0.824 m was returned, converged, for 0.8 m
