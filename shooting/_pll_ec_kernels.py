@@ -28,7 +28,9 @@ from ._rk import RHS_SIG
 from ._shaker_kernels import _ec_rhs
 
 
-@njit(cache=True)
+# Nothing here allocates: every kernel compiles without reference counting (``_nrt=False``,
+# see shooting._rk.hot), which the integrator calls ~15 times per step.
+@njit(cache=True, _nrt=False)
 def _views(fp, ip):
     off = IP_HDR + 3 * ip[IP_NEL] + ip[IP_NFORCE]
     lay = ip[off:off + N_LAYOUT]
@@ -36,7 +38,7 @@ def _views(fp, ip):
     return lay, fp[fp0:fp0 + N_PARAMS]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stinger_force(u, fp, ip):
     """``f_st = k_s2 s + c_s2 s_v`` (N), the force gauge reading."""
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
@@ -45,7 +47,7 @@ def stinger_force(u, fp, ip):
     return fp[so + 6] * u[ny] + fp[so + 7] * u[ny + 1]
 
 
-@njit(RHS_SIG, cache=True)
+@njit(RHS_SIG, cache=True, _nrt=False)
 def ec_loop_rhs(tau, u, fp, ip, modes, out):
     """Closed-loop ``du/dtau``: the plant rows from ``shooting._shaker_kernels`` with the
     current ``Omega`` and voltage ``(V, 0)`` written into its slots of ``fp``."""
@@ -63,7 +65,7 @@ def ec_loop_rhs(tau, u, fp, ip, modes, out):
     control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def ec_signals(tau, U, fp, ip, rec):
     """Per-sample records (``shooting._pll_kernels.R_*``) from sampled states ``U`` (n_s, n_u)
     at phases ``tau`` (n_s,); the force columns hold the stinger force, the level the voltage."""

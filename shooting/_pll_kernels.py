@@ -49,7 +49,9 @@ R_X, R_F, R_XM, R_FM, R_OMEGA, R_EPS, R_LEVEL, R_XEST, R_T = range(9)
 N_RECORD = 9
 
 
-@njit(cache=True)
+# Nothing here allocates: every kernel compiles without reference counting (``_nrt=False``,
+# see shooting._rk.hot), which the integrator calls ~15 times per step.
+@njit(cache=True, _nrt=False)
 def ramp(t, p):
     """Half-cosine ramp from ``p[P_L0]`` to ``p[P_L1]`` starting at ``p[P_T0]`` over ``p[P_TR]``."""
     s = (t - p[P_T0]) / p[P_TR]
@@ -60,13 +62,13 @@ def ramp(t, p):
     return p[P_L0] + (p[P_L1] - p[P_L0]) * 0.5 * (1.0 - math.cos(math.pi * s))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def wrap(a):
     """Angle wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def phase_error(u, lay, p):
     """``eps = wrap(theta_ref - (phi_x - phi_f))`` from the fundamental filter coefficients."""
     h = lay[L_H]
@@ -76,7 +78,7 @@ def phase_error(u, lay, p):
     return wrap(p[P_THETA_REF] - (phx - phf))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def amplitude_estimate(u, lay):
     """``|X_1|`` of the response filter, m."""
     h = lay[L_H]
@@ -84,13 +86,13 @@ def amplitude_estimate(u, lay):
     return math.hypot(u[cx + 1], u[cx + 1 + h])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def loop_open(u, lay, p):
     """True before the phase loop closes (``P_CLOSE_AT``)."""
     return u[lay[L_T]] < p[P_CLOSE_AT]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def frequency(u, lay, p):
     """``Omega`` (rad/s): held, open (``Omega_0 + k_i z``), or the PI law clipped to
     ``[Omega_min, Omega_max]``."""
@@ -102,7 +104,7 @@ def frequency(u, lay, p):
     return min(max(om, p[P_OMEGA_MIN]), p[P_OMEGA_MAX])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def level(u, lay, p):
     """Force amplitude ``F`` (N): held, ramped, or from the amplitude PI loop (>= 0)."""
     if p[P_HOLD] > 0.0:
@@ -114,7 +116,7 @@ def level(u, lay, p):
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _filter_rhs(u, du, c0, y, ct, st, h, mu, wl, demod, inv_om):
     """Rates of one filter's coefficients ``u[c0:c0 + 2h + 1]`` for the measurement ``y``."""
     if demod > 0.0:
@@ -138,7 +140,7 @@ def _filter_rhs(u, du, c0, y, ct, st, h, mu, wl, demod, inv_om):
         du[c0 + 1 + h + k] = g * sk
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def noise_value(tau, fp, off, n, h, ch):
     """First-order hold of the noise samples ``fp[off + ch*(n+2) + k]`` at ``tau = k h``: linear
     inside each fixed step, so every RK step sees a smooth input."""
@@ -157,14 +159,14 @@ def noise_value(tau, fp, off, n, h, ch):
 
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _views(fp, ip):
     lay = ip[ip[ip.shape[0] - 1]:]
     fp0 = lay[L_FP0]
     return lay, fp[fp0:fp0 + N_PARAMS]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
     """Rates of the filters (measured force ``fm`` N and response ``xm`` m), the phase
     integrator ``z`` and the amplitude integrator ``z_a``, divided by ``Omega``; shared by
@@ -184,7 +186,7 @@ def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
             out[lay[L_ZA]] = 0.0
 
 
-@njit(RHS_SIG, cache=True)
+@njit(RHS_SIG, cache=True, _nrt=False)
 def loop_rhs(tau, u, fp, ip, modes, out):
     """Closed-loop ``du/dtau``. The plant rows come from ``shooting._structure.base_rhs`` (the
     same force laws as shooting) with the current ``Omega`` and ``F`` written into its slots of
@@ -203,7 +205,7 @@ def loop_rhs(tau, u, fp, ip, modes, out):
     control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def record_row(rec, j, tau, u, f, level_value, fp, lay, p):
     """Row ``j`` of the per-sample records (``R_*``) at phase ``tau``, state ``u``, true force
     ``f`` (N) and level ``level_value``."""
@@ -219,7 +221,7 @@ def record_row(rec, j, tau, u, f, level_value, fp, lay, p):
     rec[j, R_T] = u[lay[L_T]]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def signals(tau, U, fp, ip, rec):
     """Per-sample records (``R_*`` columns of ``rec``) from sampled states ``U`` (n_s, n_u) at
     phases ``tau`` (n_s,): true and measured response and force, Omega, eps, F, |X_1| estimate,

@@ -35,7 +35,8 @@ _TWO_PI = 2.0 * np.pi
 N_SHAKER_PAR = 11
 
 
-@njit(cache=True)
+# no allocation: compiled without reference counting, as shooting._structure.rhs
+@njit(cache=True, _nrt=False)
 def _ec_rhs(tau, u, fp, ip, modes, out):
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
     nh = ip[ip.shape[0] - 1]
@@ -68,21 +69,21 @@ def _ec_rhs(tau, u, fp, ip, modes, out):
         ns = n + 3
         q0 = ny + 3
         c1, s1 = np.cos(tau), np.sin(tau)
-        sig = np.empty(ns)
+        # the signals [x (n), f_st, x_a, i], written first as the mean's rates
         for i in range(n):
-            sig[i] = u[i]
-        sig[n], sig[n + 1], sig[n + 2] = f_st, xa, cur
-        for j in range(ns):
-            out[q0 + j] = sig[j] / _TWO_PI
+            out[q0 + i] = u[i]
+        out[q0 + n], out[q0 + n + 1], out[q0 + n + 2] = f_st, xa, cur
         ck, sk = 1.0, 0.0
         for k in range(1, nh + 1):
             ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
             for j in range(ns):
-                out[q0 + k * ns + j] = sig[j] * ck / np.pi
-                out[q0 + (nh + k) * ns + j] = sig[j] * sk / np.pi
+                out[q0 + k * ns + j] = out[q0 + j] * ck / np.pi
+                out[q0 + (nh + k) * ns + j] = out[q0 + j] * sk / np.pi
+        for j in range(ns):
+            out[q0 + j] /= _TWO_PI
 
 
-@njit(RHS_SIG, cache=True)
+@njit(RHS_SIG, cache=True, _nrt=False)
 def ec_rhs(tau, u, fp, ip, modes, out):
     """The coupled equations and the quadratures (module docstring)."""
     _ec_rhs(tau, u, fp, ip, modes, out)
