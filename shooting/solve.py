@@ -110,7 +110,6 @@ class _Equations:
             del unknown[0]  # omega is prescribed, every F_h unknown
         elif amplitude is None:
             del unknown[1]  # F_1 is prescribed
-        self.unknown_list = unknown
         self.unknown = unknown = np.array(unknown, dtype=np.int64)
         self.omega_unknown = not fixed_omega
         self.par_cols = ny + unknown
@@ -296,6 +295,6 @@ def _step(eq: _Equations, y0, p, dz, nf: int, E):
     d_omega = float(dz[nf]) if eq.omega_unknown else 0.0
     cap = min(1.0, MAX_OMEGA_CHANGE * float(p[0]) / max(abs(d_omega), 1e-300))
     p = p.copy()
-    for k, i in enumerate(eq.unknown_list):
+    for k, i in enumerate(eq.unknown.tolist()):
         p[i] += cap * dz[nf + k]
     return y0 + cap * eq.state_step(dz, nf, E), p

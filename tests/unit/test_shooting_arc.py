@@ -1,6 +1,7 @@
 """The frequency form of the phase-resonance Newton and the arc continuation past folds
 (``shooting.solve.phase_resonance(fixed_omega=True)``, ``shooting.continuation.arc``)."""
 import importlib
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -61,34 +62,9 @@ def test_arc_point_acceptance_needs_a_small_residual():
     assert arc_module._good(R, 4e-3, 1e-9)
 
 
-def test_arc_never_reports_an_overshoot_as_the_target():
-    # the step that crosses the stop amplitude is replaced by a solve exactly there; when that
-    # solve fails, the crossing point (another amplitude) must not come back as TARGET_REACHED
-    system = make_system("duffing")
-    model = StructureModel.from_system(system)
-    x_stop = 0.3
-
-    def solve(kind, value, guess):
-        res = _solve(model, guess, amplitude=value if kind == "amplitude" else None,
-                     fixed_omega=kind == "omega")
-        if kind == "amplitude" and value == x_stop:
-            return type(res)(**{**res.__dict__, "status": Status.MAX_ITERATIONS})
-        return res
-
-    ref = shooting.solve_point(system, amplitude=0.1)
-    first = _solve(model, OrbitGuess(y0=np.array([ref.x_cos[:, 0].sum(), ref.omega * (
-        np.arange(ref.harmonics + 1) * ref.x_sin[:, 0]).sum()]), omega=ref.omega,
-        forces=np.array([ref.force_amplitude])), amplitude=0.1)
-    control = arc_module.ArcStep(step=0.02, min_step=1e-6, max_step=0.1, max_turn=0.3,
-                                 residual_tol=1e-9)
-    out = arc_module.arc(solve, lambda r: r.period.x_sin[1, 0], first, 0.1, x_stop,
-                         control=control, force_floor=1e-3, max_points=500)
-    assert out.stop is not Status.TARGET_REACHED and x_stop not in out.amplitudes
-
-
-def test_arc_lands_on_the_target_after_a_leap_over_it():
-    # correctors failing just past the first step shrink the step below min_step; the leap that
-    # follows jumps over the stop amplitude and must land on it, not run on past it
+def _duffing_arc(x_stop, *, min_step, max_points, fails):
+    """Duffing's arc from X = 0.1 m to ``x_stop`` with a corrector that reports a failure
+    (MAX_ITERATIONS) whenever ``fails(kind, value, call_number)``."""
     system = make_system("duffing")
     model = StructureModel.from_system(system)
     calls = []
@@ -97,20 +73,34 @@ def test_arc_lands_on_the_target_after_a_leap_over_it():
         calls.append(value)
         res = _solve(model, guess, amplitude=value if kind == "amplitude" else None,
                      fixed_omega=kind == "omega")
-        if 2 <= len(calls) <= 6:
-            return type(res)(**{**res.__dict__, "status": Status.MAX_ITERATIONS})
-        return res
+        return replace(res, status=Status.MAX_ITERATIONS) if fails(kind, value, len(calls)) else res
 
     ref = shooting.solve_point(system, amplitude=0.1)
-    first = _solve(model, OrbitGuess(y0=np.array([ref.x_cos[:, 0].sum(), ref.omega * (
-        np.arange(ref.harmonics + 1) * ref.x_sin[:, 0]).sum()]), omega=ref.omega,
-        forces=np.array([ref.force_amplitude])), amplitude=0.1)
+    first = _solve(model, OrbitGuess(y0=model.state_from_harmonics(ref.omega, ref.x_cos, ref.x_sin),
+                                     omega=ref.omega, forces=np.array([ref.force_amplitude])),
+                   amplitude=0.1)
+    control = arc_module.ArcStep(step=0.02, min_step=min_step, max_step=0.1, max_turn=0.3,
+                                 residual_tol=1e-9)
+    return arc_module.arc(solve, lambda r: r.period.x_sin[1, 0], first, 0.1, x_stop,
+                          control=control, force_floor=1e-3, max_points=max_points)
+
+
+def test_arc_never_reports_an_overshoot_as_the_target():
+    # the step that crosses the stop amplitude is replaced by a solve exactly there; when that
+    # solve fails, the crossing point (another amplitude) must not come back as TARGET_REACHED
+    x_stop = 0.3
+    out = _duffing_arc(x_stop, min_step=1e-6, max_points=500,
+                       fails=lambda kind, value, n: kind == "amplitude" and value == x_stop)
+    assert out.stop is not Status.TARGET_REACHED and x_stop not in out.amplitudes
+
+
+def test_arc_lands_on_the_target_after_a_leap_over_it():
+    # correctors failing just past the first step (calls 2-6) shrink the step below min_step;
+    # the leap that follows jumps over the stop amplitude and must land on it, not run on past it
     x1 = 0.1 * np.exp(0.02)               # the first step's amplitude
     x_stop = x1 * np.exp(0.002)           # between it and the first leap, 4 min_step ahead
-    control = arc_module.ArcStep(step=0.02, min_step=1e-3, max_step=0.1, max_turn=0.3,
-                                 residual_tol=1e-9)
-    out = arc_module.arc(solve, lambda r: r.period.x_sin[1, 0], first, 0.1, x_stop,
-                         control=control, force_floor=1e-3, max_points=50)
+    out = _duffing_arc(x_stop, min_step=1e-3, max_points=50,
+                       fails=lambda kind, value, n: 2 <= n <= 6)
     assert out.stop is Status.TARGET_REACHED and "leap" in out.message
     assert out.amplitudes[-1] == x_stop and len(out.amplitudes) == 3
     assert out.results[-1].period.x_sin[1, 0] == pytest.approx(x_stop, rel=1e-12)
