@@ -44,10 +44,13 @@ class ShakerParams:
     G_A: float = 1.0
 
     def __post_init__(self):
+        # Errors name the parameter as the command line spells it (``--set shaker.G=...``).
         for f in _POSITIVE:
-            object.__setattr__(self, f, check_magnitude(f, check_positive(f, getattr(self, f)), zero=False))
+            name = f"shaker.{f}"
+            object.__setattr__(self, f, check_magnitude(name, check_positive(name, getattr(self, f)), zero=False))
         for f in _NONNEGATIVE:
-            object.__setattr__(self, f, check_magnitude(f, check_nonnegative(f, getattr(self, f))))
+            name = f"shaker.{f}"
+            object.__setattr__(self, f, check_magnitude(name, check_nonnegative(name, getattr(self, f))))
 
     def with_overrides(self, **values: float) -> "ShakerParams":
         """A copy with some values replaced; unknown names raise ``InputError``."""

@@ -18,7 +18,7 @@ BAD = [
     (["solve", "duffing", "--amplitude", "0.1", "--set", "m=0"], "m must be positive"),
     (["solve", "duffing", "--amplitude", "0.1", "--set", "k=-1"], "k must be positive"),
     (["solve", "duffing", "--amplitude", "0.1", "--set", "k=x"], "value must be a number"),
-    (["solve", "duffing", "--amplitude", "0.1", "--scenario", "ec", "--set", "shaker.R=-1"], "R must be positive"),
+    (["solve", "duffing", "--amplitude", "0.1", "--scenario", "ec", "--set", "shaker.R=-1"], "shaker.R must be positive"),
     (["solve", "duffing", "--amplitude", "0.1", "--scenario", "ec", "--set", "shaker.Q=1"], "unknown shaker parameter"),
     (["backbone", "duffing", "--amplitudes", "1:0.5:3"], "STOP must exceed START"),
     (["backbone", "duffing", "--amplitudes", "0.1:0.5"], "START:STOP:COUNT"),

@@ -129,7 +129,7 @@ def test_shaker_presets_and_overrides():
     (lambda: System(name="s", M=[[1.0]], C=[[0.0]], K=[[1.0]], response_dof=-1), r"response_dof must be in"),
     (lambda: make_shaker("modal_50a"), "unknown shaker 'modal_50a'"),
     (lambda: make_shaker(stiffness=1.0), "unknown shaker parameter 'stiffness'"),
-    (lambda: make_shaker(name="bk4809", m_a=-1.0), "m_a must be positive"),
+    (lambda: make_shaker(name="bk4809", m_a=-1.0), "shaker.m_a must be positive"),
     (lambda: make_shaker(L=-1e-4), "L must be non-negative"),
     (lambda: make_shaker(G_A=np.nan), "G_A must be finite"),
     (lambda: ShakerParams(m_a=1.0, k_s1=0.0, c_s1=0.0, R=0.0, L=0.0, G=1.0, k_s2=1.0, c_s2=0.0),
