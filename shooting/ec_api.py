@@ -19,7 +19,8 @@ from dataclasses import asdict, replace
 
 import numpy as np
 
-from systems.errors import InputError, check_positive
+from systems.errors import InputError
+from systems.limits import check_level
 from systems.scenarios import amplitude_range
 from systems.shaker import ShakerParams, make_shaker
 from systems.solution import Branch, PeriodicSolution, Status
@@ -146,7 +147,7 @@ def solve_point_ec(system, *, amplitude, force, voltage, harmonics, shaker, gues
     model = _model(system, shaker)
     level, value = next((k, v) for k, v in (("amplitude", amplitude), ("force", force),
                                             ("voltage", voltage)) if v is not None)
-    value = check_positive(level, value)
+    value = check_level(level, value)
     if guess is not None:
         res = _solve(model, _guess_from_record(model, guess), level, value, harmonics, options)
         return _record(system, model, harmonics, options, res)

@@ -54,6 +54,7 @@ import numpy as np
 from systems import Branch, InputError, PeriodicSolution, Status, System
 from systems.errors import check_finite, check_int, check_positive
 from systems.fourier import from_samples
+from systems.limits import check_level
 
 from .periodicity import capture_distance
 from .pll import ClosedLoop, PLLOptions
@@ -488,7 +489,7 @@ def run_experiment(system: System, levels, *, mode: str = "force", shaker=None,
     if lv.ndim != 1 or lv.size == 0:
         raise InputError(f"levels must be a non-empty list of numbers, got shape {lv.shape}")
     for x in lv:
-        check_positive("level", x)
+        check_level("level", x)
     o = options or ExperimentOptions()
     run = _Runner(system, mode, o, progress, shaker)
     results, sols, trend = [], [], []
@@ -602,7 +603,7 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
     o = options or ExperimentOptions()
     o = replace(o, harmonics=check_int("harmonics", harmonics, 1, o.pll.steps_per_period // 2 - 1))
     (mode, level), = given
-    run = run_experiment(system, [check_positive(mode, level)], mode=mode, shaker=shaker, options=o)
+    run = run_experiment(system, [check_level(mode, level)], mode=mode, shaker=shaker, options=o)
     lv = run.levels[0]
     if lv.solution is not None:
         return lv.solution

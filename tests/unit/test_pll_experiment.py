@@ -110,6 +110,8 @@ def test_validation_errors():
         run_experiment(system, [0.01], mode="velocity")
     with pytest.raises(InputError, match="level must be positive"):
         run_experiment(system, [0.01, -1.0])
+    with pytest.raises(InputError, match="level must be of magnitude in"):
+        run_experiment(system, [0.01, 1e-40])
     with pytest.raises(InputError, match="levels must be a non-empty"):
         run_experiment(system, [])
     for kw, msg in ((dict(settle_tol=0.0), "settle_tol must be positive"),

@@ -85,6 +85,7 @@ def test_level_forms_and_step_halving(monkeypatch):
     (dict(scenario="ec"), "exactly one of amplitude, force or voltage"),
     (dict(scenario="ec", amplitude=0.1, voltage=1.0), "exactly one"),
     (dict(scenario="ec", voltage=-1.0), "voltage must be positive"),
+    (dict(scenario="ec", voltage=1e40), "voltage must be of magnitude in"),
     (dict(scenario="ec", amplitude=0.1, shaker=1.0), "shaker must be a systems.ShakerParams"),
     (dict(amplitude=0.1, shaker=make_shaker()), "apply only to scenario 'ec'"),
 ])
