@@ -265,16 +265,20 @@ def _optimal_lambda_I(dbar: float, lam_r: float) -> float:
     ``lambda_I -> 0`` limit (Eq. C.28/C.33) equals the maximum frequency overshoot (Eq. 31)."""
     from scipy.optimize import brentq
 
-    n = 0 if (dbar < 0.5 or dbar > 2.0) else 1
-
     def phase_error_ratio(i):
         return lam_r ** 2 / (lam_r ** 2 + i ** 2) * math.exp(-2.0 * (lam_r / i) * math.atan(i / lam_r) + 2.0)
 
     def overshoot(i):
-        eta = i * (i ** 2 + 3 * lam_r ** 2 - dbar) / (lam_r * (2 * lam_r ** 2 - dbar))
+        # Eq. C.34 writes theta = n pi - atan(eta), eta = num/den, n = 1 for 0.5 <= dbar <= 2.
+        # num > 0 for every i > 0 and den changes sign at dbar = 0.5 and 2, so theta is
+        # atan2(num, -den): the same value, without the 0/0 at dbar = 0.5 (the default
+        # omega_LP = 0.1 omega_s meets it at zeta = 0.05).
+        num = i * (i ** 2 + 3 * lam_r ** 2 - dbar)
+        den = lam_r * (2 * lam_r ** 2 - dbar)
+        theta = math.atan2(num, -den)
         q = 1.0 + lam_r ** 2 / i ** 2
-        c2, s2 = (1 - eta ** 2) / (1 + eta ** 2), 2 * eta / (1 + eta ** 2)
-        return (math.exp(2 * lam_r / i * (n * math.pi - math.atan(eta))) / (lam_r ** 2 + i ** 2)
+        c2, s2 = math.cos(2 * theta), -math.sin(2 * theta)
+        return (math.exp(2 * lam_r / i * theta) / (lam_r ** 2 + i ** 2)
                 * (q * (2 * lam_r ** 2 - dbar) + (q * (dbar - 2 * lam_r ** 2) - lam_r ** 2 - i ** 2) * c2
                    - lam_r * (lam_r ** 2 / i + i) * s2))
 

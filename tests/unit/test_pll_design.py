@@ -39,6 +39,21 @@ def test_conservative_is_a_triple_real_pole():
     assert g.lambda_R == pytest.approx(-(0.05 + 1) / 3)
 
 
+def test_optimal_lambda_i_is_continuous_through_the_branch_switch():
+    """Eq. C.34 switches branch (n = 0 -> 1) at dbar = 0.5, where eta = num/0; the default
+    omega_LP = omega_s/10 meets it at zeta = 0.05 (Duffing with c = 0.1). The root there is the
+    limit of its neighbours (they differ by about 1.2e-7 per 1e-7 of dbar)."""
+    from shooting.pll_design import _optimal_lambda_I
+
+    def at(d):
+        return _optimal_lambda_I(d, -(d + 1.0) / 3.0)
+
+    below, mid, above = at(0.5 - 1e-7), at(0.5), at(0.5 + 1e-7)
+    assert mid == pytest.approx(0.5 * (below + above), rel=1e-12)
+    g = design_gains(linear_plant(make_system("duffing", c=0.1)))
+    assert g.design == "optimal" and g.lambda_I == pytest.approx(mid, rel=1e-6)
+
+
 def test_linear_plant_of_paper_systems():
     j = linear_plant(make_system("jenkins"))
     assert j.omega_s == pytest.approx(math.sqrt(51.0))
