@@ -118,12 +118,20 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
 
 def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, force=None):
     """Forced response of the small-amplitude linear system at its first natural frequency."""
-    omega = float(system.linear_modes().omega[0])
+    modes = system.linear_modes()
+    omega = float(modes.omega[0])
     d = model.drive_dof
     A = system.small_amplitude_stiffness() - omega**2 * system.M + 1j * omega * system.C
-    H = np.linalg.solve(A, np.eye(model.n_dof)[d].astype(complex))
-    F = force if force is not None else amplitude / abs(H[d])
-    X = F * H
+    if np.linalg.cond(A) < 1e12:
+        H = np.linalg.solve(A, np.eye(model.n_dof)[d].astype(complex))
+        F = force if force is not None else amplitude / abs(H[d])
+        X = F * H
+    else:
+        # Undamped at resonance (C = 0 on the first mode): H is infinite, its limit shape is the
+        # mode in quadrature (-i phi, as H_d = -i / (omega c) of a damped SDOF) and F -> 0.
+        phi = modes.phi[:, 0]
+        F = 0.0 if force is None else force
+        X = -1j * (amplitude if amplitude is not None else 1.0) * phi / phi[d]
     y0 = np.concatenate([X.real, (1j * omega * X).real, np.zeros(model.n_jenkins)])
     forces = np.zeros(len(resonant))
     forces[0] = F

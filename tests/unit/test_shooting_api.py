@@ -81,3 +81,17 @@ def test_guess_from_other_record_converges_fast():
     a = shooting.solve_point(DUFFING, amplitude=0.9)
     b = shooting.solve_point(DUFFING, amplitude=0.9, guess=a)
     assert b.converged and b.settings["newton_iterations"] <= 3
+
+
+def test_undamped_system_converges_to_the_free_oscillation():
+    """c = 0: the linear guess's H is infinite at resonance; the guess is the mode in quadrature
+    with F = 0, and the orbit is the conservative one. Independent checks: hb on the same system
+    (N_h 15, truncation far below 1e-9 at X = 0.5 m) and F1 -> 0 to the solver's tolerance."""
+    import hb
+
+    system = make_system("duffing", c=0.0)
+    sol = shooting.solve_point(system, amplitude=0.5)
+    ref = hb.solve_point(system, amplitude=0.5, harmonics=15)
+    assert sol.status is Status.CONVERGED and ref.status is Status.CONVERGED
+    assert abs(sol.force_amplitude) < 1e-10
+    assert sol.omega == pytest.approx(ref.omega, rel=1e-9)
