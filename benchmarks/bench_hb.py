@@ -7,6 +7,10 @@ residual-and-Jacobian evaluation of the same problem, so ``ratio`` is the cost o
 evaluations (Newton iterations plus tangent and bookkeeping). Target: < 1 ms per point for
 Duffing.
 
+Level solves: a warm Duffing point at a force level against the same point at its amplitude
+(same guess, X = 0.78 -> 0.8 m), and the same force solve without a guess. Target: the warm
+force solve within 2x the amplitude solve (issue 15 item 3; it was 30x).
+
 Run: ``python -m benchmarks.bench_hb`` or ``python benchmarks/bench_hb.py``.
 """
 from __future__ import annotations
@@ -15,12 +19,13 @@ import time
 
 import numpy as np
 
-from hb.api import _problem, continuation
+from hb.api import _problem, continuation, solve_point
 from systems import make_system
 
 CASES = [("duffing", "baseline"), ("duffing", "mppr"), ("contact", "baseline"), ("contact", "mppr"),
          ("jenkins", "baseline"), ("jenkins", "mppr"), ("duffing2dof", "baseline")]
 DUFFING_TARGET_MS = 1.0
+LEVEL_TARGET_RATIO = 2.0
 
 
 def _best(fn, repeats):
@@ -49,7 +54,24 @@ def bench(repeats: int = 3) -> list[dict]:
     return rows
 
 
+def bench_levels(repeats: int = 9) -> dict:
+    system = make_system("duffing")
+    at = solve_point(system, amplitude=0.8)
+    guess = solve_point(system, amplitude=0.78)
+    force = at.force_amplitude
+    t_amp, _ = _best(lambda: solve_point(system, amplitude=0.8, guess=guess), repeats)
+    t_force, warm = _best(lambda: solve_point(system, force=force, guess=guess), repeats)
+    t_cold, cold = _best(lambda: solve_point(system, force=force), max(1, repeats // 3))
+    return dict(amplitude_ms=1e3 * t_amp, force_ms=1e3 * t_force, cold_force_ms=1e3 * t_cold,
+                ratio=t_force / t_amp, omega_diff=max(abs(warm.omega - at.omega), abs(cold.omega - at.omega)))
+
+
 def main(repeats: int = 3) -> list[dict]:
+    lv = bench_levels()
+    verdict = "meets" if lv["ratio"] <= LEVEL_TARGET_RATIO else "MISSES"
+    print(f"duffing level solves: amplitude (warm) {lv['amplitude_ms']:.2f} ms, force (warm) "
+          f"{lv['force_ms']:.2f} ms = {lv['ratio']:.2f}x, {verdict} the {LEVEL_TARGET_RATIO:g}x target; "
+          f"force without a guess {lv['cold_force_ms']:.1f} ms; omega agree to {lv['omega_diff']:.1e}")
     rows = bench(repeats)
     print(f"{'system':12s} {'scenario':9s} {'points':>6s} {'stop':15s} {'backbone s':>10s} "
           f"{'ms/point':>9s} {'ms/eval':>8s} {'evals/point':>11s}")

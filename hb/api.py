@@ -288,19 +288,23 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
     p = _problem(system, scenario, harmonics, resonant, shaker, options)
     if amplitude is not None:
         target, index = check_level("amplitude", amplitude), p.i_amp
-        X0 = target
     elif force is not None:
         target = check_level("force", force)
         index = "force" if scenario == "ec" else p.i_force
-        X0 = _force_guess_amplitude(system, target, p.options.mode)
     else:
         target, index = check_level("voltage", voltage), "voltage"
-        X0 = _voltage_guess_amplitude(p, target)
     if guess is not None:
         if not isinstance(guess, PeriodicSolution):
             raise InputError(f"guess must be a PeriodicSolution, got {type(guess).__name__}")
         z0 = p.from_solution(guess)
     else:
+        # the level's first-order amplitude is a scan: only needed without a guess
+        if amplitude is not None:
+            X0 = target
+        elif force is not None:
+            X0 = _force_guess_amplitude(system, target, p.options.mode)
+        else:
+            X0 = _voltage_guess_amplitude(p, target)
         z0 = p.first_order_guess(X0)
     r = p.solve(z0, index, target)
     return p.record(r.z, r.status, r.residual, r.iterations)
