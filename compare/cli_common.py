@@ -12,13 +12,16 @@ import numpy as np
 
 from systems import DEFAULT_SHAKER, PRESETS, InputError, make_shaker, make_system
 from systems.limits import MAX_GRID_POINTS, check_count, check_level, record_bytes
+from systems.sysfile import is_system_file, load_system
 
 
 def add_system_arguments(p) -> None:
-    """The positional preset name and ``--set NAME=VALUE`` of a subcommand parser."""
-    p.add_argument("system", help=f"preset name: {', '.join(PRESETS)}")
+    """The positional preset name or system file and ``--set NAME=VALUE`` of a subcommand parser."""
+    p.add_argument("system", help=f"preset name ({', '.join(PRESETS)}) or a system file FILE.toml "
+                                  f"(docs/systems.md)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="override a system parameter (shaker.NAME for the shaker); repeatable")
+                   help="override a system parameter (a preset's name, or a file's dotted key such as "
+                        "elements.0.k_nl; shaker.NAME for the shaker); repeatable")
 
 
 def _parse_set(pairs):
@@ -66,7 +69,10 @@ def build_system(args):
     """``(system, shaker)`` of a subcommand's preset, ``--set`` overrides and ``--shaker`` (the
     shaker also for scenario ``ec`` or any ``shaker.NAME`` override; else None)."""
     sys_over, shaker_over = _parse_set(args.set)
-    system = make_system(args.system, **sys_over)
+    if is_system_file(args.system):
+        system = load_system(args.system, **sys_over)
+    else:
+        system = make_system(args.system, **sys_over)
     shaker = None
     if getattr(args, "scenario", "baseline") == "ec" or shaker_over or getattr(args, "shaker", None):
         shaker = make_shaker(getattr(args, "shaker", None) or DEFAULT_SHAKER, **shaker_over)

@@ -154,6 +154,9 @@ class System:
     drive_dof: int = 0
     response_dof: int | None = None
     parameters: dict = field(default_factory=dict)
+    # (low, high) fundamental amplitude in m that commands default to; None: the paper's range
+    # for a preset name, else a generic one (systems.scenarios.amplitude_range)
+    amplitude_range: tuple | None = None
 
     def __post_init__(self):
         M = check_matrix("M", self.M)

@@ -42,5 +42,8 @@ def resonant_set(system: System, scenario: str, harmonics: int) -> tuple[int, ..
 
 
 def amplitude_range(system: System) -> tuple[float, float]:
-    """The paper's amplitude range for a preset (a generic one for other systems)."""
+    """The system's own amplitude range (m) if it has one (a system file's
+    ``excitation.amplitude_range``), else the paper's for a preset, else a generic one."""
+    if system.amplitude_range is not None:
+        return tuple(system.amplitude_range)
     return PAPER_AMPLITUDE_RANGE.get(system.name, (0.01, 1.0))

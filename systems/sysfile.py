@@ -1,0 +1,266 @@
+"""Systems from a TOML file (schema: ``docs/systems.md``).
+
+The smallest file, identical to the ``duffing`` preset::
+
+    name = "my_duffing"
+    [linear]
+    M = [[1.0]]
+    C = [[0.05]]
+    K = [[1.0]]
+    [[elements]]
+    type = "cubic"
+    dof = 0
+    k_nl = 0.5
+    [excitation]
+    drive_dof = 0
+    response_dof = 0
+
+Every error names the key (``linear.M``, ``elements[1].dof``) and raises ``InputError``.
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, check_finite, check_int
+from .generators import beam, chain, modal_damping, rayleigh_damping
+from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+
+TOP_KEYS = {"name", "linear", "elements", "excitation"}
+LINEAR_KEYS = {"M", "C", "K", "zeta", "alpha", "beta", "generator"}
+GENERATORS = {"chain": {"n", "m", "k"}, "beam": {"length", "width", "height", "E", "rho", "elements"}}
+EXCITATION_KEYS = {"drive_dof", "response_dof", "amplitude_range"}
+# type -> (required keys, optional keys) besides ``type`` and ``dof``
+ELEMENTS = {
+    "cubic": ({"k_nl"}, set()),
+    "contact": ({"k_p", "x_g"}, set()),
+    "jenkins": ({"k_T", "mu", "k_N"}, {"y0", "k_2", "preload"}),
+}
+
+
+def _unknown(where: str, got, known) -> None:
+    extra = sorted(set(got) - set(known))
+    if extra:
+        raise InputError(f"{where}: unknown key {extra[0]!r}; known: {', '.join(sorted(known))}")
+
+
+def _matrix(key: str, value, base: Path) -> np.ndarray:
+    """An inline list of rows, or a file next to the system file: ``.npy``, ``name.npz:ARRAY``,
+    MatrixMarket ``.mtx``, or ``.csv`` (comma-separated rows)."""
+    if isinstance(value, list):
+        try:
+            a = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{key} must be a list of rows of numbers") from None
+        if a.ndim != 2:
+            raise InputError(f"{key} must be a list of rows (2-D), got {a.ndim}-D")
+        return a
+    if not isinstance(value, str):
+        raise InputError(f"{key} must be a list of rows or a file name, got {type(value).__name__}")
+    name, _, member = value.partition(":")
+    path = base / name
+    if not path.is_file():
+        raise InputError(f"{key}: file {str(path)!r} not found")
+    try:
+        if path.suffix == ".npz":
+            with np.load(path) as z:
+                if member not in z:
+                    raise InputError(f"{key}: {name} has no array {member!r}; it has {', '.join(z.files)}")
+                a = np.asarray(z[member], dtype=float)
+        elif path.suffix == ".npy":
+            a = np.asarray(np.load(path), dtype=float)
+        elif path.suffix == ".mtx":
+            from scipy.io import mmread
+
+            m = mmread(path)
+            a = np.asarray(m.toarray() if hasattr(m, "toarray") else m, dtype=float)
+        elif path.suffix == ".csv":
+            with open(path, newline="") as f:
+                a = np.array([[float(x) for x in row] for row in csv.reader(f) if row], dtype=float)
+        else:
+            raise InputError(f"{key}: file type {path.suffix!r} not readable; use .npy, .npz:ARRAY, .mtx or .csv")
+    except InputError:
+        raise
+    except (OSError, ValueError) as e:
+        raise InputError(f"{key}: cannot read {name}: {e}") from None
+    if a.ndim != 2:
+        raise InputError(f"{key}: {name} must hold a 2-D array, got {a.ndim}-D")
+    return a
+
+
+def _linear(lin: dict, base: Path):
+    """``(M, C, K, tip)`` of the ``[linear]`` table; ``tip`` is a generator's natural drive DOF."""
+    if not isinstance(lin, dict):
+        raise InputError("linear must be a table")
+    gen, tip = lin.get("generator"), None
+    _unknown("linear", lin, LINEAR_KEYS | GENERATORS.get(gen, set()))
+    if gen is not None:
+        if gen not in GENERATORS:
+            raise InputError(f"linear.generator must be one of {', '.join(GENERATORS)}, got {gen!r}")
+        needed = GENERATORS[gen]
+        missing = sorted(needed - set(lin))
+        if missing:
+            raise InputError(f"linear.{missing[0]} is required by generator {gen!r}")
+        if "M" in lin or "K" in lin:
+            raise InputError("linear: give either a generator or M and K, not both")
+        args = {k: lin[k] for k in needed}
+        if gen == "chain":
+            M, K = chain(**args)
+            tip = args["n"] - 1
+        else:
+            b = beam(**args)
+            M, K, tip = b.M, b.K, b.tip
+    else:
+        for k in ("M", "K"):
+            if k not in lin:
+                raise InputError(f"linear.{k} is required (or a linear.generator)")
+        M, K = _matrix("linear.M", lin["M"], base), _matrix("linear.K", lin["K"], base)
+    damping = [k for k in ("C", "zeta", "alpha") if k in lin]
+    if "beta" in lin and "alpha" not in lin:
+        damping.append("alpha")
+    if len(damping) > 1:
+        raise InputError(f"linear: give one damping model (C, zeta, or alpha and beta), got {', '.join(damping)}")
+    if M.shape[0] != M.shape[1] or K.shape != M.shape:
+        raise InputError(f"linear.M and linear.K must be square and of one size, got {M.shape} and {K.shape}")
+    if "C" in lin:
+        C = _matrix("linear.C", lin["C"], base)
+    elif "zeta" in lin:
+        C = modal_damping(M, K, lin["zeta"])
+    elif "alpha" in lin or "beta" in lin:
+        C = rayleigh_damping(M, K, lin.get("alpha", 0.0), lin.get("beta", 0.0))
+    else:
+        C = np.zeros_like(M)
+    return M, C, K, tip
+
+
+def _element(i: int, e, n: int):
+    where = f"elements[{i}]"
+    if not isinstance(e, dict):
+        raise InputError(f"{where} must be a table")
+    kind = e.get("type")
+    if kind not in ELEMENTS:
+        raise InputError(f"{where}.type must be one of {', '.join(ELEMENTS)}, got {kind!r}")
+    if "dofs" in e:
+        raise InputError(f"{where}.dofs: elements between two DOFs are not supported yet; "
+                         f"attach the element to one DOF (dof = i)")
+    required, optional = ELEMENTS[kind]
+    _unknown(where, e, required | optional | {"type", "dof"})
+    missing = sorted(required - set(e))
+    if missing:
+        raise InputError(f"{where}.{missing[0]} is required for type {kind!r}")
+    dof = check_int(f"{where}.dof", e.get("dof", 0), 0, n - 1)
+    vals = {k: check_finite(f"{where}.{k}", v) for k, v in e.items() if k not in ("type", "dof")}
+    try:
+        if kind == "cubic":
+            return CubicSpring(dof=dof, **vals)
+        if kind == "contact":
+            return ContactSpring(dof=dof, **vals)
+        if "y0" in vals:
+            if {"k_2", "preload"} & set(vals):
+                raise InputError(f"{where}: give y0, or k_2 and preload, not both")
+            return JenkinsElement(dof=dof, **vals)
+        if not {"k_2", "preload"} <= set(vals):
+            raise InputError(f"{where}: a jenkins element needs y0, or k_2 and preload")
+        return JenkinsElement.from_preload(dof=dof, **vals)
+    except InputError as err:
+        msg = str(err)
+        raise InputError(msg if msg.startswith(where) else f"{where}.{msg}") from None
+
+
+def parse_system(data: dict, base: Path = Path("."), default_name: str = "system") -> System:
+    """The :class:`System` of a parsed system file (``base``: the folder its files are in)."""
+    if not isinstance(data, dict):
+        raise InputError("a system file must be a table")
+    _unknown("system file", data, TOP_KEYS)
+    if "linear" not in data:
+        raise InputError("linear is required (the M, C, K table)")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        raise InputError(f"name must be a non-empty string, got {name!r}")
+    M, C, K, tip = _linear(data["linear"], base)
+    n = M.shape[0]
+    els = data.get("elements", [])
+    if not isinstance(els, list):
+        raise InputError("elements must be an array of tables ([[elements]])")
+    elements = tuple(_element(i, e, n) for i, e in enumerate(els))
+    exc = data.get("excitation", {})
+    if not isinstance(exc, dict):
+        raise InputError("excitation must be a table")
+    _unknown("excitation", exc, EXCITATION_KEYS)
+    default = 0 if tip is None else tip
+    drive = check_int("excitation.drive_dof", exc.get("drive_dof", default), 0, n - 1)
+    resp = check_int("excitation.response_dof", exc.get("response_dof", drive), 0, n - 1)
+    rng = exc.get("amplitude_range")
+    if rng is not None:
+        if not (isinstance(rng, list) and len(rng) == 2):
+            raise InputError(f"excitation.amplitude_range must be [low, high] in m, got {rng!r}")
+        lo, hi = (check_finite(f"excitation.amplitude_range[{i}]", v) for i, v in enumerate(rng))
+        if not 0.0 < lo < hi:
+            raise InputError(f"excitation.amplitude_range must satisfy 0 < low < high, got {rng!r}")
+        rng = (lo, hi)
+    return System(name=name, M=M, C=C, K=K, elements=elements, drive_dof=drive, response_dof=resp,
+                  amplitude_range=rng, parameters=dict(_scalars(data)))
+
+
+def _scalars(node, prefix=""):
+    """``(dotted key, number)`` of every scalar number in the file: the names ``--set`` takes."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        dotted = f"{prefix}{key}"
+        if isinstance(value, (dict, list)):
+            # a matrix's entries are not parameters; a table's or an array of tables' are
+            if not (isinstance(value, list) and value and isinstance(value[0], list)):
+                yield from _scalars(value, dotted + ".")
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            yield dotted, float(value)
+
+
+def _override(data: dict, dotted: str, value: float) -> None:
+    """Set ``linear.zeta`` or ``elements.0.k_nl`` (a list index as a number) in ``data``."""
+    node, parts = data, dotted.split(".")
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise InputError(f"--set {dotted}: {part!r} is not an index of {'.'.join(parts[:i])} "
+                                 f"(0..{len(node) - 1})")
+            key = int(part)
+        elif isinstance(node, dict):
+            if part not in node:
+                raise InputError(f"--set {dotted}: the file has no key {'.'.join(parts[:i + 1])!r}")
+            key = part
+        else:
+            raise InputError(f"--set {dotted}: {'.'.join(parts[:i])} is a value, not a table")
+        if last:
+            if isinstance(node[key], (dict, list)):
+                raise InputError(f"--set {dotted}: it is a table or array; set one of its numbers")
+            node[key] = value
+        else:
+            node = node[key]
+
+
+def load_system(path, **overrides: float) -> System:
+    """The system in TOML file ``path``; ``overrides`` set numbers by dotted key
+    (``{"elements.0.k_nl": 0.3}``) before the system is built."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        raise InputError("system files need Python >= 3.11 (tomllib)") from None
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"system file {str(p)!r} not found")
+    try:
+        with open(p, "rb") as f:
+            data = tomllib.load(f)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"system file {p.name}: not valid TOML: {e}") from None
+    for key, value in overrides.items():
+        _override(data, key, value)
+    return parse_system(data, p.parent, default_name=p.stem)
+
+
+def is_system_file(name: str) -> bool:
+    """True when ``name`` names a system file rather than a preset."""
+    return name.endswith(".toml") or "/" in name
