@@ -69,9 +69,10 @@ def first_order(system: System, X: float, mode: int = 0):
     cc = psi @ system.C @ psi
     fs_sum = fc_sum = 0.0
     for e in system.elements:
-        fs, fc = describing(e, psi[e.dof])
-        fs_sum += psi[e.dof] * fs
-        fc_sum += psi[e.dof] * fc
+        r = psi[e.dof] - (0.0 if e.dof2 is None else psi[e.dof2])   # the element's displacement
+        fs, fc = describing(e, r)
+        fs_sum += r * fs
+        fc_sum += r * fc
     w2 = (kk + fs_sum) / (psi @ system.M @ psi)
     omega = float(np.sqrt(max(w2, 1e-4 * modes.omega[mode] ** 2)))
     F = (omega * cc + fc_sum) / X

@@ -68,8 +68,8 @@ class PhaseResonanceResidual:
         self._free = np.setdiff1d(np.arange(basis.n_x), self._fixed)
         self._force_rows = self._fixed.copy()   # F_{n,c} enters the cos row of the drive DOF
         self._groups = {}
-        for e in system.elements:
-            self._groups.setdefault(e.dof, []).append(_element_law(e))
+        for e in system.elements:   # grouped by the DOF pair the law acts on (None: ground)
+            self._groups.setdefault((e.dof, e.dof2), []).append(_element_law(e))
         self.n_free = self._free.size
         self.n_unknowns = self.n_free + len(resonant) + 1
         self.n_equations = basis.n_x
@@ -117,11 +117,18 @@ class PhaseResonanceResidual:
         Jnl = np.zeros((b.n_coef, nd, b.n_coef, nd))
         if self._groups:
             samples = b.to_samples(q)
-            for dof, laws in self._groups.items():
+            for (i, j), laws in self._groups.items():
+                r = samples[:, i] if j is None else samples[:, i] - samples[:, j]
                 for law in laws:
-                    f, G = law(samples[:, dof], b.E)
-                    Fnl[:, dof] += b.from_samples(f)
-                    Jnl[:, dof, :, dof] += b.from_samples(G)
+                    f, G = law(r, b.E)
+                    fc, Gc = b.from_samples(f), b.from_samples(G)
+                    Fnl[:, i] += fc
+                    Jnl[:, i, :, i] += Gc
+                    if j is not None:   # the force -f on dof2, and r = x_i - x_j: dr/dq_j = -1
+                        Fnl[:, j] -= fc
+                        Jnl[:, i, :, j] -= Gc
+                        Jnl[:, j, :, i] -= Gc
+                        Jnl[:, j, :, j] += Gc
         return Fnl.ravel(), Jnl.reshape(b.n_x, b.n_x)
 
     def __call__(self, z):

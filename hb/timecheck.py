@@ -115,6 +115,11 @@ class TimeCheck:
                     time_defect_limit=self.limit, time_check=self.reason or "passed")
 
 
+def _relative(x, e):
+    """Samples of element ``e``'s displacement: ``x[dof]``, or ``x[dof] - x[dof2]``."""
+    return x[:, e.dof] if e.dof2 is None else x[:, e.dof] - x[:, e.dof2]
+
+
 def sampled_states(model: TimeModel, basis, q, omega: float):
     """hb's state at every AFT sample, (S, n_y), and the scale of each component (n_y,). The
     slider position at a sample is the one hb's march (:func:`hb.forces.jenkins`) gives there,
@@ -124,8 +129,9 @@ def sampled_states(model: TimeModel, basis, q, omega: float):
     X, V = np.max(np.abs(x)), np.max(np.abs(v))
     cols = [x, v]
     for e in model.jenkins:
-        f, _ = forces.jenkins(x[:, e.dof], basis.E, e.k_T, e.slip_force)
-        cols.append((x[:, e.dof] - f / e.k_T)[:, None])
+        r = _relative(x, e)
+        f, _ = forces.jenkins(r, basis.E, e.k_T, e.slip_force)
+        cols.append((r - f / e.k_T)[:, None])
     scale = np.concatenate([np.full(model.n, X), np.full(model.n, V), np.full(len(model.jenkins), X)])
     return np.hstack(cols), np.where(scale > 0.0, scale, 1.0)
 
@@ -137,7 +143,10 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     x = basis.to_samples(q)
     f = np.zeros_like(x)
     for e in system.elements:
-        f[:, e.dof] += _element_law(e)(x[:, e.dof], basis.E)[0]
+        fe = _element_law(e)(_relative(x, e), basis.E)[0]
+        f[:, e.dof] += fe
+        if e.dof2 is not None:
+            f[:, e.dof2] -= fe
     spec = np.fft.rfft(f, axis=0) * (2.0 / basis.n_samples)     # c_n - i s_n per order
     n = np.arange(basis.harmonics + 1, spec.shape[0])
     n = n[np.any(spec[n] != 0.0, axis=1)]

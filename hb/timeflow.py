@@ -7,9 +7,10 @@ positions. Within a *mode* (contact open / closed; slider stuck / slipping up / 
     y' = A(mode) y + c(mode) + f(t) + sum_e col_e k_nl,e x_e^3,
     f(t) = u_d M^-1 (F_0 + sum_k Fc_k cos(w_k t) + Fs_k sin(w_k t))   (the drive DOF's force)
 
-Laws (:mod:`systems.oscillators`): cubic ``f = -k_nl x^3``; contact ``k_p (x - x_g)`` when
-closed; Jenkins ``k_T (x - w)`` in both modes, with ``w' = 0`` stuck and ``w' = x'`` slipping (so
-``x - w = +-F_s / k_T`` holds while slipping). Switches: contact at ``x = x_g``; stick to slip
+Laws (:mod:`systems.oscillators`), in the element's displacement ``r`` (``x_dof``, or
+``x_dof - x_dof2`` between two DOFs; the force acts on ``dof`` and, opposite, on ``dof2``): cubic
+``f = -k_nl r^3``; contact ``k_p (r - x_g)`` when closed; Jenkins ``k_T (r - w)`` in both modes,
+with ``w' = 0`` stuck and ``w' = r'`` slipping (so ``r - w = +-F_s / k_T`` holds while slipping). Switches: contact at ``x = x_g``; stick to slip
 when ``k_T (x - w)`` reaches ``+-F_s``; slip to stick when the velocity reverses.
 
 The integrator (:func:`_integrate`) is DOP853 (the tableau of ``scipy.integrate.DOP853``, with
@@ -52,8 +53,9 @@ class TimeModel:
         self.freqs = np.asarray(orders, dtype=float) * omega
         self.Bc = np.outer(drive, np.asarray(cos, dtype=float))
         self.Bs = np.outer(drive, np.asarray(sin, dtype=float))
-        self.cubic_cols = np.array([self._force_column(e.dof) for e in cubic]).reshape(-1, self.n_y).T.copy()
+        self.cubic_cols = np.array([self._element_column(e) for e in cubic]).reshape(-1, self.n_y).T.copy()
         self.cubic_idx = np.array([e.dof for e in cubic], dtype=np.int64)
+        self.cubic_idx2 = _second_dofs(cubic)
         self.cubic_k = np.array([e.k_nl for e in cubic], dtype=float)
         # A(mode) is affine in the activations: A0 plus dA[e] per active (closed / slipping) element
         ne = len(self.switching)
@@ -68,6 +70,7 @@ class TimeModel:
         # x_g or k_T, and F_s
         self.kind = np.array([int(isinstance(e, JenkinsElement)) for e in self.switching], dtype=np.int64)
         self.dof = np.array([e.dof for e in self.switching], dtype=np.int64)
+        self.dof2 = _second_dofs(self.switching)
         sliders = np.cumsum(self.kind) - 1 + self.i_w
         self.slider = np.where(self.kind == 1, sliders, -1).astype(np.int64)
         self.par_a = np.array([e.k_T if isinstance(e, JenkinsElement) else e.x_g for e in self.switching])
@@ -77,6 +80,20 @@ class TimeModel:
         """State-space image of a unit force on DOF ``dof``."""
         col = np.zeros(self.n_y)
         col[self.n:2 * self.n] = self.Minv[:, dof]
+        return col
+
+    def _direction(self, e) -> np.ndarray:
+        """``b_e`` (n,): the element's displacement is ``b_e . x``, its force acts along ``b_e``."""
+        b = np.zeros(self.n)
+        b[e.dof] = 1.0
+        if e.dof2 is not None:
+            b[e.dof2] = -1.0
+        return b
+
+    def _element_column(self, e) -> np.ndarray:
+        """State-space image of a unit force of element ``e`` (``+1`` on dof, ``-1`` on dof2)."""
+        col = np.zeros(self.n_y)
+        col[self.n:2 * self.n] = self.Minv @ self._direction(e)
         return col
 
     def _matrices(self, active):
@@ -89,15 +106,16 @@ class TimeModel:
         A = np.zeros((self.n_y, self.n_y))
         j = 0
         for e, on in zip(self.switching, active):
+            b = self._direction(e)
             if isinstance(e, ContactSpring):
                 if on:
-                    F[e.dof, e.dof] -= e.k_p
-                    f0[e.dof] += e.k_p * e.x_g
+                    F[:, :n] -= e.k_p * np.outer(b, b)
+                    f0 += e.k_p * e.x_g * b
             else:
-                F[e.dof, e.dof] -= e.k_T
-                F[e.dof, self.i_w + j] += e.k_T
+                F[:, :n] -= e.k_T * np.outer(b, b)
+                F[:, self.i_w + j] += e.k_T * b
                 if on:
-                    A[self.i_w + j, n + e.dof] = 1.0
+                    A[self.i_w + j, n:2 * n] = b
                 j += 1
         A[:n, n:2 * n] = np.eye(n)
         A[n:2 * n] = self.Minv @ F
@@ -110,11 +128,13 @@ class TimeModel:
         spring force is at the slip force (to ``tol``) and the velocity drives it on."""
         m = np.zeros(len(self.switching), dtype=np.int64)
         for k, e in enumerate(self.switching):
+            b = self._direction(e)
+            r, dr = b @ y[:self.n], b @ y[self.n:2 * self.n]
             if isinstance(e, ContactSpring):
-                m[k] = int(y[e.dof] > e.x_g)
+                m[k] = int(r > e.x_g)
             else:
-                f = e.k_T * (y[e.dof] - y[self.slider[k]])
-                if abs(f) >= e.slip_force * (1.0 - tol) and f * y[self.n + e.dof] > 0.0:
+                f = e.k_T * (r - y[self.slider[k]])
+                if abs(f) >= e.slip_force * (1.0 - tol) and f * dr > 0.0:
                     m[k] = int(np.sign(f))
         return m
 
@@ -125,14 +145,26 @@ class TimeModel:
         mode = self.mode_at(y0)
         y1 = np.empty_like(y0)
         outcome = _integrate(t0, t1, y0, mode, y1, self.A0, self.c0, self.dA, self.dc, self.Bc, self.Bs,
-                             self.freqs, self.cubic_cols, self.cubic_idx, self.cubic_k, self.kind, self.dof,
-                             self.slider, self.par_a, self.par_b, self.n, np.asarray(scale, dtype=float),
-                             float(rtol), np.asarray(atol, dtype=float), float(blowup), float(max_step),
+                             self.freqs, self.cubic_cols, self.cubic_idx, self.cubic_idx2, self.cubic_k,
+                             self.kind, self.dof, self.dof2, self.slider, self.par_a, self.par_b, self.n,
+                             np.asarray(scale, dtype=float), float(rtol), np.asarray(atol, dtype=float), float(blowup), float(max_step),
                              _A, _B, _C, _E3, _E5)
         return y1, int(outcome)
 
 
+def _second_dofs(elements) -> np.ndarray:
+    """Each element's ``dof2`` for the kernels, -1 for a grounded element."""
+    return np.array([-1 if e.dof2 is None else e.dof2 for e in elements], dtype=np.int64)
+
+
 # --- numba kernels ----------------------------------------------------------------------------
+
+@njit(cache=True)
+def _rel(y, off, d, d2):
+    """``y[off + d] - y[off + d2]`` (``d2 < 0``: ground): an element's displacement (off 0) or
+    velocity (off n)."""
+    return y[off + d] - y[off + d2] if d2 >= 0 else y[off + d]
+
 
 @njit(cache=True)
 def _copy(src, dst):
@@ -158,7 +190,7 @@ def _assemble(mode, A0, c0, dA, dc, A, c):
 
 
 @njit(cache=True)
-def _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, ck, out):
+def _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, out):
     ny = y.shape[0]
     for i in range(ny):
         s = c[i]
@@ -170,13 +202,13 @@ def _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, ck, out):
         for i in range(ny):
             out[i] += Bc[i, k] * co + Bs[i, k] * si
     for m in range(cidx.shape[0]):
-        f = ck[m] * y[cidx[m]] ** 3
+        f = ck[m] * _rel(y, 0, cidx[m], cidx2[m]) ** 3
         for i in range(ny):
             out[i] += ccols[i, m] * f
 
 
 @njit(cache=True)
-def _step(t, y, f0, h, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ynew, fnew, tmp):
+def _step(t, y, f0, h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp):
     """One DOP853 step of length ``h``: ``ynew``, ``fnew = f(t + h, ynew)``, stages in ``K``."""
     ny = y.shape[0]
     ns = TB.shape[0]
@@ -188,13 +220,13 @@ def _step(t, y, f0, h, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ynew
             for r in range(s):
                 acc += TA[s, r] * K[r, i]
             tmp[i] = y[i] + h * acc
-        _rhs(t + TC[s] * h, tmp, A, c, Bc, Bs, freqs, ccols, cidx, ck, K[s])
+        _rhs(t + TC[s] * h, tmp, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, K[s])
     for i in range(ny):
         acc = 0.0
         for r in range(ns):
             acc += TB[r] * K[r, i]
         ynew[i] = y[i] + h * acc
-    _rhs(t + h, ynew, A, c, Bc, Bs, freqs, ccols, cidx, ck, fnew)
+    _rhs(t + h, ynew, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, fnew)
     for i in range(ny):
         K[ns, i] = fnew[i]
 
@@ -220,28 +252,28 @@ def _error_norm(K, h, y, ynew, rtol, atol, E3, E5):
 
 
 @njit(cache=True)
-def _switch(y, mode, kind, dof, slider, pa, pb, n, g, direction):
+def _switch(y, mode, kind, dof, dof2, slider, pa, pb, n, g, direction):
     """Switching functions of ``mode`` (two slots per element) and their active directions
     (+1 rising, -1 falling, 0 unused)."""
     for e in range(kind.shape[0]):
-        d = dof[e]
+        d, d2 = dof[e], dof2[e]
         direction[2 * e + 1] = 0.0
         g[2 * e + 1] = 0.0
         if kind[e] == 0:                      # contact: the gap
-            g[2 * e] = y[d] - pa[e]
+            g[2 * e] = _rel(y, 0, d, d2) - pa[e]
             direction[2 * e] = -1.0 if mode[e] != 0 else 1.0
         elif mode[e] == 0:                    # stuck: the spring force reaches +F_s or -F_s
-            f = pa[e] * (y[d] - y[slider[e]])
+            f = pa[e] * (_rel(y, 0, d, d2) - y[slider[e]])
             g[2 * e], direction[2 * e] = f - pb[e], 1.0
             g[2 * e + 1], direction[2 * e + 1] = f + pb[e], -1.0
         else:                                 # slipping: the velocity reverses
-            g[2 * e] = y[n + d]
+            g[2 * e] = _rel(y, n, d, d2)
             direction[2 * e] = -1.0 if mode[e] > 0 else 1.0
 
 
 @njit(cache=True)
-def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ytry, ftry, tmp,
-            mode, kind, dof, slider, pa, pb, n, gt, dirs):
+def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ytry, ftry, tmp,
+            mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs):
     """The fraction of the step ``h`` from ``(t, y)`` at which switching function ``s`` changes
     sign (from ``glo`` at 0 to ``ghi`` at 1): Illinois false position, each trial a full DOP853
     step of that length; returns the end of the final bracket past the switch."""
@@ -249,8 +281,8 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, ck,
     side = 0
     for _ in range(60):
         th = (lo * ghi - hi * glo) / (ghi - glo)
-        _step(t, y, f, th * h, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ytry, ftry, tmp)
-        _switch(ytry, mode, kind, dof, slider, pa, pb, n, gt, dirs)
+        _step(t, y, f, th * h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ytry, ftry, tmp)
+        _switch(ytry, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
         gm = gt[s]
         if (gm < 0.0) == (glo < 0.0):
             lo, glo = th, gm
@@ -268,7 +300,7 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, ck,
 
 
 @njit(cache=True)
-def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx, ck, kind, dof, slider,
+def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx, cidx2, ck, kind, dof, dof2, slider,
                pa, pb, n, scale, rtol, atol, blowup, max_step, TA, TB, TC, E3, E5):
     ny = y0.shape[0]
     ns = TB.shape[0]
@@ -289,7 +321,7 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx,
     g1 = np.empty(ng)
     gt = np.empty(ng)
     dirs = np.empty(ng)
-    _rhs(t0, y, A, c, Bc, Bs, freqs, ccols, cidx, ck, f)
+    _rhs(t0, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, f)
     t = t0
     span = t1 - t0
     h = min(max_step, span)
@@ -303,35 +335,35 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx,
         if h < 1e-14 * span:
             _copy(y, y1)
             return STEP_UNDERFLOW
-        _step(t, y, f, h, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ynew, fnew, tmp)
+        _step(t, y, f, h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp)
         err = _error_norm(K, h, y, ynew, rtol, atol, E3, E5)
         if not err <= 1.0:                    # rejected (or NaN): shorten and retry
             h *= max(0.2, 0.9 * err ** _EXPONENT) if np.isfinite(err) else 0.2
             continue
         # switches inside the step: the earliest crossing, located by re-stepping
-        _switch(y, mode, kind, dof, slider, pa, pb, n, g0, dirs)
-        _switch(ynew, mode, kind, dof, slider, pa, pb, n, g1, dirs)
+        _switch(y, mode, kind, dof, dof2, slider, pa, pb, n, g0, dirs)
+        _switch(ynew, mode, kind, dof, dof2, slider, pa, pb, n, g1, dirs)
         first, theta = -1, 2.0
         for s in range(ng):
             if (dirs[s] > 0.0 and g0[s] < 0.0 <= g1[s]) or (dirs[s] < 0.0 and g0[s] > 0.0 >= g1[s]):
-                th = _locate(s, g0[s], g1[s], t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC,
-                             K, ytry, ftry, tmp, mode, kind, dof, slider, pa, pb, n, gt, dirs)
+                th = _locate(s, g0[s], g1[s], t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC,
+                             K, ytry, ftry, tmp, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
                 if th < theta:
                     first, theta = s, th
         if first >= 0:
-            _step(t, y, f, theta * h, A, c, Bc, Bs, freqs, ccols, cidx, ck, TA, TB, TC, K, ynew, fnew, tmp)
+            _step(t, y, f, theta * h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp)
             t += theta * h
             e = first // 2
             if kind[e] == 0:
                 mode[e] = 1 - mode[e]
             elif mode[e] == 0:
                 sgn = 1 if first % 2 == 0 else -1
-                mode[e] = sgn if sgn * ynew[n + dof[e]] > 0.0 else 0    # a grazing slip stays stuck
+                mode[e] = sgn if sgn * _rel(ynew, n, dof[e], dof2[e]) > 0.0 else 0  # a grazing slip stays stuck
             else:
                 mode[e] = 0
             _assemble(mode, A0, c0, dA, dc, A, c)
             _copy(ynew, y)
-            _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, ck, f)
+            _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, f)
         else:
             t = t1 if last else t + h
             _copy(ynew, y)

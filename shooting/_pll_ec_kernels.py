@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
+from ._layout import FP_HDR, FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
 from ._pll_kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
                            P_STEP, control_rates, frequency, level, noise_value, record_row)
 from ._rk import RHS_SIG
@@ -32,7 +32,7 @@ from ._shaker_kernels import _ec_rhs
 # see shooting._rk.hot), which the integrator calls ~15 times per step.
 @njit(cache=True, _nrt=False)
 def _views(fp, ip):
-    off = IP_HDR + 3 * ip[IP_NEL] + ip[IP_NFORCE]
+    off = IP_HDR + IP_EL_BLOCKS * ip[IP_NEL] + ip[IP_NFORCE]
     lay = ip[off:off + N_LAYOUT]
     fp0 = lay[L_FP0]
     return lay, fp[fp0:fp0 + N_PARAMS]

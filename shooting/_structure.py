@@ -13,7 +13,9 @@ F_1..F_nF]`` (the variational equations; ``S(0) = [I 0]``). The Fourier coeffici
 and of its sensitivity rows are quadratures of the dense output done by the integrator
 (``shooting._rk.integrate_fourier``), not states: they stay out of the step-size control.
 
-Element laws at their DOF (restoring force ``f_e``), with the discrete mode fixed inside a step:
+Element laws in the element's displacement ``x`` (``x_dof``, or ``x_dof - x_dof2`` for an element
+between two DOFs; its force acts on ``dof`` and, opposite, on ``dof2``) and velocity ``v``
+(restoring force ``f_e``), with the discrete mode fixed inside a step:
 
 - cubic (``p = [k_nl]``): ``f = -k_nl x^3``; no events.
 - contact (``p = [k_p, x_g]``): mode 1 (closed) ``f = k_p (x - x_g)``, mode 0 ``f = 0``;
@@ -32,8 +34,8 @@ in the second half.
 import numpy as np
 from numba import njit
 
-from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL,
-                      IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
+from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF,
+                      IP_NEL, IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
 from ._rk import APPLY_SIG, RHS_SIG
 
 
@@ -44,6 +46,14 @@ def layout(ip):
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
     ny = 2 * n + nj
     return n, ne, nj, ny, ny, ip[IP_NPAR]
+
+
+@njit(inline="always")
+def rel(u, row, d, d2):
+    """``u[row + d] - u[row + d2]`` (``d2 < 0``: grounded, ``u[row + d]``): an element's
+    displacement (row 0), velocity (row n) or, with ``row`` a sensitivity row offset and
+    ``d, d2`` scaled to rows, its sensitivity."""
+    return u[row + d] - u[row + d2] if d2 >= 0 else u[row + d]
 
 
 @njit(cache=True)
@@ -136,12 +146,17 @@ def restoring_force(u, fp, ip, modes, out):
     derive = ip[IP_STATE_MODES] != 0
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        dof2 = ip[IP_HDR + 3 * ne + e]
         p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        mode = element_state_mode(et, p0, p1, u[dof], u[n + dof], w) if derive else modes[e]
-        out[dof] -= element_force(et, p0, p1, u[dof], w, mode)
+        x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
+        mode = element_state_mode(et, p0, p1, x, v, w) if derive else modes[e]
+        f = element_force(et, p0, p1, x, w, mode)
+        out[dof] -= f
+        if dof2 >= 0:
+            out[dof2] += f
         if slot >= 0:
-            out[2 * n + slot] = (u[n + dof] if mode != 0 else 0.0) / om
+            out[2 * n + slot] = (v if mode != 0 else 0.0) / om
 
 
 @njit(inline="always")
@@ -166,9 +181,10 @@ def base_rhs(tau, u, fp, ip, modes, out):
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
     fo = FP_HDR + 3 * n * n + 2 * ne
+    ho = IP_HDR + IP_EL_BLOCKS * ne
     restoring_force(u, fp, ip, modes, out)
     for k in range(nf):
-        ph = ip[IP_HDR + 3 * ne + k] * tau
+        ph = ip[ho + k] * tau
         out[d] += fp[fo + k] * np.cos(ph)
         if fp[fo + nf + k] != 0.0:  # phase resonance drives with cosines only: no sine to pay
             out[d] += fp[fo + nf + k] * np.sin(ph)
@@ -196,23 +212,34 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
             rx, rv = nb + k * npar, nb + (n + k) * npar
             for j in range(npar):
                 out[row + j] -= c_ik * u[rv + j] + k_ik * u[rx + j]
+    ho = IP_HDR + IP_EL_BLOCKS * ne
     for k in range(npar - ny - 1):
-        out[nb + d * npar + ny + 1 + k] += np.cos(ip[IP_HDR + 3 * ne + k] * tau)
+        out[nb + d * npar + ny + 1 + k] += np.cos(ip[ho + k] * tau)
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        dof2 = ip[IP_HDR + 3 * ne + e]
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], w, modes[e])
+        fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2), w, modes[e])
         rx = nb + dof * npar
-        if slot < 0:
+        if dof2 < 0 and slot < 0:     # the common grounded smooth element: one row, no pairs
             for j in range(npar):
                 out[rx + j] -= fx * u[rx + j]
             continue
-        rw, rv = nb + (2 * n + slot) * npar, nb + (n + dof) * npar
-        slips = modes[e] != 0
+        # sensitivity rows as offsets from row 0 of S: rel() then differences dof and dof2
+        sx, sx2 = dof * npar, dof2 * npar if dof2 >= 0 else -1
+        sv, sv2 = (n + dof) * npar, (n + dof2) * npar if dof2 >= 0 else -1
+        rw = nb + (2 * n + slot) * npar
+        slips = slot >= 0 and modes[e] != 0
         for j in range(npar):
-            out[rx + j] -= fx * u[rx + j] + fw * u[rw + j]
-            out[rw + j] = (u[rv + j] if slips else 0.0) / om
-        out[rw + ny] -= out[2 * n + slot] / om  # d/domega of the 1/omega time scale
+            df = fx * rel(u, nb + j, sx, sx2)
+            if slot >= 0:
+                df += fw * u[rw + j]
+                out[rw + j] = (rel(u, nb + j, sv, sv2) if slips else 0.0) / om
+            out[rx + j] -= df
+            if dof2 >= 0:
+                out[nb + dof2 * npar + j] += df
+        if slot >= 0:
+            out[rw + ny] -= out[2 * n + slot] / om  # d/domega of the 1/omega time scale
     # v-rows: M^-1 force variation / omega; x-rows: dv / omega (minus the omega derivative of
     # the time scale in the omega column)
     for i in range(n):
@@ -249,9 +276,10 @@ def events(tau, u, fp, ip, modes, g):
     mo = FP_HDR + 3 * n * n
     for e in range(ne):
         et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
+        dof2 = ip[IP_HDR + 3 * ne + e]
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        g[e] = element_event(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], u[dof], u[n + dof], w,
-                             modes[e])
+        g[e] = element_event(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2),
+                             rel(u, n, dof, dof2), w, modes[e])
 
 
 @njit(APPLY_SIG, cache=True)
@@ -260,28 +288,31 @@ def apply_event(tau, u, fp, ip, modes, k):
     n, ne, nj, ny, nb, npar = layout(ip)
     mo = FP_HDR + 3 * n * n
     et, dof, slot = ip[IP_HDR + k], ip[IP_HDR + ne + k], ip[IP_HDR + 2 * ne + k]
+    dof2 = ip[IP_HDR + 3 * ne + k]
     w = u[2 * n + slot] if slot >= 0 else 0.0
+    x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
     old = modes[k]
-    new = element_next_mode(et, u[dof], w, old)
+    new = element_next_mode(et, x, w, old)
     if modes.shape[0] >= 2 * ne:  # callers with n_el modes only (no counters) are allowed
         modes[ne + k] += 1
     if npar == 0:
         modes[k] = new
         return
-    gx, gv, gw = element_event_grad(et, fp[mo + 2 * k], fp[mo + 2 * k + 1], u[dof], u[n + dof],
-                                    w, old)
+    gx, gv, gw = element_event_grad(et, fp[mo + 2 * k], fp[mo + 2 * k + 1], x, v, w, old)
     f_minus = np.empty(nb)
     f_plus = np.empty(nb)
     base_rhs(tau, u, fp, ip, modes, f_minus)
     modes[k] = new
     base_rhs(tau, u, fp, ip, modes, f_plus)
-    den = gx * f_minus[dof] + gv * f_minus[n + dof]
+    den = gx * rel(f_minus, 0, dof, dof2) + gv * rel(f_minus, n, dof, dof2)
     if slot >= 0:
         den += gw * f_minus[2 * n + slot]
     if den == 0.0:
         return  # grazing contact: no transversal crossing, the jump term is undefined
+    sx, sx2 = dof * npar, dof2 * npar if dof2 >= 0 else -1
+    sv, sv2 = (n + dof) * npar, (n + dof2) * npar if dof2 >= 0 else -1
     for j in range(npar):
-        dh = gx * u[nb + dof * npar + j] + gv * u[nb + (n + dof) * npar + j]
+        dh = gx * rel(u, nb + j, sx, sx2) + gv * rel(u, nb + j, sv, sv2)
         if slot >= 0:
             dh += gw * u[nb + (2 * n + slot) * npar + j]
         fac = dh / den

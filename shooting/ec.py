@@ -124,7 +124,11 @@ class ShakerModel:
         n, d = st.n_dof, st.drive_dof
         K = np.array(st.K, dtype=float)
         for e in range(st.n_el):
-            K[st.edof[e], st.edof[e]] += st.epar[e, 0] if st.etype[e] != 0 else 0.0
+            b = np.zeros(n)
+            b[st.edof[e]] = 1.0
+            if st.edof2[e] >= 0:
+                b[st.edof2[e]] = -1.0
+            K += (st.epar[e, 0] if st.etype[e] != 0 else 0.0) * np.outer(b, b)
         Mi = np.linalg.inv(st.M)
         m = 2 * n + (3 if sh.L > 0 else 2)
         A = np.zeros((m, m))

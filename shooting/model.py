@@ -34,8 +34,9 @@ SLIP_SNAP = 1e-8
 
 @dataclass(frozen=True, kw_only=True)
 class StructureModel:
-    """Kernel view of a system. etype, edof, eslot : int arrays (n_el,) (type code, DOF, slider
-    slot or -1).  epar : float (n_el, 2) (cubic ``[k_nl, 0]``, contact ``[k_p, x_g]``, Jenkins
+    """Kernel view of a system. etype, edof, eslot, edof2 : int arrays (n_el,) (type code, DOF,
+    slider slot or -1, second DOF or -1 when grounded: the element acts on ``x[edof] -
+    x[edof2]``).  epar : float (n_el, 2) (cubic ``[k_nl, 0]``, contact ``[k_p, x_g]``, Jenkins
     ``[k_T, F_s]``)."""
 
     name: str
@@ -48,8 +49,11 @@ class StructureModel:
     epar: np.ndarray
     drive_dof: int
     response_dof: int
+    edof2: np.ndarray | None = None
 
     def __post_init__(self):
+        if self.edof2 is None:
+            object.__setattr__(self, "edof2", np.full(self.etype.shape, -1, dtype=np.int64))
         # the constant part of the kernel's float parameters, built once
         object.__setattr__(self, "_structure", np.concatenate(
             [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar.ravel()]))
@@ -57,7 +61,7 @@ class StructureModel:
         object.__setattr__(self, "_n_y", 2 * self.M.shape[0] + self._n_jenkins)
         # the elements that switch (contact, Jenkins), as Python scalars for consistent_state
         object.__setattr__(self, "_switching", tuple(
-            (e, int(self.etype[e]), int(self.edof[e]), int(self.eslot[e]),
+            (e, int(self.etype[e]), int(self.edof[e]), int(self.edof2[e]), int(self.eslot[e]),
              float(self.epar[e, 0]), float(self.epar[e, 1]))
             for e in range(self.etype.shape[0]) if self.etype[e] != L.CUBIC))
         # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
@@ -65,10 +69,11 @@ class StructureModel:
 
     @classmethod
     def from_system(cls, system: System) -> "StructureModel":
-        et, dof, slot, par = [], [], [], []
+        et, dof, dof2, slot, par = [], [], [], [], []
         nj = 0
         for e in system.elements:
             dof.append(e.dof)
+            dof2.append(-1 if e.dof2 is None else e.dof2)
             if isinstance(e, CubicSpring):
                 et.append(L.CUBIC)
                 par.append((e.k_nl, 0.0))
@@ -88,7 +93,8 @@ class StructureModel:
                    K=np.array(system.K), etype=np.array(et, dtype=np.int64),
                    edof=np.array(dof, dtype=np.int64), eslot=np.array(slot, dtype=np.int64),
                    epar=np.array(par, dtype=float).reshape(-1, 2),
-                   drive_dof=system.drive_dof, response_dof=system.response_dof)
+                   drive_dof=system.drive_dof, response_dof=system.response_dof,
+                   edof2=np.array(dof2, dtype=np.int64))
 
     @property
     def n_dof(self) -> int:
@@ -139,14 +145,16 @@ class StructureModel:
             raise InputError("force amplitudes must be finite")
         N = -1 if harmonics is None else check_int("harmonics", harmonics, 0)
         n, ne = self.n_dof, self.n_el
-        ip = np.zeros(L.IP_HDR + 3 * ne + hk.size, dtype=np.int64)
+        hk0 = L.IP_HDR + L.IP_EL_BLOCKS * ne
+        ip = np.zeros(hk0 + hk.size, dtype=np.int64)
         ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_jenkins
         ip[L.IP_DRIVE], ip[L.IP_NFORCE], ip[L.IP_NHARM] = self.drive_dof, hk.size, N
         ip[L.IP_NPAR] = self.n_par(hk.size) if sensitivities else 0
         ip[L.IP_HDR:L.IP_HDR + ne] = self.etype
         ip[L.IP_HDR + ne:L.IP_HDR + 2 * ne] = self.edof
         ip[L.IP_HDR + 2 * ne:L.IP_HDR + 3 * ne] = self.eslot
-        ip[L.IP_HDR + 3 * ne:] = hk
+        ip[L.IP_HDR + 3 * ne:hk0] = self.edof2
+        ip[hk0:] = hk
         fp = np.concatenate([[omega], self._structure, fc, fs])
         return fp, ip
 
@@ -167,7 +175,7 @@ class StructureModel:
             x = to_samples(x_cos, x_sin, SLIDER_SAMPLES * x_cos.shape[0])
             for e in np.flatnonzero(self.etype == L.JENKINS):
                 k_T, f_s = self.epar[e]
-                w0[self.eslot[e]] = _play_start(x[:, self.edof[e]], f_s / k_T)
+                w0[self.eslot[e]] = _play_start(self.relative(x, e), f_s / k_T)
         return np.concatenate([x0, v0, w0])
 
     def consistent_state(self, y0):
@@ -181,8 +189,9 @@ class StructureModel:
             raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
         modes = np.zeros(2 * self.n_el, dtype=np.int64)
         n = self.M.shape[0]
-        for e, etype, dof, slot, p0, p1 in self._switching:
-            x, v = float(y[dof]), float(y[n + dof])
+        for e, etype, dof, dof2, slot, p0, p1 in self._switching:
+            x = float(y[dof] - (y[dof2] if dof2 >= 0 else 0.0))
+            v = float(y[n + dof] - (y[n + dof2] if dof2 >= 0 else 0.0))
             if etype == L.CONTACT:
                 modes[e] = 1 if x >= p1 else 0
             else:  # Jenkins
@@ -193,6 +202,12 @@ class StructureModel:
                     if v * f > 0.0:
                         modes[e] = 1 if f > 0 else -1
         return y, modes
+
+    def relative(self, x, e: int):
+        """Element ``e``'s displacement from displacements ``x`` (..., n): ``x[..., edof]``,
+        minus ``x[..., edof2]`` for an element between two DOFs."""
+        d2 = self.edof2[e]
+        return x[..., self.edof[e]] - (x[..., d2] if d2 >= 0 else 0.0)
 
     def _slaved(self, e: int, modes0, modes_end) -> bool:
         """Jenkins element ``e`` slips at ``tau = 0`` and at ``2 pi`` in the same direction."""
@@ -229,7 +244,7 @@ class StructureModel:
         E = np.eye(self.n_y)[:, mask]
         for e in range(self.n_el):
             if self.etype[e] == L.JENKINS and self._slaved(e, modes0, modes_end):
-                E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
+                E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]] - (E[self.edof2[e]] if self.edof2[e] >= 0 else 0.0)
         return E
 
 

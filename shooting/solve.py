@@ -31,7 +31,7 @@ from systems.solution import Status
 from .integrator import IntegratorOptions
 from .model import StructureModel
 from .period import PeriodMap, PeriodResult, prepared_map
-from .periodicity import defect, structure_scales, tolerance
+from .periodicity import defect, size_floor, structure_scales, tolerance
 
 # largest relative change of omega in one Newton step
 MAX_OMEGA_CHANGE = 0.25
@@ -141,18 +141,19 @@ class _Equations:
             parts.append([c[N + 1, d] - self.amplitude])
         return np.concatenate(parts)
 
-    def verify(self, y0, u, c, N: int, omega: float, atol: float):
+    def verify(self, y0, u, c, N: int, omega: float, floor: float):
         """``(residual, defect)`` of a record pass (``shooting.periodicity``): ``defect`` the
-        periodicity of the whole state, every component relative to its size; ``residual`` the
-        larger of it and the phase / level conditions relative to the drive DOF's amplitude."""
+        periodicity of the whole state, every component relative to its size plus ``floor``
+        (``periodicity.size_floor``); ``residual`` the larger of it and the phase / level
+        conditions relative to the drive DOF's amplitude."""
         model = self.model
         n, ny, d = model.n_dof, model.n_y, model.drive_dof
         scale = structure_scales(model, c[1:N + 1, :n], c[N + 1:, :n], omega)
-        dy, _ = defect(y0, u[:ny], scale, atol)
+        dy, _ = defect(y0, u[:ny], scale, floor)
         cond = max(abs(float(c[h, d])) for h in self._resonant)
         if self.amplitude is not None:
             cond = max(cond, abs(float(c[N + 1, d]) - self.amplitude))
-        cond /= float(scale[d]) + atol
+        cond /= float(scale[d]) + floor
         if not (math.isfinite(dy) and math.isfinite(cond)):
             return math.nan, math.nan
         return max(dy, cond), dy
@@ -251,8 +252,8 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     loose = _looser(integrator, LOOSE_TOL) if smooth else integrator
     pm = _period_map(model, resonant, n_h, True, loose)
     record = _period_map(model, resonant, max(harmonics, n_h), False, integrator)
-    atol = integrator.atol
-    periodic_tol = tolerance(integrator.rtol, atol, newton_tol)
+    floor = size_floor(integrator.atol, newton_tol)    # added to each size in eq.verify
+    periodic_tol = tolerance(integrator.rtol, integrator.atol, newton_tol)
     y0 = start.y0
     p = np.concatenate([[start.omega], start.forces])  # [omega, F_h]
     status = Status.MAX_ITERATIONS
@@ -292,7 +293,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
             Rv = eq.residual(out[0], out[3], out[4], record.harmonics, free)
             dv = _solve(lu, Rv)
             if record.ok and dv is not None and eq.size(dv, out[0], free, p) <= newton_tol:
-                residual, dy = eq.verify(out[0], out[3], out[4], record.harmonics, p[0], atol)
+                residual, dy = eq.verify(out[0], out[3], out[4], record.harmonics, p[0], floor)
                 if dy <= periodic_tol:
                     point = OrbitGuess(y0=out[0], omega=float(p[0]), forces=p[1:].copy())
                     return NewtonResult(point=point, status=Status.CONVERGED, residual=residual,
@@ -308,7 +309,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     if p[0] > 0.0 and _finite(y0) and _finite(p):
         out = record.run(y0, p[0], p[1:])
         final = record.result(*out)
-        residual, dy = eq.verify(out[0], out[3], out[4], record.harmonics, p[0], atol)
+        residual, dy = eq.verify(out[0], out[3], out[4], record.harmonics, p[0], floor)
         y0 = final.y0
         if not final.stats.ok:
             status = Status.NOT_FINITE

@@ -2,10 +2,12 @@
 
 The equation of motion (paper Eq. 1, generalized to n DOFs) is
 
-    M x'' + C x' + K x + sum_e f_e(x_{dof_e}, history) u_{dof_e} = f(t),
+    M x'' + C x' + K x + sum_e f_e(r_e, history) b_e = f(t),   r_e = b_e^T x,
 
-where ``u_j`` is the unit vector of DOF j and ``f_e`` the element's restoring force, defined below
-(SI units: kg, N s/m, N/m, m, N). This module *describes* the force laws; each solver evaluates
+where ``f_e`` is the element's restoring force, defined below (SI units: kg, N s/m, N/m, m, N),
+and ``b_e = u_{dof}`` for a grounded element (``u_j``: the unit vector of DOF j) or
+``u_{dof} - u_{dof2}`` for an element between two DOFs (a joint: the law acts on the relative
+displacement ``x_dof - x_dof2``, the force on ``dof`` and, opposite, on ``dof2``). This module *describes* the force laws; each solver evaluates
 them in its own representation (``hb`` vectorized over AFT samples, ``shooting`` pointwise with
 switching events), so that a bug in one cannot reach the other.
 """
@@ -19,6 +21,16 @@ from .errors import InputError, check_finite, check_int, check_matrix, check_non
 from .limits import MAX_MAGNITUDE, MIN_MAGNITUDE, check_magnitude
 
 
+def _check_dofs(e) -> None:
+    """``dof`` >= 0; ``dof2`` None (grounded) or another DOF >= 0. Every element has both:
+    ``dof2`` makes it act on ``x[dof] - x[dof2]`` (module docstring)."""
+    object.__setattr__(e, "dof", check_int("dof", e.dof, 0))
+    if e.dof2 is not None:
+        object.__setattr__(e, "dof2", check_int("dof2", e.dof2, 0))
+        if e.dof2 == e.dof:
+            raise InputError(f"dof2 must differ from dof (an element between two DOFs), got {e.dof2} twice")
+
+
 @dataclass(frozen=True, kw_only=True)
 class CubicSpring:
     """Cubic spring, paper Table 1 row 1: ``f_nl = -k_nl x^3`` (softening for ``k_nl > 0``).
@@ -27,10 +39,11 @@ class CubicSpring:
     """
 
     dof: int = 0
+    dof2: int | None = None
     k_nl: float
 
     def __post_init__(self):
-        object.__setattr__(self, "dof", check_int("dof", self.dof, 0))
+        _check_dofs(self)
         object.__setattr__(self, "k_nl", check_magnitude("k_nl", self.k_nl))
 
     @property
@@ -51,11 +64,12 @@ class ContactSpring:
     """
 
     dof: int = 0
+    dof2: int | None = None
     k_p: float
     x_g: float
 
     def __post_init__(self):
-        object.__setattr__(self, "dof", check_int("dof", self.dof, 0))
+        _check_dofs(self)
         object.__setattr__(self, "k_p", check_magnitude("k_p", check_positive("k_p", self.k_p), zero=False))
         object.__setattr__(self, "x_g", check_magnitude("x_g", check_nonnegative("x_g", self.x_g)))
 
@@ -81,13 +95,14 @@ class JenkinsElement:
     """
 
     dof: int = 0
+    dof2: int | None = None
     k_T: float
     mu: float
     k_N: float
     y0: float
 
     def __post_init__(self):
-        object.__setattr__(self, "dof", check_int("dof", self.dof, 0))
+        _check_dofs(self)
         for name in ("k_T", "mu", "k_N"):
             object.__setattr__(self, name, check_magnitude(name, check_positive(name, getattr(self, name)),
                                                               zero=False))
@@ -97,8 +112,8 @@ class JenkinsElement:
         object.__setattr__(self, "y0", check_magnitude("y0", y0, zero=False))
 
     @classmethod
-    def from_preload(cls, *, dof: int = 0, k_T: float, mu: float, k_N: float, k_2: float,
-                     preload: float) -> "JenkinsElement":
+    def from_preload(cls, *, dof: int = 0, dof2: int | None = None, k_T: float, mu: float, k_N: float,
+                     k_2: float, preload: float) -> "JenkinsElement":
         """Static normal equilibrium of Eq. 31, ``(k_2 + k_N) y0 = preload`` (N, < 0)."""
         k_2 = check_magnitude("k_2", check_positive("k_2", k_2), zero=False)
         k_N = check_magnitude("k_N", check_positive("k_N", k_N), zero=False)
@@ -106,7 +121,7 @@ class JenkinsElement:
         if preload >= 0.0:
             raise InputError(f"preload must be negative (pressing the slider), got {preload!r}")
         check_magnitude("preload", preload, zero=False)
-        return cls(dof=dof, k_T=k_T, mu=mu, k_N=k_N, y0=preload / (k_2 + k_N))
+        return cls(dof=dof, dof2=dof2, k_T=k_T, mu=mu, k_N=k_N, y0=preload / (k_2 + k_N))
 
     @property
     def slip_force(self) -> float:
@@ -186,8 +201,9 @@ class System:
         for e in els:
             if not isinstance(e, (CubicSpring, ContactSpring, JenkinsElement)):
                 raise InputError(f"elements must be CubicSpring, ContactSpring or JenkinsElement, got {e!r}")
-            if e.dof >= n:
-                raise InputError(f"element dof must be in [0, {n - 1}], got {e.dof}")
+            for label, d in (("dof", e.dof), ("dof2", e.dof2)):
+                if d is not None and d >= n:
+                    raise InputError(f"element {label} must be in [0, {n - 1}], got {d}")
         object.__setattr__(self, "elements", els)
         object.__setattr__(self, "drive_dof", check_int("drive_dof", self.drive_dof, 0, n - 1))
         resp = self.drive_dof if self.response_dof is None else self.response_dof
@@ -206,7 +222,11 @@ class System:
         """``K_0``: ``K`` plus each element's tangent stiffness at rest (Jenkins: stuck ``k_T``)."""
         K0 = np.array(self.K)
         for e in self.elements:
-            K0[e.dof, e.dof] += e.small_amplitude_stiffness
+            b = np.zeros(self.n_dof)
+            b[e.dof] = 1.0
+            if e.dof2 is not None:
+                b[e.dof2] = -1.0
+            K0 += e.small_amplitude_stiffness * np.outer(b, b)
         return K0
 
     def linear_modes(self) -> LinearModes:

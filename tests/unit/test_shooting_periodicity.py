@@ -13,7 +13,7 @@ from shooting.ec import ShakerModel, _integrator, ec_period, solve_ec
 from shooting.ec_api import _guess_from_record
 from shooting.model import StructureModel, model_of
 from shooting.period import period_map
-from shooting.periodicity import structure_scales, tolerance
+from shooting.periodicity import size_floor, structure_scales, tolerance
 from shooting.solve import OrbitGuess, phase_resonance
 from systems import Status, make_shaker, make_system
 
@@ -112,10 +112,12 @@ def test_the_whole_state_check_rejects_an_orbit_periodic_in_the_reduced_unknowns
     per = res.period
     assert res.status is Status.NOT_PERIODIC
     _assert_the_situation_of_the_issue(per)
-    # the residual is the whole state's defect: the slider's, relative to the amplitude
+    # the residual is the whole state's defect: the slider's, relative to the amplitude plus
+    # the absolute floor
     dw = abs(per.y_end[2] - per.y0[2])
+    floor = size_floor(OPTIONS.atol, OPTIONS.newton_tol)
     assert res.residual == pytest.approx(dw / (structure_scales(
-        model, per.x_cos[1:], per.x_sin[1:], res.point.omega)[2] + OPTIONS.atol), rel=1e-12)
+        model, per.x_cos[1:], per.x_sin[1:], res.point.omega)[2] + floor), rel=1e-12)
 
 
 def _ec_case(V):
