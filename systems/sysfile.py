@@ -142,28 +142,33 @@ def _element(i: int, e, n: int):
     kind = e.get("type")
     if kind not in ELEMENTS:
         raise InputError(f"{where}.type must be one of {', '.join(ELEMENTS)}, got {kind!r}")
-    if "dofs" in e:
-        raise InputError(f"{where}.dofs: elements between two DOFs are not supported yet; "
-                         f"attach the element to one DOF (dof = i)")
     required, optional = ELEMENTS[kind]
-    _unknown(where, e, required | optional | {"type", "dof"})
+    _unknown(where, e, required | optional | {"type", "dof", "dofs"})
     missing = sorted(required - set(e))
     if missing:
         raise InputError(f"{where}.{missing[0]} is required for type {kind!r}")
-    dof = check_int(f"{where}.dof", e.get("dof", 0), 0, n - 1)
-    vals = {k: check_finite(f"{where}.{k}", v) for k, v in e.items() if k not in ("type", "dof")}
+    if "dofs" in e:   # between two DOFs: the law acts on x[i] - x[j]
+        if "dof" in e:
+            raise InputError(f"{where}: give dof (grounded) or dofs = [i, j] (between two DOFs), not both")
+        pair = e["dofs"]
+        if not (isinstance(pair, list) and len(pair) == 2):
+            raise InputError(f"{where}.dofs must be [i, j], two DOFs, got {pair!r}")
+        dof, dof2 = (check_int(f"{where}.dofs[{k}]", d, 0, n - 1) for k, d in enumerate(pair))
+    else:
+        dof, dof2 = check_int(f"{where}.dof", e.get("dof", 0), 0, n - 1), None
+    vals = {k: check_finite(f"{where}.{k}", v) for k, v in e.items() if k not in ("type", "dof", "dofs")}
     try:
         if kind == "cubic":
-            return CubicSpring(dof=dof, **vals)
+            return CubicSpring(dof=dof, dof2=dof2, **vals)
         if kind == "contact":
-            return ContactSpring(dof=dof, **vals)
+            return ContactSpring(dof=dof, dof2=dof2, **vals)
         if "y0" in vals:
             if {"k_2", "preload"} & set(vals):
                 raise InputError(f"{where}: give y0, or k_2 and preload, not both")
-            return JenkinsElement(dof=dof, **vals)
+            return JenkinsElement(dof=dof, dof2=dof2, **vals)
         if not {"k_2", "preload"} <= set(vals):
             raise InputError(f"{where}: a jenkins element needs y0, or k_2 and preload")
-        return JenkinsElement.from_preload(dof=dof, **vals)
+        return JenkinsElement.from_preload(dof=dof, dof2=dof2, **vals)
     except InputError as err:
         msg = str(err)
         raise InputError(msg if msg.startswith(where) else f"{where}.{msg}") from None

@@ -204,7 +204,11 @@ BAD = [
     ("[linear]\nM = [[1.0]]\nK = [[1.0]]\n[[elements]]\ntype = \"contact\"\nk_p = -1.0\nx_g = 0.1\n",
      "elements[0].k_p must be positive"),
     ("[linear]\nM = [[1.0]]\nK = [[1.0]]\n[[elements]]\ntype = \"cubic\"\ndofs = [0, 1]\nk_nl = 1.0\n",
-     "elements[0].dofs: elements between two DOFs are not supported yet"),
+     "elements[0].dofs[1] must be in [0, 0]"),
+    ("[linear]\nM = [[1.0, 0.0], [0.0, 1.0]]\nK = [[1.0, 0.0], [0.0, 1.0]]\n[[elements]]\ntype = \"cubic\"\n"
+     "dofs = [1, 1]\nk_nl = 1.0\n", "elements[0].dof2 must differ from dof"),
+    ("[linear]\nM = [[1.0, 0.0], [0.0, 1.0]]\nK = [[1.0, 0.0], [0.0, 1.0]]\n[[elements]]\ntype = \"cubic\"\n"
+     "dof = 0\ndofs = [0, 1]\nk_nl = 1.0\n", "not both"),
     ("[linear]\nM = \"missing.npz:M\"\nK = [[1.0]]\n", "linear.M: file"),
     ("[linear]\nM = [[1.0]]\nK = [[1.0]]\nC = [[0.1]]\nzeta = 0.1\n", "one damping model"),
     ("[linear]\nM = [[1.0]]\nK = [[1.0]]\n[excitation]\ndrive_dof = 1\n", "excitation.drive_dof must be in [0, 0]"),
@@ -225,6 +229,36 @@ def test_bad_files_give_one_line_and_exit_2(tmp_path, capsys, text, match):
     assert main(["solve", str(path), "--amplitude", "0.1"]) == 2
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_joint_in_a_file_is_the_element_between_two_dofs(tmp_path):
+    """chain3_joint-like: three masses, a Jenkins joint between masses 2 and 3 (DOFs 1, 2)."""
+    text = """
+[linear]
+generator = "chain"
+n = 3
+m = 1.0
+k = 1.0
+zeta = 0.01
+[[elements]]
+type = "jenkins"
+dofs = [1, 2]
+k_T = 2.0
+mu = 0.05
+k_N = 1.0
+y0 = -0.5
+[excitation]
+drive_dof = 0
+"""
+    s = load_system(_write(tmp_path, text))
+    e = s.elements[0]
+    assert (e.dof, e.dof2, e.slip_force) == (1, 2, 0.025)
+    assert s.small_amplitude_stiffness()[1:, 1:] == pytest.approx(s.K[1:, 1:] + 2.0 * np.array([[1, -1], [-1, 1]]))
+    orbit = hb.continuation(s, harmonics=31, stop_amplitude=0.3).solutions[-1]
+    ref = shooting.solve_point(s, amplitude=0.3)
+    assert orbit.converged and ref.converged and ref.settings["events"] >= 4   # the joint slips
+    # measured 5.6e-8: hb's truncation at N_h 31 on a slipping joint
+    assert orbit.omega == pytest.approx(ref.omega, rel=1e-6)
 
 
 def test_amplitude_range_of_a_file_is_the_commands_default(tmp_path):
