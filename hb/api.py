@@ -39,8 +39,13 @@ from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .newton import newton
 from .ec import ECProblem
+from .condensed import CondensedResidual, retained_dofs
 from .residual import PhaseResonanceResidual
 from .timecheck import TimeCheck, check as check_orbit, record_entries
+
+
+# Condense by default when at least this many DOFs leave the balance (HBOptions.condense)
+CONDENSE_MIN = 4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +58,9 @@ class HBOptions:
     tol : scaled residual tolerance.  step_tol : scaled Newton step tolerance.
     max_iterations : Newton iterations of a point solve.
     continuation : step control of :func:`continuation`.
+    condense : condense the DOFs without elements (other than the drive and response DOFs)
+    exactly out of the balance (:mod:`hb.condensed`); None: when that removes at least
+    ``CONDENSE_MIN`` DOFs (below that the full balance costs no more).
     """
 
     n_samples: int | None = None
@@ -62,6 +70,7 @@ class HBOptions:
     step_tol: float = 1e-8
     max_iterations: int = 40
     continuation: ContinuationOptions = field(default_factory=ContinuationOptions)
+    condense: bool | None = None
 
     def __post_init__(self):
         if self.n_samples is not None:
@@ -93,7 +102,10 @@ class _Problem:
             if even:
                 raise InputError(f"resonant harmonics {even} are even, but the basis of the odd "
                                  f"system {system.name!r} holds odd harmonics only (set odd_only=False)")
-        self.res = PhaseResonanceResidual(system, self.basis, resonant)
+        removable = system.n_dof - retained_dofs(system).size
+        condense = removable >= CONDENSE_MIN if options.condense is None else bool(options.condense)
+        self.res = (CondensedResidual if condense and removable else PhaseResonanceResidual)(
+            system, self.basis, resonant)
         if options.mode >= system.n_dof:
             raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
         self.check = PhaseResonanceResidual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
@@ -106,9 +118,11 @@ class _Problem:
     def _amp(self, z) -> float:
         return max(abs(z[self.i_amp]), 1e-12)
 
+    def _r_ref(self, z) -> float:
+        return max(self.k_abs, z[-1] ** 2 * self.m_abs) * self._amp(z)
+
     def r_scale(self, z) -> np.ndarray:
-        k_ref = max(self.k_abs, z[-1] ** 2 * self.m_abs)
-        return np.full(self.res.n_equations, k_ref * self._amp(z))
+        return np.full(self.res.n_equations, self._r_ref(z))
 
     def z_scale(self, z) -> np.ndarray:
         A = self._amp(z)
@@ -157,7 +171,7 @@ class _Problem:
         """Scaled residual of ``z`` with twice the AFT samples."""
         q, fq, omega = self.res.unpack(z)
         R2 = self.check.linear_operator(omega) @ q.ravel() + self.check.nonlinear(q)[0] - fq.ravel()
-        return float(np.max(np.abs(R2 / self.r_scale(z))))
+        return float(np.max(np.abs(R2)) / self._r_ref(z))
 
     def verify(self, z) -> TimeCheck:
         """The check of :mod:`hb.timecheck` on the orbit ``z``."""
@@ -178,7 +192,9 @@ class _Problem:
         settings = dict(harmonics=N, n_samples=self.basis.n_samples, odd_only=self.basis.odd_only,
                         resonant=list(self.res.resonant), tol=o.tol, step_tol=o.step_tol,
                         max_iterations=o.max_iterations, mode=o.mode, iterations=int(iterations),
-                        continuation=asdict(o.continuation), **checked)
+                        continuation=asdict(o.continuation),
+                        condensed_onto=self.res.R.tolist() if isinstance(self.res, CondensedResidual) else None,
+                        **checked)
         return PeriodicSolution(system=self.system.name, solver="hb", scenario=self.scenario, omega=omega,
                                 x_cos=xc, x_sin=xs, f_cos=fc, f_sin=fs, drive_dof=self.system.drive_dof,
                                 response_dof=self.system.response_dof, status=status, residual=residual,
