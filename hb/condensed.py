@@ -33,12 +33,7 @@ from .residual import PhaseResonanceResidual
 
 def retained_dofs(system: System) -> np.ndarray:
     """The DOFs the condensed balance keeps: every element's DOFs, the drive and the response."""
-    keep = {system.drive_dof, system.response_dof}
-    for e in system.elements:
-        keep.add(e.dof)
-        if e.dof2 is not None:
-            keep.add(e.dof2)
-    return np.array(sorted(keep), dtype=np.int64)
+    return system.interface_dofs
 
 
 def _real_times(A: np.ndarray, B: np.ndarray) -> np.ndarray:

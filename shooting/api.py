@@ -16,6 +16,7 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_nonnegative, check_positive
 from systems.limits import check_harmonics, check_level
+from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
@@ -48,6 +49,10 @@ class ShootingOptions:
     arc_max_step : steps of the baseline / MPPR continuation in ``(ln X, ln omega, ln(F_1 + floor))``
     (``shooting.continuation.arc``).  max_turn : largest turn of its secant per step (rad).
     max_points : branch cap.
+    reduce : integrate a Craig-Bampton model of the structure (``systems.reduction``: the
+    interface DOFs plus fixed-interface modes) instead of every DOF (baseline and MPPR); None:
+    when at least ``REDUCE_MIN`` DOFs would go.  modes : fixed-interface modes kept; None: every
+    one below ``band`` times the highest harmonic of the linear first mode, ``band N omega_1``.
     """
 
     rtol: float = 1e-12
@@ -64,6 +69,9 @@ class ShootingOptions:
     arc_max_step: float = 0.1
     max_turn: float = 0.3
     max_points: int = 2000
+    reduce: bool | None = None
+    modes: int | None = None
+    band: float = 6.0
 
     def __post_init__(self):
         self.integrator  # validates rtol, atol, tableau
@@ -84,6 +92,9 @@ class ShootingOptions:
         if not 0.0 < self.max_turn < np.pi / 2:
             raise InputError(f"max_turn must be in (0, pi/2) rad, got {self.max_turn!r}")
         check_int("max_points", self.max_points, 2)
+        if self.modes is not None:
+            check_int("modes", self.modes, 0)
+        check_positive("band", self.band)
 
     @cached_property
     def integrator(self) -> IntegratorOptions:
@@ -91,6 +102,8 @@ class ShootingOptions:
 
 
 _DEFAULT_OPTIONS = ShootingOptions()
+# Reduce by default when at least this many DOFs leave the integrated model (ShootingOptions.reduce)
+REDUCE_MIN = 4
 
 
 def _check_common(system, scenario, harmonics, resonant, shaker, voltage, options):
@@ -149,6 +162,43 @@ def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant)
     forces = np.array([sol.f_cos[h, d] if h <= sol.harmonics else 0.0 for h in resonant])
     return OrbitGuess(y0=model.state_from_harmonics(sol.omega, sol.x_cos, sol.x_sin),
                       omega=sol.omega, forces=forces)
+
+
+def _reduction(system, harmonics: int, options: ShootingOptions) -> Reduction | None:
+    """The Craig-Bampton model to integrate (``ShootingOptions.reduce``), or None."""
+    removable = system.n_dof - system.interface_dofs.size
+    if not removable or options.reduce is False or (options.reduce is None and removable < REDUCE_MIN):
+        return None
+    if options.modes is not None:
+        return craig_bampton(system, modes=min(options.modes, removable))
+    omega_1 = float(system.linear_modes().omega[0])
+    return craig_bampton(system, cutoff=options.band * harmonics * omega_1)
+
+
+def _project(red: Reduction, sol: PeriodicSolution) -> PeriodicSolution:
+    """A record of the full system as a guess for the reduced one."""
+    if not isinstance(sol, PeriodicSolution):
+        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
+    if sol.n_dof != red.full.n_dof:
+        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {red.full.n_dof}")
+    s, d = red.system, red.system.drive_dof
+    f_cos = np.zeros((sol.x_cos.shape[0], s.n_dof))
+    f_sin = np.zeros_like(f_cos)
+    f_cos[:, d], f_sin[:, d] = sol.f_cos[:, red.full.drive_dof], sol.f_sin[:, red.full.drive_dof]
+    return replace(sol, x_cos=red.project(sol.x_cos), x_sin=red.project(sol.x_sin), f_cos=f_cos,
+                   f_sin=f_sin, drive_dof=d, response_dof=s.response_dof)
+
+
+def _expand(red: Reduction, sol: PeriodicSolution, options: ShootingOptions) -> PeriodicSolution:
+    """A record of the reduced model as one of the full system (``x = T u``)."""
+    full, d = red.full, red.system.drive_dof
+    f_cos = np.zeros((sol.x_cos.shape[0], full.n_dof))
+    f_sin = np.zeros_like(f_cos)
+    f_cos[:, full.drive_dof], f_sin[:, full.drive_dof] = sol.f_cos[:, d], sol.f_sin[:, d]
+    settings = dict(sol.settings, reduce=options.reduce, reduction=red.settings())
+    return replace(sol, system=full.name, x_cos=red.expand(sol.x_cos), x_sin=red.expand(sol.x_sin),
+                   f_cos=f_cos, f_sin=f_sin, drive_dof=full.drive_dof, response_dof=full.response_dof,
+                   settings=settings)
 
 
 def _newton(model, resonant, guess, options, harmonics, *, amplitude=None,
@@ -246,6 +296,13 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     if (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
+    red = _reduction(system, harmonics, options)
+    if red is not None:
+        sol = solve_point(red.system, amplitude=amplitude, force=force, scenario=scenario,
+                          harmonics=harmonics, resonant=resonant,
+                          guess=None if guess is None else _project(red, guess),
+                          options=replace(options, reduce=False))
+        return _expand(red, sol, options)
     model = model_of(system)
     if amplitude is not None:
         amplitude = check_level("amplitude", amplitude)
@@ -320,6 +377,14 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
             raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
+    red = _reduction(system, harmonics, options)
+    if red is not None:
+        br = continuation(red.system, scenario=scenario, harmonics=harmonics, resonant=resonant,
+                          start_amplitude=x0, stop_amplitude=x1, max_points=max_points,
+                          options=replace(options, reduce=False), progress=progress,
+                          guess=None if guess is None else _project(red, guess))
+        return Branch(solutions=tuple(_expand(red, s, options) for s in br.solutions),
+                      stop=br.stop, message=br.message)
     model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,

@@ -214,6 +214,15 @@ class System:
         return self.M.shape[0]
 
     @property
+    def interface_dofs(self) -> np.ndarray:
+        """The DOFs a reduced model must keep as they are: every element's DOFs, the drive and
+        the response (ascending)."""
+        keep = {self.drive_dof, self.response_dof}
+        for e in self.elements:
+            keep.update(d for d in (e.dof, e.dof2) if d is not None)
+        return np.array(sorted(keep), dtype=np.int64)
+
+    @property
     def odd(self) -> bool:
         """True when every element is odd, so orbits have no mean and only odd harmonics."""
         return all(e.odd for e in self.elements)
