@@ -403,7 +403,7 @@ def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> 
         for name, b in branches.items():
             messages[(solver, name)] = f"{len(b)} points, {b.stop.name}: {b.message}"
             if progress:
-                progress(f"  {solver} {system_name} curve {name}: {messages[(solver, name)][:120]}")
+                progress(f"  {solver} {system_name} curve {name}: {messages[(solver, name)]}")
     folds = {(s, n): folds_in_amplitude(b) for s in out for n, b in out[s].items()}
     return Curves(system=system_name, hb=hbc, shooting=out["shooting"],
                   junction=junction(hbc["stuck"], hbc["large_down"]), folds=folds, messages=messages,

@@ -240,10 +240,15 @@ def cmd_crosscheck(args) -> int:
     plan = QUICK if args.quick else FULL
     rate = study(args.system, plan.convergence_harmonics).algebraic_rate
     cs = run_caseset(args.system, args.scenario, plan, rate=rate)
-    print(f"{'kind':22s} {'quantity':34s} {'max diff':>10s} {'tol':>10s} {'points':>6s}  result")
+    # the largest difference with the tolerance at that same point; the worst margin and its X1
+    print(f"{'kind':22s} {'quantity':34s} {'max diff':>10s} {'tol there':>10s} {'at X1 [m]':>10s} "
+          f"{'worst margin':>12s} {'at X1 [m]':>10s} {'points':>6s}  result")
     for c in cs.checks:
-        print(f"{c.kind:22s} {c.quantity:34s} {c.value:10.3g} {c.tolerance:10.3g} {c.n_points:6d}  "
-              f"{'pass' if c.passed else 'FAIL'}")
+        print(f"{c.kind:22s} {c.quantity:34s} {c.value:10.3g} {c.value_tolerance:10.3g} {c.value_amplitude:10.4g} "
+              f"{c.margin:12.3g} {c.worst_amplitude:10.4g} {c.n_points:6d}  {'pass' if c.passed else 'FAIL'}")
+    for e in cs.estimates:
+        print(f"hb truncation error ({e.quantity}, not a check): hb - shooting {e.measured:.3g} at X1 = "
+              f"{e.amplitude:.4g} m, hb's own estimate there {e.estimate:.3g}")
     for note in cs.notes:
         print(f"note: {note}")
     bad = sum(not c.passed for c in cs.checks)

@@ -3,9 +3,11 @@ identifier, solver against the analytic approximations (paper Sections 3.4, 5, 6
 
 Checks (each a :class:`compare.metrics.Check`, tolerances from :mod:`compare.tolerances`):
 
-- ``hb-shooting``: omega, zeta (EPMC, Eq. 9) and F1 at matched points; per-point tolerance from
-  hb's own error estimate (against hb with 63 harmonics and 4x the AFT samples) and the
-  solvers' floor.
+- ``shooting-refined-hb``: omega, zeta (EPMC, Eq. 9) and F1 of shooting against the refined
+  hb (63 harmonics, 4x the AFT samples) at matched points, within the refined hb's own error
+  estimate (``compare.tolerances.reference_factor``) and the solvers' floor. Beside it, not a
+  check: hb at the report's N_h against shooting, its truncation error, with hb's own estimate
+  of it (:class:`compare.metrics.Estimate`, ``CaseSet.estimates``).
 - ``pll-shooting``: omega, X1 and zeta of each settled PLL level against shooting solved at the
   PLL's force level (baseline).
 - ``identifiers``: modal power (Eq. 25) and FRF (Eq. 28) against EPMC (Eq. 9) on every hb and
@@ -28,11 +30,12 @@ from systems.scenarios import resonant_set
 
 from . import analytic
 from .cases import CaseResult, amplitude_grid, run_following, run_hb, run_shooting, subset
-from .metrics import Check, make_check, point_metrics, relative
+from .metrics import Check, make_check, make_estimate, point_metrics, relative
 from .pll import run_pll
 from .solvers import solver
-from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
-                         SOLVER_FLOOR, identifier_tolerance, truncation_factor)
+from .tolerances import (DEFAULT_RATE, PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
+                         SOLVER_FLOOR, TRUNCATION_MARGIN, identifier_tolerance, reference_factor,
+                         truncation_factor)
 
 # Distortion (neglected-harmonic content) below which the first-order bound is checked.
 LOW_DISTORTION = 1e-2
@@ -72,6 +75,7 @@ class CaseSet:
     pll: CaseResult | None = None
     pll_ref: CaseResult | None = None
     checks: tuple = ()
+    estimates: tuple = ()  # compare.metrics.Estimate: hb's truncation error, measured and estimated
     notes: tuple = ()
     metrics: dict = field(default_factory=dict)
 
@@ -136,7 +140,7 @@ def _by_key(rows):
 
 
 def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
-    """Fill in ``metrics``, ``checks`` and ``notes`` of a CaseSet from its solver results."""
+    """Fill in ``metrics``, ``checks``, ``estimates`` and ``notes`` of a CaseSet from its solver results."""
     system = make_system(cs.system)
     m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "pll", "pll_ref")}
     checks, notes = [], []
@@ -146,32 +150,34 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
             notes.append(f"{res.solver} {cs.system}/{cs.scenario}: not available ({res.message})")
         elif res is not None:
             for p in res.failures:
-                notes.append(f"{res.solver} {cs.system}/{cs.scenario}: X1 = {p.amplitude:.4g} m "
-                             f"failed ({p.message})")
+                where = f"X1 = {p.amplitude:.4g} m " if np.isfinite(p.amplitude) else ""
+                notes.append(f"{res.solver} {cs.system}/{cs.scenario}: {where}failed ({p.message})")
 
-    # hb against shooting, at the matched points
+    # shooting against the refined hb at the matched points (a check), and hb at N_h against
+    # shooting (a measurement of hb's truncation error, beside hb's own estimate of it)
+    estimates = []
     if m["hb"] and cs.shooting.available:
-        hb, ref = _by_key(m["hb"]), _by_key(m["hb_ref"])
-        factor = truncation_factor(rate, harmonics)
-
-        def hb_error(key, q):
-            """hb's own error estimate at one point (relative); NaN without a reference."""
-            return relative(hb[key][q], ref[key][q]) if key in ref else np.nan
-
-        keys = [k for k in _by_key(m["shooting"]) if k in hb]
-        shot = _by_key(m["shooting"])
+        hb, ref, shot = _by_key(m["hb"]), _by_key(m["hb_ref"]), _by_key(m["shooting"])
+        keys = [k for k in shot if k in hb]
         # a shooting point that did not converge counts as a failed comparison
         failed = [(round(p.amplitude, 12), p.match) for p in cs.shooting.points if not p.ok]
-        amps = [hb[k]["amplitude"] for k in keys] + [k[0] for k in failed]
+        amps = [k[0] for k in keys + failed]
+        rf = reference_factor(rate, harmonics, _samples_ratio(system, harmonics))
+        tf = truncation_factor(rate, harmonics) / TRUNCATION_MARGIN
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
-            diffs = np.array([relative(hb[k][q], shot[k][q]) for k in keys] + [np.nan] * len(failed))
-            # a point without hb's own estimate gets the floor: no estimate, no allowance
-            est = np.array([hb_error(k, q) if k in hb else np.nan for k in keys + failed])
-            tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(est, nan=0.0))
-            checks.append(make_check(**kw, kind="hb-shooting", quantity=label, diffs=diffs,
-                                     tolerances=tol, amplitudes=amps,
-                                     rule=f"max({SOLVER_FLOOR:g}, {factor:.2f} x |hb(N_h={harmonics}) - "
-                                          f"hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT} S)|)"))
+            # d: hb's difference from the refined hb, NaN where the reference did not converge
+            d = np.array([relative(hb[k][q], ref[k][q]) if k in ref else np.nan for k in keys + failed])
+            diffs = [relative(shot[k][q], ref[k][q]) if k in ref else np.nan for k in keys] + [np.nan] * len(failed)
+            checks.append(make_check(**kw, kind="shooting-refined-hb", quantity=label, diffs=diffs,
+                                     tolerances=np.maximum(SOLVER_FLOOR, rf * np.nan_to_num(d, nan=0.0)),
+                                     amplitudes=amps,
+                                     rule=f"max({SOLVER_FLOOR:g}, {rf:.3g} x |hb(N_h={harmonics}) - "
+                                          f"hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT}x S)|)"))
+            measured = [relative(hb[k][q], shot[k][q]) for k in keys]
+            estimates.append(make_estimate(**kw, quantity=label, measured=measured, estimates=tf * d[:len(keys)],
+                                           amplitudes=amps[:len(keys)], floor=SOLVER_FLOOR,
+                                           rule=f"{tf:.4g} x |hb(N_h={harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
+                                                f"{SAMPLE_REFINEMENT}x S)| (rate {_rate_text(rate)})"))
 
     # identifiers against each other
     for which in ("hb", "shooting"):
@@ -200,7 +206,22 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
 
     if cs.scenario == "baseline" and m["hb"]:
         checks += _analytic_checks(cs.system, system, m["hb"], kw)
-    return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "notes": tuple(notes), "metrics": m})
+    return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "estimates": tuple(estimates), "notes": tuple(notes),
+                      "metrics": m})
+
+
+def _samples_ratio(system, harmonics: int) -> float:
+    """AFT samples of hb at ``harmonics`` over those of the refined hb (0: a cubic law is
+    sampled alias-free, and the reference keeps the default samples, see :func:`_reference`)."""
+    from hb.basis import default_samples
+
+    if all(type(e).__name__ == "CubicSpring" for e in system.elements):
+        return 0.0
+    return default_samples(harmonics, smooth=False) / (SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False))
+
+
+def _rate_text(rate) -> str:
+    return f"{rate:.3g}" if rate is not None and np.isfinite(rate) else f"none measured, {DEFAULT_RATE:g} assumed"
 
 
 def _analytic_checks(name, system, rows, kw) -> list[Check]:

@@ -204,7 +204,7 @@ def jenkins_branches(results, curves=None) -> Finding:
     text += (f". Shooting's continuation passes the turning points {fmt(shf)} "
              f"({'each matching one of hb' if confirmed else 'not all matching hb'}'s within "
              f"{FOLD_MATCH:.0%}) and stops at grazing points: "
-             + "; ".join(f"{n}: {curves.messages.get(('shooting', n), '')[:90]}" for n in curves.shooting))
+             + "; ".join(f"{n}: {curves.messages.get(('shooting', n), '')}" for n in curves.shooting))
     cs = results.get(("jenkins", "baseline"))
     if cs is not None:
         multi = {}

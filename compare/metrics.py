@@ -59,10 +59,15 @@ def relative(a, b) -> np.ndarray:
 class Check:
     """One cross-check of one quantity over a case's points.
 
-    value : the largest relative difference measured.  tolerance : what it must not exceed
-    (at the point where the margin ``value / tolerance`` is worst; ``margin`` reports it).
-    worst_amplitude : X1 (m) of that point.  n_points : points compared.  rule : how the
-    tolerance was derived.  passed : every point within its own tolerance.
+    Two points of the case are reported, because each point has its own tolerance:
+
+    - the largest difference: ``value`` (relative), ``value_tolerance`` (the tolerance at that
+      same point) and ``value_amplitude`` (its X1, m);
+    - the worst margin ``margin = difference / tolerance`` (over 1 fails), with ``tolerance``
+      (the tolerance at that point) and ``worst_amplitude`` (its X1, m).
+
+    n_points : points compared.  rule : how the tolerance was derived.  passed : every point
+    within its own tolerance.
     """
 
     system: str
@@ -70,6 +75,8 @@ class Check:
     kind: str
     quantity: str
     value: float
+    value_tolerance: float
+    value_amplitude: float
     tolerance: float
     margin: float
     worst_amplitude: float
@@ -84,18 +91,64 @@ class Check:
 def make_check(*, system, scenario, kind, quantity, diffs, tolerances, amplitudes, rule) -> Check:
     """A :class:`Check` from per-point differences and per-point (or one scalar) tolerances.
 
-    A NaN difference (a quantity a solver could not produce) fails the check.
+    A NaN difference (a quantity a solver could not produce) fails the check: its margin is
+    infinite; the largest difference is then over the points that have one (NaN if none).
     """
     diffs = np.asarray(diffs, dtype=float)
     tol = np.broadcast_to(np.asarray(tolerances, dtype=float), diffs.shape)
     amps = np.asarray(amplitudes, dtype=float)
+    nan = float("nan")
     if diffs.size == 0:
         return Check(system=system, scenario=scenario, kind=kind, quantity=quantity,
-                     value=float("nan"), tolerance=float("nan"), margin=float("inf"),
-                     worst_amplitude=float("nan"), n_points=0, rule=rule)
-    ratio = np.where(np.isfinite(diffs), diffs / tol, np.inf)
+                     value=nan, value_tolerance=nan, value_amplitude=nan, tolerance=nan,
+                     margin=float("inf"), worst_amplitude=nan, n_points=0, rule=rule)
+    finite = np.isfinite(diffs)
+    ratio = np.where(finite, diffs / tol, np.inf)
     i = int(np.argmax(ratio))
+    j = int(np.nanargmax(np.where(finite, diffs, -np.inf))) if finite.any() else None
     return Check(system=system, scenario=scenario, kind=kind, quantity=quantity,
-                 value=float(np.nanmax(diffs)) if np.any(np.isfinite(diffs)) else float("nan"),
+                 value=float(diffs[j]) if j is not None else nan,
+                 value_tolerance=float(tol[j]) if j is not None else nan,
+                 value_amplitude=float(amps[j]) if j is not None else nan,
                  tolerance=float(tol[i]), margin=float(ratio[i]), worst_amplitude=float(amps[i]),
                  n_points=int(diffs.size), rule=rule)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Estimate:
+    """A measured error beside its independent estimate, reported, not checked: hb's truncation
+    error at the report's N_h (``measured``: hb against shooting, relative) against what hb
+    predicts of itself from the refined hb (``estimate``), at the point of the largest measured
+    error (``amplitude``, X1 in m). ``ratio_range``: (min, max) of measured / estimate over the
+    points whose estimate is above ``floor`` (below it both are at the solvers' accuracy and the
+    ratio is noise; NaN when there is none). ``n_points``: points with both. ``rule``: how the
+    estimate is formed."""
+
+    system: str
+    scenario: str
+    quantity: str
+    measured: float
+    estimate: float
+    amplitude: float
+    ratio_range: tuple
+    n_points: int
+    floor: float
+    rule: str
+
+
+def make_estimate(*, system, scenario, quantity, measured, estimates, amplitudes, floor, rule) -> Estimate:
+    m = np.asarray(measured, dtype=float)
+    e = np.asarray(estimates, dtype=float)
+    amps = np.asarray(amplitudes, dtype=float)
+    ok = np.isfinite(m) & np.isfinite(e)
+    nan = float("nan")
+    if not ok.any():
+        return Estimate(system=system, scenario=scenario, quantity=quantity, measured=nan, estimate=nan,
+                        amplitude=nan, ratio_range=(nan, nan), n_points=0, floor=floor, rule=rule)
+    j = int(np.argmax(np.where(ok, m, -np.inf)))
+    big = ok & (e > floor)
+    r = m[big] / e[big]
+    return Estimate(system=system, scenario=scenario, quantity=quantity, measured=float(m[j]),
+                    estimate=float(e[j]), amplitude=float(amps[j]),
+                    ratio_range=(float(np.min(r)), float(np.max(r))) if r.size else (nan, nan),
+                    n_points=int(ok.sum()), floor=floor, rule=rule)

@@ -25,8 +25,11 @@ def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonic
     system = make_system(system_name)
     forces = [p.solution.force_amplitude for p in subset(hb_points, levels)]
     run = load("pll", solvers).run_experiment(system, forces, mode="force")
+    # a level that did not settle has no X1: its message names the force level instead
     pts = tuple(Point(amplitude=lv.solution.amplitude if lv.solution is not None else float("nan"), match=0,
-                      solution=lv.solution, message=lv.message or lv.status.value) for lv in run.levels)
+                      solution=lv.solution,
+                      message=("" if lv.solution is not None else f"force level F1 = {lv.level:.4g} N: ")
+                      + (lv.message or lv.status.value)) for lv in run.levels)
     pll = CaseResult(**base, solver="pll", available=True, points=pts, seconds=time.perf_counter() - t0,
                      extra={"history": run.history})
     shoot = load("shooting", solvers)

@@ -35,7 +35,7 @@ from .convergence import study
 from .crosscheck import FULL, Plan, evaluate, run_caseset
 from .findings import SYSTEMS, all_findings
 from .outputs import ReportDir
-from .tolerances import REFERENCE_HARMONICS
+from .tolerances import REFERENCE_HARMONICS, SAMPLE_REFINEMENT
 from .workers import worker_pool
 
 
@@ -182,58 +182,152 @@ def _fmt(v, spec=".2e"):
     return "n/a" if v is None or not np.isfinite(v) else format(v, spec)
 
 
-def hb_shooting_table(report) -> list[dict]:
-    """Per system and scenario: largest hb-shooting difference in omega and zeta and the verdict."""
+def _verdict(c) -> str:
+    return "pass" if c.passed else "FAIL"
+
+
+# Every table of the report: (column header, cell of one row). The headers say what each number
+# is: a check's largest difference and its worst margin lie at different points in general,
+# each point with its own tolerance, so both are given with their tolerance and amplitude.
+CHECK_COLUMNS = [
+    ("largest rel. difference", lambda c: _fmt(c.value)),
+    ("tolerance at that point", lambda c: _fmt(c.value_tolerance)),
+    ("at X1 [m]", lambda c: _fmt(c.value_amplitude, ".4g")),
+    ("worst margin (difference / tolerance)", lambda c: _fmt(c.margin, ".2g")),
+    ("at X1 [m]", lambda c: _fmt(c.worst_amplitude, ".4g")),
+    ("points", lambda c: c.n_points),
+    ("result", _verdict),
+]
+
+ESTIMATE_COLUMNS = [
+    ("largest rel. difference hb - shooting (hb's error)", lambda e: _fmt(e.measured)),
+    ("hb's own estimate at that point", lambda e: _fmt(e.estimate)),
+    ("at X1 [m]", lambda e: _fmt(e.amplitude, ".4g")),
+    ("measured / estimate (range over the points)", lambda e: _ratio_text(e)),
+    ("points", lambda e: e.n_points),
+]
+
+HEADLINE_QUANTITIES = ("omega", "zeta")
+
+
+def _ratio_text(e) -> str:
+    lo, hi = e.ratio_range
+    if not np.isfinite(lo):
+        return f"estimate below {e.floor:g} everywhere (both at the solvers' accuracy)"
+    return f"{lo:.3g}" if f"{lo:.3g}" == f"{hi:.3g}" else f"{lo:.3g} .. {hi:.3g}"
+
+
+def _ordered(checks):
+    """Failed checks first, each group in the report's order."""
+    return sorted(checks, key=lambda c: c.passed)
+
+
+def _why_missing(cs) -> str:
+    return next((n.split(": ", 1)[1] for n in cs.notes if "not available" in n), "no matched points")
+
+
+def reference_table(report) -> tuple[list[str], list[tuple]]:
+    """Shooting against the refined hb, per system, scenario and headline quantity."""
+    header = ["system", "scenario", "quantity"] + [h for h, _ in CHECK_COLUMNS]
     rows = []
     for (name, scenario), cs in report.results.items():
-        by = {c.quantity: c for c in cs.checks if c.kind == "hb-shooting"}
+        by = {c.quantity: c for c in cs.checks if c.kind == "shooting-refined-hb"}
         if not by:
-            why = next((n.split(": ", 1)[1] for n in cs.notes if "not available" in n), "no matched points")
-            rows.append(dict(system=name, scenario=scenario, omega=None, zeta=None, tol_omega=None,
-                             tol_zeta=None, n=0, verdict=f"not available ({why})"))
+            rows.append((name, scenario, "all", f"not available ({_why_missing(cs)})") + ("",) * (len(CHECK_COLUMNS) - 1))
             continue
-        o, z = by["omega"], by["zeta"]
-        rows.append(dict(system=name, scenario=scenario, omega=o.value, zeta=z.value, tol_omega=o.tolerance,
-                         tol_zeta=z.tolerance, n=o.n_points,
-                         verdict="pass" if o.passed and z.passed and by["F1"].passed else "FAIL"))
-    return rows
+        rows += [(name, scenario, q) + tuple(f(by[q]) for _, f in CHECK_COLUMNS) for q in HEADLINE_QUANTITIES if q in by]
+    return header, rows
+
+
+def truncation_table(report) -> tuple[list[str], list[tuple]]:
+    """hb at the report's N_h against shooting: hb's truncation error beside its own estimate."""
+    header = ["system", "scenario", "quantity"] + [h for h, _ in ESTIMATE_COLUMNS]
+    rows = [(e.system, e.scenario, e.quantity) + tuple(f(e) for _, f in ESTIMATE_COLUMNS)
+            for cs in report.results.values() for e in cs.estimates if e.quantity in HEADLINE_QUANTITIES]
+    return header, rows
+
+
+def checks_table(checks) -> tuple[list[str], list[tuple]]:
+    header = ["system", "scenario", "kind", "quantity"] + [h for h, _ in CHECK_COLUMNS] + ["tolerance rule"]
+    rows = [(c.system, c.scenario, c.kind, c.quantity) + tuple(f(c) for _, f in CHECK_COLUMNS) + (c.rule,)
+            for c in _ordered(checks)]
+    return header, rows
+
+
+def convergence_table(report) -> tuple[list[str], list[tuple]]:
+    header = ["system", "X1 [m]", "reference", "model", "rate", "N_h: relative omega error"]
+    rows = [(name, _fmt(c.amplitude, "g"), c.reference or "n/a", c.model, _fmt(c.rate, ".3g"),
+             " ".join(f"{int(n)}:{_fmt(e, '.1e')}" for n, e in zip(c.harmonics, c.error)) if c.reference else c.message)
+            for name, c in report.convergence.items()]
+    return header, rows
+
+
+DATA_FILES = {
+    "points.csv": "every solved point: system, scenario, solver, N_h, X1, omega, F1, the three zetas, "
+                  "distortion, phase error, harmonic ratios",
+    "checks.csv": "every cross-check: largest difference with its tolerance and X1, worst margin with "
+                  "its tolerance and X1, points, result, tolerance rule",
+    "estimates.csv": "hb's truncation error at the report's N_h (against shooting) beside its own estimate",
+    "convergence.csv": "hb's convergence in N_h per system",
+    "curves.csv": "the Jenkins baseline curve organization: every branch point of hb and shooting",
+    "pll_history.csv": "the PLL time history of the figure",
+}
+
+
+def figure_data(stem: str) -> list[str]:
+    """The data files (``data/``) a figure is drawn from."""
+    if "convergence" in stem:
+        return ["convergence.csv"]
+    if "curve" in stem:
+        return ["curves.csv", "points.csv"]
+    if "pll" in stem:
+        return ["pll_history.csv"]
+    return ["points.csv"]
+
+
+def _findings(report):
+    word = {True: "holds", False: "does NOT hold", None: "not available"}
+    return [(f.source, word[f.holds], f.statement) for f in report.findings]
 
 
 def _md_table(header, rows) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
-def _sections(report):
-    """(title, markdown-table or list) pieces shared by the Markdown and HTML renderings."""
-    hs = [(r["system"], r["scenario"], _fmt(r["omega"]), _fmt(r["tol_omega"]), _fmt(r["zeta"]),
-           _fmt(r["tol_zeta"]), r["n"], r["verdict"]) for r in hb_shooting_table(report)]
-    checks = [(c.system, c.scenario, c.kind, c.quantity, _fmt(c.value), _fmt(c.tolerance), f"{c.margin:.2g}",
-               _fmt(c.worst_amplitude, ".3g"), c.n_points, "pass" if c.passed else "FAIL", c.rule)
-              for c in report.checks]
-    conv = [(name, _fmt(c.amplitude, "g"), c.reference or "n/a", c.model, _fmt(c.rate, ".3g"),
-             " ".join(f"{int(n)}:{_fmt(e, '.1e')}" for n, e in zip(c.harmonics, c.error)) if c.reference else c.message)
-            for name, c in report.convergence.items()]
-    return hs, checks, conv
+def _reference_text(report) -> str:
+    n = report.plan.harmonics
+    return (f"Shooting against hb refined to N_h = {REFERENCE_HARMONICS} with {SAMPLE_REFINEMENT}x the AFT "
+            f"samples, at matched points, within the refined hb's own error estimate: the share of "
+            f"|hb(N_h = {n}) - refined hb| that survives the refinement at the measured convergence "
+            f"rates, at least 1e-8 (`compare/tolerances.py`). Each point has its own tolerance: the "
+            f"largest difference is given with the tolerance at that point, the worst margin "
+            f"(difference / tolerance; above 1 fails) with the point where it occurs.")
+
+
+def _truncation_text(report) -> str:
+    n = report.plan.harmonics
+    return (f"Not a check, a measurement: hb at the report's N_h = {n} differs from shooting by its truncation "
+            f"error (shooting sits on the refined hb, previous table). hb's own estimate of that error, "
+            f"from hb alone, is |hb(N_h = {n}) - refined hb| / (1 - ({n}/{REFERENCE_HARMONICS})^p), p the "
+            f"measured convergence rate; a ratio measured / estimate near 1 means hb knows its own error.")
 
 
 def render_markdown(report) -> str:
-    hs, checks, conv = _sections(report)
     out = [f"# NFA cross-validation report\n\n**{report.summary_line()}**\n",
-           "## hb against shooting: largest relative difference over the amplitude range\n",
-           _md_table(["system", "scenario", "omega", "tol (worst point)", "zeta", "tol (worst point)", "points", "verdict"], hs),
-           f"\nTolerance per point: max(1e-8, factor x |hb(N_h={report.plan.harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
-           "more AFT samples)|), hb's own error estimate, the factor from the measured convergence rate "
-           "(see `compare/tolerances.py`). `tol` is the tolerance at the point with the worst margin.\n",
-           "## Findings\n"]
-    out += [f"- [{f.source}] **{ {True: 'holds', False: 'does NOT hold', None: 'not available'}[f.holds] }**: {f.statement}"
-            for f in report.findings]
+           "Data: " + ", ".join(f"[`data/{f}`](data/{f})" for f in DATA_FILES) + "; the page: [index.html](index.html).\n"]
+    if report.failed:
+        out += [f"## Failed checks ({len(report.failed)})\n", _md_table(*checks_table(report.failed)), ""]
+    out += ["## Shooting against the refined hb\n", _reference_text(report) + "\n",
+            _md_table(*reference_table(report)),
+            f"\n## hb at N_h = {report.plan.harmonics} against shooting: hb's truncation error\n",
+            _truncation_text(report) + "\n", _md_table(*truncation_table(report)),
+            "\n## Findings\n"]
+    out += [f"- [{src}] **{word}**: {text}" for src, word, text in _findings(report)]
     out += ["\n## Convergence of hb in N_h (relative omega error against the reference)\n",
-            _md_table(["system", "X1 [m]", "reference", "model", "rate", "N_h:error"], conv),
-            "\n## Every cross-check\n",
-            _md_table(["system", "scenario", "kind", "quantity", "max diff", "tol", "margin", "worst X1 [m]",
-                       "points", "result", "tolerance rule"], checks)]
+            _md_table(*convergence_table(report)),
+            "\n## Every cross-check (failed first)\n", _md_table(*checks_table(report.checks))]
     if report.notes:
         out += ["\n## Not available or failed points\n"] + [f"- {n}" for n in report.notes]
     out += ["\n## Time\n", ", ".join(f"{k} {v:.1f} s" for k, v in report.seconds.items()), ""]
@@ -241,40 +335,74 @@ def render_markdown(report) -> str:
 
 
 def _html_table(header, rows) -> str:
-    th = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    th = "".join(f'<th scope="col">{html.escape(h)}</th>' for h in header)
     body = []
     for row in rows:
         cells = []
         for c in row:
             s = html.escape(str(c))
-            cls = ' class="fail"' if s.startswith("FAIL") else (' class="pass"' if s == "pass" else "")
+            cls = ' class="fail"' if s.startswith(("FAIL", "not available")) else (' class="pass"' if s == "pass" else "")
             cells.append(f"<td{cls}>{s}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{th}</tr>{''.join(body)}</table>"
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _data_links(files) -> str:
+    return ", ".join(f'<a href="data/{html.escape(f)}">{html.escape(f)}</a>' for f in files)
+
+
+STYLE = ("body{font-family:sans-serif;max-width:1300px;margin:2em auto;padding:0 1em;color:#111}"
+         "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 6px}"
+         "th{background:#f2f2f2;vertical-align:bottom}.fail{background:#fcc}.pass{background:#cfc}"
+         ".verdict{font-size:1.2em;padding:.5em 1em;border-radius:4px}.verdict.ok{background:#cfc}"
+         ".verdict.bad{background:#fcc}img{max-width:100%}figure{margin:2em 0}nav{font-size:14px}"
+         "nav ul{margin:.2em 0}nav ul ul li{display:inline;margin-right:1em}p.data{font-size:13px;margin:.3em 0}")
 
 
 def render_html(report, figures) -> str:
-    hs, checks, conv = _sections(report)
-    fnd = "".join(f"<li>[{html.escape(f.source)}] <b>{ {True: 'holds', False: 'does NOT hold', None: 'not available'}[f.holds] }</b>: "
-                  f"{html.escape(f.statement)}</li>" for f in report.findings)
-    figs = "".join(f'<figure><img src="{html.escape(fn)}" alt="{html.escape(cap)}"><figcaption>{html.escape(cap)}'
-                   f"</figcaption></figure>" for fn, cap in figures)
-    notes = "".join(f"<li>{html.escape(n)}</li>" for n in report.notes)
-    style = ("body{font-family:sans-serif;max-width:1300px;margin:2em auto;padding:0 1em}"
-             "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 6px}"
-             ".fail{background:#fcc}.pass{background:#cfc}img{max-width:100%}figure{margin:2em 0}")
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>NFA cross-validation report</title>"
-            f"<style>{style}</style></head><body><h1>NFA cross-validation report</h1>"
-            f"<p><b>{html.escape(report.summary_line())}</b></p>"
-            f"<h2>hb against shooting: largest relative difference</h2>"
-            + _html_table(["system", "scenario", "omega", "tol", "zeta", "tol", "points", "verdict"], hs)
-            + f"<h2>Findings</h2><ul>{fnd}</ul><h2>Convergence in N_h</h2>"
-            + _html_table(["system", "X1 [m]", "reference", "model", "rate", "N_h:error"], conv)
-            + f"<h2>Figures</h2>{figs}<h2>Every cross-check</h2>"
-            + _html_table(["system", "scenario", "kind", "quantity", "max diff", "tol", "margin", "worst X1",
-                           "points", "result", "rule"], checks)
-            + (f"<h2>Not available or failed points</h2><ul>{notes}</ul>" if notes else "")
-            + "</body></html>\n")
+    """``index.html``: the verdict and the failed checks first, a table of contents, links to
+    ``summary.md`` and every CSV, each figure with a link to its data. No network resources:
+    the figures are the PNG files beside it."""
+    sections = []  # (id, title, html)
+    if report.failed:
+        sections.append(("failed", f"Failed checks ({len(report.failed)})", _html_table(*checks_table(report.failed))))
+    if report.notes:
+        sections.append(("notes", "Not available or failed points",
+                         "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in report.notes) + "</ul>"))
+    sections += [
+        ("shooting-refined-hb", "Shooting against the refined hb",
+         f"<p>{html.escape(_reference_text(report))}</p>" + _html_table(*reference_table(report))),
+        ("truncation", f"hb at N_h = {report.plan.harmonics} against shooting: hb's truncation error",
+         f"<p>{html.escape(_truncation_text(report))}</p>" + _html_table(*truncation_table(report))
+         + f'<p class="data">Data: {_data_links(["estimates.csv"])}</p>'),
+        ("findings", "Findings", "<ul>" + "".join(
+            f"<li>[{html.escape(src)}] <b>{word}</b>: {html.escape(text)}</li>" for src, word, text in _findings(report))
+         + "</ul>"),
+        ("convergence", "Convergence of hb in N_h", _html_table(*convergence_table(report))
+         + f'<p class="data">Data: {_data_links(["convergence.csv"])}</p>'),
+        ("figures", "Figures", "".join(
+            f'<figure id="{html.escape(Path(fn).stem)}"><img src="{html.escape(fn)}" alt="{html.escape(cap)}">'
+            f"<figcaption>{html.escape(cap)}</figcaption>"
+            f'<p class="data">Data: {_data_links(figure_data(Path(fn).stem))}</p></figure>'
+            for fn, cap in figures)),
+        ("checks", "Every cross-check (failed first)", _html_table(*checks_table(report.checks))
+         + f'<p class="data">Data: {_data_links(["checks.csv"])}</p>'),
+        ("files", "Files", "<ul>" + '<li><a href="summary.md">summary.md</a>: this report in Markdown</li>'
+         + "".join(f'<li><a href="data/{f}">data/{f}</a>: {html.escape(d)}</li>' for f, d in DATA_FILES.items())
+         + "</ul>"),
+        ("time", "Time", "<p>" + html.escape(", ".join(f"{k} {v:.1f} s" for k, v in report.seconds.items())) + "</p>"),
+    ]
+    toc = "".join(f'<li><a href="#{sid}">{html.escape(title)}</a>'
+                  + ("<ul>" + "".join(f'<li><a href="#{html.escape(Path(fn).stem)}">{html.escape(Path(fn).stem)}</a></li>'
+                                      for fn, _ in figures) + "</ul>" if sid == "figures" else "")
+                  + "</li>" for sid, title, _ in sections)
+    body = "".join(f'<section id="{sid}"><h2>{html.escape(title)}</h2>{content}</section>'
+                   for sid, title, content in sections)
+    verdict = f'<p class="verdict {"ok" if report.ok else "bad"}"><b>{html.escape(report.summary_line())}</b></p>'
+    files = ('<p>Files: <a href="summary.md">summary.md</a>, ' + _data_links(DATA_FILES) + "</p>")
+    return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>NFA cross-validation report</title>"
+            f"<style>{STYLE}</style></head><body><h1>NFA cross-validation report</h1>{verdict}{files}"
+            f"<nav><h2>Contents</h2><ul>{toc}</ul></nav>{body}</body></html>\n")
 
 
 POINT_COLUMNS = ["system", "scenario", "solver", "harmonics", "amplitude", "match", "omega", "X1", "F1",
@@ -295,19 +423,37 @@ def _write_csvs(report, data: Path):
                 for r in cs.metrics_of(which):
                     ratios = list(r["ratios"][:n_ratio]) + [""] * (n_ratio - len(r["ratios"][:n_ratio]))
                     w.writerow([name, scenario, label, nh] + [r[k] for k in POINT_COLUMNS[4:]] + ratios)
-    with open(data / "checks.csv", "w", newline="") as fh:
+    _csv(data / "checks.csv",
+         ["system", "scenario", "kind", "quantity", "max_difference", "tolerance_at_max_difference",
+          "amplitude_of_max_difference", "margin", "tolerance_at_worst_margin", "worst_amplitude", "points",
+          "passed", "rule"],
+         ([c.system, c.scenario, c.kind, c.quantity, c.value, c.value_tolerance, c.value_amplitude, c.margin,
+           c.tolerance, c.worst_amplitude, c.n_points, c.passed, c.rule] for c in report.checks))
+    _csv(data / "estimates.csv",
+         ["system", "scenario", "quantity", "max_difference_hb_shooting", "estimate_at_max", "amplitude_of_max",
+          "ratio_min", "ratio_max", "points", "rule"],
+         ([e.system, e.scenario, e.quantity, e.measured, e.estimate, e.amplitude, *e.ratio_range, e.n_points, e.rule]
+          for cs in report.results.values() for e in cs.estimates))
+    _csv(data / "convergence.csv", ["system", "amplitude", "harmonics", "error", "reference", "model", "rate"],
+         ([name, c.amplitude, int(n), e, c.reference, c.model, c.rate]
+          for name, c in report.convergence.items() for n, e in zip(c.harmonics, c.error)))
+    curves = report.curves
+    _csv(data / "curves.csv", ["system", "solver", "branch", "index", "amplitude", "omega", "force_amplitude"],
+         ([] if curves is None else
+          ([curves.system, solver, branch, i, s.amplitude, s.omega, s.force_amplitude]
+           for solver in ("hb", "shooting") for branch, b in getattr(curves, solver).items()
+           for i, s in enumerate(b))))
+    history = _pll_history(report) or {}
+    keys = [k for k in ("t", "omega", "eps", "amplitude", "force") if k in history]
+    _csv(data / "pll_history.csv", keys or ["t", "omega", "eps", "amplitude", "force"],
+         zip(*(np.asarray(history[k]) for k in keys)) if keys else [])
+
+
+def _csv(path: Path, header, rows):
+    with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["system", "scenario", "kind", "quantity", "max_difference", "tolerance", "margin",
-                    "worst_amplitude", "points", "passed", "rule"])
-        for c in report.checks:
-            w.writerow([c.system, c.scenario, c.kind, c.quantity, c.value, c.tolerance, c.margin,
-                        c.worst_amplitude, c.n_points, c.passed, c.rule])
-    with open(data / "convergence.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["system", "amplitude", "harmonics", "error", "reference", "model", "rate"])
-        for name, c in report.convergence.items():
-            for n, e in zip(c.harmonics, c.error):
-                w.writerow([name, c.amplitude, int(n), e, c.reference, c.model, c.rate])
+        w.writerow(header)
+        w.writerows(rows)
 
 
 _RENDERING = None  # the report a forked figure worker renders from (inherited, not pickled)

@@ -1,12 +1,19 @@
 """Tolerances of the cross-checks, each with the reason it has its value.
 
-hb against shooting (relative, per point)::
+Shooting against the refined hb (``N_ref`` harmonics, 4x the AFT samples; relative, per point)::
 
-    tol = max(SOLVER_FLOOR, truncation_factor(p) * |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|)
+    d   = |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|          (hb at the report's N_h vs refined hb)
+    tol = max(SOLVER_FLOOR, reference_factor(p, N_h, S / (4 S_ref)) * d)
 
-The second term is hb's error at the report's ``N_h``, estimated from hb itself (independent of
-shooting) against a reference with ``N_ref`` harmonics and, for a non-smooth law, more AFT
-samples. hb's error has two parts: truncation in harmonics (for ``e(N) ~ C N^-p`` the exact
+``d`` is hb's own measure of its error at the report's ``N_h`` (independent of shooting); the
+refined hb's error is the part of it that survives the refinement, each part scaled down by its
+measured rate: the truncation in harmonics by ``(N_h / N_ref)^p`` and the AFT sampling error by
+``(S / 4 S_ref)^1.5`` (``reference_factor``). hb at ``N_h`` against shooting is then not a check
+but a measurement of hb's truncation error, reported beside hb's estimate of it,
+``truncation_factor(p, N_h) / TRUNCATION_MARGIN * d``: shooting sits on the refined hb, so a
+tolerance built from ``d`` would fix the margin by construction.
+
+hb's error has two parts: truncation in harmonics (for ``e(N) ~ C N^-p`` the exact
 error at ``N`` is ``|q(N) - q(N_ref)| / (1 - (N/N_ref)^p)``, ``p`` the rate measured by the
 convergence study of the same run, ``compare.convergence``, with a margin) and the AFT sampling
 error of the non-smooth laws (switches fall between samples). For the contact gap at N_h = 15
@@ -59,7 +66,28 @@ def identifier_tolerance(phase_error):
     return IDENT_ROUNDOFF + phase_error ** 2
 
 
+def _rate(rate):
+    return DEFAULT_RATE if rate is None or not math.isfinite(rate) or rate <= 0.0 else rate
+
+
 def truncation_factor(rate: float | None, harmonics: int, reference: int = REFERENCE_HARMONICS) -> float:
     """``TRUNCATION_MARGIN / (1 - (N / N_ref)^p)`` (see the module docstring)."""
-    p = DEFAULT_RATE if rate is None or not math.isfinite(rate) or rate <= 0.0 else rate
-    return TRUNCATION_MARGIN / (1.0 - (harmonics / reference) ** p)
+    return TRUNCATION_MARGIN / (1.0 - (harmonics / reference) ** _rate(rate))
+
+
+# Rate of the AFT sampling error in the number of samples S: the slow end of the measured
+# S^-1.5 .. S^-2 (hb.basis.default_samples).
+SAMPLING_RATE = 1.5
+
+
+def reference_factor(rate: float | None, harmonics: int, samples_ratio: float,
+                     reference: int = REFERENCE_HARMONICS) -> float:
+    """The refined hb's error as a multiple of its difference ``d`` from hb at ``harmonics``:
+    ``TRUNCATION_MARGIN * (1 / ((N_ref / N)^p - 1) + samples_ratio^SAMPLING_RATE)``.
+
+    For ``e(N) ~ C N^-p``, ``d = e(N) - e(N_ref)`` gives ``e(N_ref) = d / ((N_ref / N)^p - 1)``;
+    the sampling error, refined by ``1 / samples_ratio`` (0 for an alias-free law), falls by
+    ``samples_ratio^SAMPLING_RATE``. Either part of the error at ``N`` is at most ``d`` (up to
+    the margin), so the sum bounds the refined hb's error."""
+    return TRUNCATION_MARGIN * (1.0 / ((reference / harmonics) ** _rate(rate) - 1.0)
+                                + samples_ratio ** SAMPLING_RATE)

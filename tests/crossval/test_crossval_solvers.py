@@ -49,8 +49,8 @@ def test_duffing_second_order_gains_one_order_of_the_harmonics():
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_hb_against_shooting(system):
-    _assert_all(_checks(_caseset(system, "baseline", QUICK), "hb-shooting"))
+def test_shooting_against_the_refined_hb(system):
+    _assert_all(_checks(_caseset(system, "baseline", QUICK), "shooting-refined-hb"))
 
 
 def test_pll_against_shooting_duffing():

@@ -4,8 +4,9 @@ import pytest
 
 from compare.cases import Point, branch_matches, subset
 from compare.convergence import fit_rates
-from compare.metrics import make_check, relative
-from compare.tolerances import REFERENCE_HARMONICS, TRUNCATION_MARGIN, identifier_tolerance, truncation_factor
+from compare.metrics import make_check, make_estimate, relative
+from compare.tolerances import (REFERENCE_HARMONICS, TRUNCATION_MARGIN, identifier_tolerance, reference_factor,
+                                truncation_factor)
 from systems import Branch, PeriodicSolution
 
 
@@ -26,6 +27,28 @@ def test_check_passes_only_within_every_point_tolerance():
     c = make_check(system="s", scenario="b", kind="k", quantity="q", diffs=[2e-8, 5e-8],
                    tolerances=[1e-8, 1e-7], amplitudes=[0.1, 0.2], rule="r")
     assert not c.passed and c.worst_amplitude == 0.1
+
+
+def test_check_reports_the_largest_difference_with_the_tolerance_at_that_same_point():
+    # the largest difference (5e-8 at 0.2, tolerance 1e-7 there) is not the worst margin (2 at 0.1)
+    c = make_check(system="s", scenario="b", kind="k", quantity="q", diffs=[2e-8, 5e-8],
+                   tolerances=[1e-8, 1e-7], amplitudes=[0.1, 0.2], rule="r")
+    assert (c.value, c.value_tolerance, c.value_amplitude) == (5e-8, 1e-7, 0.2)
+    assert (c.margin, c.tolerance, c.worst_amplitude) == (pytest.approx(2.0), 1e-8, 0.1)
+    # a point without a difference fails the check; the largest difference is over the others
+    c = make_check(system="s", scenario="b", kind="k", quantity="q", diffs=[3e-9, np.nan],
+                   tolerances=[1e-8, 1e-7], amplitudes=[0.1, 0.2], rule="r")
+    assert c.margin == np.inf and c.worst_amplitude == 0.2 and (c.value, c.value_amplitude) == (3e-9, 0.1)
+
+
+def test_estimate_reports_the_largest_measured_error_beside_its_estimate():
+    e = make_estimate(system="s", scenario="b", quantity="q", measured=[1e-6, 4e-6, np.nan, 1e-12],
+                      estimates=[2e-6, 5e-6, 1e-6, 0.0], amplitudes=[0.1, 0.2, 0.3, 0.4], floor=1e-8, rule="r")
+    assert (e.measured, e.estimate, e.amplitude, e.n_points) == (4e-6, 5e-6, 0.2, 3)
+    assert e.ratio_range == pytest.approx((0.5, 0.8))  # not over the point below the floor
+    e = make_estimate(system="s", scenario="b", quantity="q", measured=[1e-12], estimates=[0.0],
+                      amplitudes=[0.1], floor=1e-8, rule="r")
+    assert e.n_points == 1 and np.isnan(e.ratio_range).all()
 
 
 def test_nan_difference_and_empty_check_fail():
@@ -79,6 +102,15 @@ def test_truncation_factor_bounds_the_exact_error():
         diff = 15.0 ** -p - float(REFERENCE_HARMONICS) ** -p
         assert truncation_factor(p, 15) * diff == pytest.approx(TRUNCATION_MARGIN * 15.0 ** -p)
     assert truncation_factor(None, 15) == truncation_factor(1.0, 15)
+
+
+def test_reference_factor_bounds_the_refined_error():
+    # e(N) = C N^-p: the refined error e(N_ref) is the 15-vs-N_ref difference / ((N_ref/15)^p - 1)
+    for p in (1.0, 3.0):
+        diff = 15.0 ** -p - float(REFERENCE_HARMONICS) ** -p
+        assert reference_factor(p, 15, 0.0) * diff == pytest.approx(TRUNCATION_MARGIN * REFERENCE_HARMONICS ** -p)
+    # the sampling part: refined 16x, it falls by 16^1.5 = 64
+    assert reference_factor(100.0, 15, 1 / 16) == pytest.approx(TRUNCATION_MARGIN / 64)
 
 
 def test_identifier_tolerance_covers_the_frf_bias():
