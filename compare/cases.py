@@ -100,7 +100,7 @@ def _solve(mod, system, guess=None, **kw) -> tuple[PeriodicSolution | None, str]
         return None, f"{type(exc).__name__}: {exc}"
     if sol.converged and not (sol.omega > 0.0 and sol.amplitude > 0.0):
         return sol, f"converged to a non-physical orbit (omega {sol.omega:g}, X1 {sol.amplitude:g})"
-    return sol, ("" if sol.converged else sol.status.value)
+    return sol, ("" if sol.converged else sol.status.value + (f": {sol.reason}" if sol.reason else ""))
 
 
 def branch_matches(branch: Branch, grid) -> list[tuple[float, int, PeriodicSolution]]:

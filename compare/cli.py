@@ -108,12 +108,6 @@ def cmd_analytic(args) -> int:
     return 0
 
 
-def _why(settings) -> str:
-    """The reason an hb point failed its a-posteriori check (``settings["time_check"]``), or ""."""
-    why = settings.get("time_check", "")
-    return "" if why == "passed" or why.startswith("not run") else why
-
-
 def _approximation(system, X: float, approximation: str) -> dict:
     """The ``nfa analytic`` values of ``approximation`` (a key of APPROXIMATIONS) at X1 = ``X``."""
     from compare import analytic
@@ -131,14 +125,22 @@ def _approximation(system, X: float, approximation: str) -> dict:
                 valid=bool(fo.valid[0]), mean=float(fo.mean[0]))
 
 
-def _print_solution(rec):
+def _num(v, spec=".3g") -> str:
+    return "n/a" if v is None or not np.isfinite(v) else format(v, spec)
+
+
+def _print_solution(rec, why=""):
+    """The human output of ``nfa solve``; ``why``: the failed solve's reason beyond its status."""
     z = rec["zeta"]
     head = f"{rec['system']} [{rec['solver']}, {rec['scenario']}, N_h={rec['harmonics']}]"
     if not rec["converged"]:   # the verdict first; the numbers are the last iterate, not an answer
-        why = _why(rec["settings"])
         print(f"{head}: NOT CONVERGED: {rec['status']}" + (f": {why}" if why else ""))
-        print(f"  last iterate (not an answer): X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} "
-              f"rad/s  F1 = {rec['force_amplitude']:.10g} N  residual {rec['residual']:.3g}")
+        if rec["omega"] is None or not np.isfinite(rec["omega"]):
+            print("  no last iterate: the solver ended without an orbit")
+        else:
+            print(f"  last iterate (not an answer): X1 = {_num(rec['amplitude'], '.10g')} m  omega = "
+                  f"{rec['omega']:.12g} rad/s  F1 = {_num(rec['force_amplitude'], '.10g')} N  "
+                  f"residual {_num(rec['residual'])}")
         return
     print(f"{head}: X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} rad/s  "
           f"F1 = {rec['force_amplitude']:.10g} N")
@@ -157,7 +159,7 @@ def cmd_solve(args) -> int:
         sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
         rec = solution_record(sol, system)
     _note_warnings(rec, caught)
-    print(dump_json(rec)) if args.json else _print_solution(rec)
+    print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
     return 0 if sol.converged else 1
 
 
@@ -175,10 +177,12 @@ def _backbone(args, system, shaker, harmonics, grid):
     for i, X in enumerate(grid):
         sol = solver.solve_point(system, amplitude=float(X), scenario=args.scenario,
                                  harmonics=harmonics, shaker=shaker, guess=guess)
-        if progress:
-            progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: omega = {sol.omega:.8g} rad/s, {sol.status.value}")
+        why = "" if sol.converged else sol.reason
+        if progress:  # a failed point: its verdict and reason, not its last iterate's numbers
+            progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: "
+                     + (f"omega = {sol.omega:.8g} rad/s, {sol.status.value}" if sol.converged else
+                        f"NOT CONVERGED: {sol.status.value}" + (f": {why}" if why else "")))
         if not sol.converged:
-            why = _why(sol.settings)
             return Branch(solutions=tuple(sols), stop=sol.status,
                           message=f"point solve failed at X1 = {X:g} m" + (f": {why}" if why else ""))
         sols.append(sol)

@@ -158,7 +158,9 @@ def _settings_of(options: ShootingOptions) -> dict:
     return asdict(options)
 
 
-def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -> PeriodicSolution:
+def _record(system, scenario, resonant, harmonics, options, res: NewtonResult, message: str = "") -> PeriodicSolution:
+    """The solution record of ``res``; ``message`` (why a solve failed, beyond its status) goes
+    into ``settings["message"]``."""
     n, d = system.n_dof, system.drive_dof
     per = res.period
     x_cos = per.x_cos[:harmonics + 1] if per is not None else np.full((harmonics + 1, n), np.nan)
@@ -174,6 +176,8 @@ def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -
                     newton_iterations=res.iterations,
                     steps=st.steps if st else 0, rejected_steps=st.rejected if st else 0,
                     events=st.events if st else 0, rhs_evaluations=st.fev if st else 0)
+    if message:
+        settings["message"] = message
     return PeriodicSolution(system=system.name, solver="shooting", scenario=scenario,
                             omega=res.point.omega, x_cos=x_cos, x_sin=x_sin, f_cos=f_cos,
                             f_sin=np.zeros_like(f_cos), drive_dof=d,
@@ -258,9 +262,11 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
             return _record(system, scenario, resonant, harmonics, options, res)
         out, first = _march_to(system, model, resonant, options, harmonics, x_lo, amplitude)
         res = first if out is None else out.results[-1]
+        why = "" if out is not None else f"no converged start orbit at X1 = {x_lo:.6g} m"
         if out is not None and out.stop is not Status.TARGET_REACHED:
             res = replace(res, status=out.stop)
-        return _record(system, scenario, resonant, harmonics, options, res)
+            why = f"the continuation from X1 = {x_lo:.6g} m toward {amplitude:.6g} m stopped: {out.message}"
+        return _record(system, scenario, resonant, harmonics, options, res, message=why)
     lin = _linear_guess(system, model, resonant, force=force)
     res = _newton(model, resonant, lin, options, harmonics)
     if res.status is Status.CONVERGED:
@@ -272,7 +278,10 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
         last = first if out is None else out.results[-1]
         failed = replace(last, status=Status.BOUNDARY if out else first.status,
                          residual=float("nan"), period=None, reduced_monodromy=None)
-        return _record(system, scenario, resonant, harmonics, options, failed)
+        why = (f"no converged start orbit at X1 = {x_lo:.6g} m" if out is None else
+               f"the continuation in amplitude ended below F1 = {force:.6g} N "
+               f"(largest F1 {max(r.point.forces[0] for r in out.results):.6g} N): {out.message}")
+        return _record(system, scenario, resonant, harmonics, options, failed, message=why)
     a, b = out.results[-2].point, out.results[-1].point
     s = (force - a.forces[0]) / (b.forces[0] - a.forces[0])
     z = a.vector() + s * (b.vector() - a.vector()) if a.vector().size == b.vector().size else b.vector()

@@ -120,6 +120,16 @@ class PeriodicSolution:
         return self.status is Status.CONVERGED
 
     @property
+    def reason(self) -> str:
+        """Why the solve failed beyond its status, or "": the settings' ``time_check`` when it
+        is neither ``"passed"`` nor ``"not run..."`` (hb's a-posteriori check), else their
+        ``message`` (shooting's continuation, the PLL's level)."""
+        why = str(self.settings.get("time_check", ""))
+        if why == "passed" or why.startswith("not run"):
+            why = ""
+        return why or str(self.settings.get("message", ""))
+
+    @property
     def amplitude(self) -> float:
         """Fundamental displacement amplitude at the drive DOF, m."""
         d = self.drive_dof

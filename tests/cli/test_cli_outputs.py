@@ -79,6 +79,32 @@ def test_failed_hb_solve_leads_with_the_verdict(capsys):
     assert second.lstrip().startswith("last iterate (not an answer)")
 
 
+def test_failed_shooting_solve_says_where_its_continuation_stopped(capsys):
+    """Duffing at X1 = 1.9 m: shooting's continuation from the linear mode stops at the end of
+    its branch (1.637 m); the verdict line says so, the numbers are the last iterate's."""
+    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "1.9"]) == 1
+    first, second = capsys.readouterr().out.splitlines()[:2]
+    assert "NOT CONVERGED" in first and "the continuation from X1 = 0.01 m toward 1.9 m stopped" in first
+    assert "omega =" not in first.split("stopped")[0]
+    assert second.lstrip().startswith("last iterate (not an answer): X1 = 1.636")
+
+
+def test_failed_pll_solve_gives_the_reason_and_no_fabricated_numbers(capsys):
+    """Jenkins at F1 = 0.5 N, past the saturation of its phase-resonant force: the PLL's
+    frequency runs to the band edge; there is no orbit, so no numbers."""
+    assert main(["solve", "jenkins", "--solver", "pll", "--force", "0.5"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith("NOT CONVERGED: frequency left the allowed band: Omega reached the band edge "
+                             "(0.357071..0.479285 rad/s)")
+    assert lines[1:] == ["  no last iterate: the solver ended without an orbit"]
+
+
+def test_failed_backbone_point_progress_leads_with_the_verdict(capsys):
+    assert main(["backbone", "duffing", "--solver", "hb", "--amplitudes", "1.7:1.85:2"]) == 1
+    line = capsys.readouterr().err.splitlines()[0]
+    assert line.startswith("[1/2] X1 = 1.7 m: NOT CONVERGED: ") and "not a positive frequency" in line
+
+
 def test_failed_hb_solve_json(capsys):
     assert main(["solve", "duffing", "--solver", "hb", "--amplitude", "1.65", "--json"]) == 1
     rec = json.loads(capsys.readouterr().out)
