@@ -1,12 +1,13 @@
 """Simulated stepped PLL tests on the paper's three systems, plotted over shooting continuation.
 
-    python examples/pll_paper_systems.py [OUTDIR]
+    python examples/pll_paper_systems.py [--out DIR]
 
 Duffing and contact gap force-stepped, Jenkins force-stepped up to 0.2 N (past that the
 phase-resonant force saturates near 4 F_s / pi), and the Duffing amplitude-controlled past its
-force maximum. Writes one PNG per run.
+force maximum. Writes one PNG per run into ``DIR`` (created; default ``examples/out/`` beside
+this script, which git ignores).
 """
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +36,14 @@ def _reference(system):
         return hb.continuation(system)
 
 
-def main(outdir="."):
-    out = Path(outdir)
+DEFAULT_OUT = Path(__file__).resolve().parent / "out"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"directory for the PNGs, created if missing (default {DEFAULT_OUT})")
+    out = ap.parse_args(argv).out
     out.mkdir(parents=True, exist_ok=True)
     for name, mode, levels in RUNS:
         system = make_system(name)
@@ -49,4 +56,4 @@ def main(outdir="."):
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main()
