@@ -5,7 +5,8 @@ Checks (each a :class:`compare.metrics.Check`, tolerances from :mod:`compare.tol
 
 - ``shooting-refined-hb``: omega, zeta (EPMC, Eq. 9) and F1 of shooting against the refined
   hb (63 harmonics, 4x the AFT samples) at matched points, within the refined hb's own error
-  estimate (``compare.tolerances.reference_factor``) and the solvers' floor. Beside it, not a
+  estimate (``compare.tolerances``: its truncation error from hb at the report's N_h against
+  the refined hb, its AFT sampling error as measured) and the solvers' floor. Beside it, not a
   check: hb at the report's N_h against shooting, its truncation error, with hb's own estimate
   of it (:class:`compare.metrics.Estimate`, ``CaseSet.estimates``).
 - ``pll-shooting``: omega, X1 and zeta of each settled PLL level against shooting solved at the
@@ -34,8 +35,8 @@ from .metrics import Check, make_check, make_estimate, point_metrics, relative
 from .pll import run_pll
 from .solvers import solver
 from .tolerances import (DEFAULT_RATE, PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
-                         SOLVER_FLOOR, TRUNCATION_MARGIN, identifier_tolerance, reference_factor,
-                         truncation_factor)
+                         REFERENCE_SAMPLING, SOLVER_FLOOR, TRUNCATION_MARGIN, identifier_tolerance,
+                         reference_factor, truncation_factor)
 
 # Distortion (neglected-harmonic content) below which the first-order bound is checked.
 LOW_DISTORTION = 1e-2
@@ -118,11 +119,15 @@ def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dic
 
     system = make_system(system_name)
     options, label = None, ""
-    if not all(type(e).__name__ == "CubicSpring" for e in system.elements):
+    if not _smooth(system):
         samples = SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False)
         options, label = HBOptions(n_samples=samples), f", S={samples}"
     return run_following("hb", pts, harmonics=REFERENCE_HARMONICS, options=options, label=label,
                          resonant=resonant_set(system, scenario, harmonics), **follow)
+
+
+def _smooth(system) -> bool:
+    return all(type(e).__name__ == "CubicSpring" for e in system.elements)
 
 
 def _metrics(res: CaseResult | None, system) -> list[dict]:
@@ -162,17 +167,18 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
         # a shooting point that did not converge counts as a failed comparison
         failed = [(round(p.amplitude, 12), p.match) for p in cs.shooting.points if not p.ok]
         amps = [k[0] for k in keys + failed]
-        rf = reference_factor(rate, harmonics, _samples_ratio(system, harmonics))
+        rt = reference_factor(rate, harmonics)
+        sampling = 0.0 if _smooth(system) else REFERENCE_SAMPLING  # the reference's own AFT error
         tf = truncation_factor(rate, harmonics) / TRUNCATION_MARGIN
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
             # d: hb's difference from the refined hb, NaN where the reference did not converge
             d = np.array([relative(hb[k][q], ref[k][q]) if k in ref else np.nan for k in keys + failed])
             diffs = [relative(shot[k][q], ref[k][q]) if k in ref else np.nan for k in keys] + [np.nan] * len(failed)
+            rule = (f"max({SOLVER_FLOOR:g}, {rt:.3g} x |hb(N_h={harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
+                    f"{SAMPLE_REFINEMENT}x S)|" + (f" + {sampling:g})" if sampling else ")"))
             checks.append(make_check(**kw, kind="shooting-refined-hb", quantity=label, diffs=diffs,
-                                     tolerances=np.maximum(SOLVER_FLOOR, rf * np.nan_to_num(d, nan=0.0)),
-                                     amplitudes=amps,
-                                     rule=f"max({SOLVER_FLOOR:g}, {rf:.3g} x |hb(N_h={harmonics}) - "
-                                          f"hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT}x S)|)"))
+                                     tolerances=np.maximum(SOLVER_FLOOR, rt * np.nan_to_num(d, nan=0.0) + sampling),
+                                     amplitudes=amps, rule=rule))
             measured = [relative(hb[k][q], shot[k][q]) for k in keys]
             estimates.append(make_estimate(**kw, quantity=label, measured=measured, estimates=tf * d[:len(keys)],
                                            amplitudes=amps[:len(keys)], floor=SOLVER_FLOOR,
@@ -208,16 +214,6 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
         checks += _analytic_checks(cs.system, system, m["hb"], kw)
     return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "estimates": tuple(estimates), "notes": tuple(notes),
                       "metrics": m})
-
-
-def _samples_ratio(system, harmonics: int) -> float:
-    """AFT samples of hb at ``harmonics`` over those of the refined hb (0: a cubic law is
-    sampled alias-free, and the reference keeps the default samples, see :func:`_reference`)."""
-    from hb.basis import default_samples
-
-    if all(type(e).__name__ == "CubicSpring" for e in system.elements):
-        return 0.0
-    return default_samples(harmonics, smooth=False) / (SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False))
 
 
 def _rate_text(rate) -> str:

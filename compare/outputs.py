@@ -9,7 +9,8 @@ The report directory (:class:`ReportDir`, ``nfa report --out DIR``):
 - ``DIR`` is refused (before any work) unless it is absent, an empty directory, or a directory
   written by ``nfa report`` (it holds the marker file ``.nfa-report``; a report written before
   the marker existed is recognized by ``index.html``, ``summary.md`` and ``data/``) that holds
-  nothing a report does not (its files, PNG figures, ``data/*.csv``): a file the user put into
+  nothing a report does not (its files, ``findings.md``, PNG figures, ``data/*.csv``): a file
+  the user put into
   it would go with the old report. It must not be the current directory or one of its parents,
   whose replacement would pull the directory from under the shell. The checks run again just
   before the swap.
@@ -79,7 +80,7 @@ _REPORT_FILES = {"index.html", "summary.md", "data"}
 def _foreign(out: Path, entries: set) -> list[str]:
     """Entries of the report directory ``out`` that a report does not hold (its own files,
     PNG figures, CSV data): a user's files, which replacing the report would delete."""
-    own = _REPORT_FILES | {MARKER}
+    own = _REPORT_FILES | {MARKER, "findings.md"}
     bad = sorted(e for e in entries if e not in own and not e.endswith(".png"))
     data = out / "data"
     if data.is_dir():

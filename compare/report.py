@@ -4,6 +4,7 @@
 solver of the registry (:mod:`compare.solvers`, :mod:`compare.crosscheck`), then the findings
 (:mod:`compare.findings`). ``write(report, out)`` renders ``index.html`` (self-contained but for
 the PNG figures beside it), ``summary.md`` (pass/fail table and the measured discrepancies) and
+``findings.md`` (the generated part of ``docs/findings.md``, :mod:`compare.findings_doc`) and
 ``data/*.csv`` into a temporary directory next to ``out`` and swaps it in place only when
 everything was written, so a failed run never leaves a half-written report where a good one was.
 ``out`` follows the rules of :class:`compare.outputs.ReportDir` (only an absent, empty or earlier
@@ -29,13 +30,15 @@ import numpy as np
 
 from systems.scenarios import SCENARIOS
 
-from . import plots
+from . import findings_doc, plots
 from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, evaluate, run_caseset
 from .findings import SYSTEMS, all_findings
 from .outputs import ReportDir
-from .tolerances import REFERENCE_HARMONICS, SAMPLE_REFINEMENT
+from .tables import (checks_table, convergence_table, findings_rows, md_table, reference_table, reference_text,
+                     truncation_table, truncation_text)
+from .tolerances import REFERENCE_HARMONICS
 from .workers import worker_pool
 
 
@@ -178,90 +181,6 @@ def _pll_history(report):
     return None
 
 
-def _fmt(v, spec=".2e"):
-    return "n/a" if v is None or not np.isfinite(v) else format(v, spec)
-
-
-def _verdict(c) -> str:
-    return "pass" if c.passed else "FAIL"
-
-
-# Every table of the report: (column header, cell of one row). The headers say what each number
-# is: a check's largest difference and its worst margin lie at different points in general,
-# each point with its own tolerance, so both are given with their tolerance and amplitude.
-CHECK_COLUMNS = [
-    ("largest rel. difference", lambda c: _fmt(c.value)),
-    ("tolerance at that point", lambda c: _fmt(c.value_tolerance)),
-    ("at X1 [m]", lambda c: _fmt(c.value_amplitude, ".4g")),
-    ("worst margin (difference / tolerance)", lambda c: _fmt(c.margin, ".2g")),
-    ("at X1 [m]", lambda c: _fmt(c.worst_amplitude, ".4g")),
-    ("points", lambda c: c.n_points),
-    ("result", _verdict),
-]
-
-ESTIMATE_COLUMNS = [
-    ("largest rel. difference hb - shooting (hb's error)", lambda e: _fmt(e.measured)),
-    ("hb's own estimate at that point", lambda e: _fmt(e.estimate)),
-    ("at X1 [m]", lambda e: _fmt(e.amplitude, ".4g")),
-    ("measured / estimate (range over the points)", lambda e: _ratio_text(e)),
-    ("points", lambda e: e.n_points),
-]
-
-HEADLINE_QUANTITIES = ("omega", "zeta")
-
-
-def _ratio_text(e) -> str:
-    lo, hi = e.ratio_range
-    if not np.isfinite(lo):
-        return f"estimate below {e.floor:g} everywhere (both at the solvers' accuracy)"
-    return f"{lo:.3g}" if f"{lo:.3g}" == f"{hi:.3g}" else f"{lo:.3g} .. {hi:.3g}"
-
-
-def _ordered(checks):
-    """Failed checks first, each group in the report's order."""
-    return sorted(checks, key=lambda c: c.passed)
-
-
-def _why_missing(cs) -> str:
-    return next((n.split(": ", 1)[1] for n in cs.notes if "not available" in n), "no matched points")
-
-
-def reference_table(report) -> tuple[list[str], list[tuple]]:
-    """Shooting against the refined hb, per system, scenario and headline quantity."""
-    header = ["system", "scenario", "quantity"] + [h for h, _ in CHECK_COLUMNS]
-    rows = []
-    for (name, scenario), cs in report.results.items():
-        by = {c.quantity: c for c in cs.checks if c.kind == "shooting-refined-hb"}
-        if not by:
-            rows.append((name, scenario, "all", f"not available ({_why_missing(cs)})") + ("",) * (len(CHECK_COLUMNS) - 1))
-            continue
-        rows += [(name, scenario, q) + tuple(f(by[q]) for _, f in CHECK_COLUMNS) for q in HEADLINE_QUANTITIES if q in by]
-    return header, rows
-
-
-def truncation_table(report) -> tuple[list[str], list[tuple]]:
-    """hb at the report's N_h against shooting: hb's truncation error beside its own estimate."""
-    header = ["system", "scenario", "quantity"] + [h for h, _ in ESTIMATE_COLUMNS]
-    rows = [(e.system, e.scenario, e.quantity) + tuple(f(e) for _, f in ESTIMATE_COLUMNS)
-            for cs in report.results.values() for e in cs.estimates if e.quantity in HEADLINE_QUANTITIES]
-    return header, rows
-
-
-def checks_table(checks) -> tuple[list[str], list[tuple]]:
-    header = ["system", "scenario", "kind", "quantity"] + [h for h, _ in CHECK_COLUMNS] + ["tolerance rule"]
-    rows = [(c.system, c.scenario, c.kind, c.quantity) + tuple(f(c) for _, f in CHECK_COLUMNS) + (c.rule,)
-            for c in _ordered(checks)]
-    return header, rows
-
-
-def convergence_table(report) -> tuple[list[str], list[tuple]]:
-    header = ["system", "X1 [m]", "reference", "model", "rate", "N_h: relative omega error"]
-    rows = [(name, _fmt(c.amplitude, "g"), c.reference or "n/a", c.model, _fmt(c.rate, ".3g"),
-             " ".join(f"{int(n)}:{_fmt(e, '.1e')}" for n, e in zip(c.harmonics, c.error)) if c.reference else c.message)
-            for name, c in report.convergence.items()]
-    return header, rows
-
-
 DATA_FILES = {
     "points.csv": "every solved point: system, scenario, solver, N_h, X1, omega, F1, the three zetas, "
                   "distortion, phase error, harmonic ratios",
@@ -285,49 +204,20 @@ def figure_data(stem: str) -> list[str]:
     return ["points.csv"]
 
 
-def _findings(report):
-    word = {True: "holds", False: "does NOT hold", None: "not available"}
-    return [(f.source, word[f.holds], f.statement) for f in report.findings]
-
-
-def _md_table(header, rows) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def _reference_text(report) -> str:
-    n = report.plan.harmonics
-    return (f"Shooting against hb refined to N_h = {REFERENCE_HARMONICS} with {SAMPLE_REFINEMENT}x the AFT "
-            f"samples, at matched points, within the refined hb's own error estimate: the share of "
-            f"|hb(N_h = {n}) - refined hb| that survives the refinement at the measured convergence "
-            f"rates, at least 1e-8 (`compare/tolerances.py`). Each point has its own tolerance: the "
-            f"largest difference is given with the tolerance at that point, the worst margin "
-            f"(difference / tolerance; above 1 fails) with the point where it occurs.")
-
-
-def _truncation_text(report) -> str:
-    n = report.plan.harmonics
-    return (f"Not a check, a measurement: hb at the report's N_h = {n} differs from shooting by its truncation "
-            f"error (shooting sits on the refined hb, previous table). hb's own estimate of that error, "
-            f"from hb alone, is |hb(N_h = {n}) - refined hb| / (1 - ({n}/{REFERENCE_HARMONICS})^p), p the "
-            f"measured convergence rate; a ratio measured / estimate near 1 means hb knows its own error.")
-
-
 def render_markdown(report) -> str:
     out = [f"# NFA cross-validation report\n\n**{report.summary_line()}**\n",
            "Data: " + ", ".join(f"[`data/{f}`](data/{f})" for f in DATA_FILES) + "; the page: [index.html](index.html).\n"]
     if report.failed:
-        out += [f"## Failed checks ({len(report.failed)})\n", _md_table(*checks_table(report.failed)), ""]
-    out += ["## Shooting against the refined hb\n", _reference_text(report) + "\n",
-            _md_table(*reference_table(report)),
+        out += [f"## Failed checks ({len(report.failed)})\n", md_table(*checks_table(report.failed)), ""]
+    out += ["## Shooting against the refined hb\n", reference_text(report) + "\n",
+            md_table(*reference_table(report)),
             f"\n## hb at N_h = {report.plan.harmonics} against shooting: hb's truncation error\n",
-            _truncation_text(report) + "\n", _md_table(*truncation_table(report)),
+            truncation_text(report) + "\n", md_table(*truncation_table(report)),
             "\n## Findings\n"]
-    out += [f"- [{src}] **{word}**: {text}" for src, word, text in _findings(report)]
+    out += [f"- [{src}] **{word}**: {text}" for src, word, text in findings_rows(report)]
     out += ["\n## Convergence of hb in N_h (relative omega error against the reference)\n",
-            _md_table(*convergence_table(report)),
-            "\n## Every cross-check (failed first)\n", _md_table(*checks_table(report.checks))]
+            md_table(*convergence_table(report)),
+            "\n## Every cross-check (failed first)\n", md_table(*checks_table(report.checks))]
     if report.notes:
         out += ["\n## Not available or failed points\n"] + [f"- {n}" for n in report.notes]
     out += ["\n## Time\n", ", ".join(f"{k} {v:.1f} s" for k, v in report.seconds.items()), ""]
@@ -371,12 +261,12 @@ def render_html(report, figures) -> str:
                          "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in report.notes) + "</ul>"))
     sections += [
         ("shooting-refined-hb", "Shooting against the refined hb",
-         f"<p>{html.escape(_reference_text(report))}</p>" + _html_table(*reference_table(report))),
+         f"<p>{html.escape(reference_text(report))}</p>" + _html_table(*reference_table(report))),
         ("truncation", f"hb at N_h = {report.plan.harmonics} against shooting: hb's truncation error",
-         f"<p>{html.escape(_truncation_text(report))}</p>" + _html_table(*truncation_table(report))
+         f"<p>{html.escape(truncation_text(report))}</p>" + _html_table(*truncation_table(report))
          + f'<p class="data">Data: {_data_links(["estimates.csv"])}</p>'),
         ("findings", "Findings", "<ul>" + "".join(
-            f"<li>[{html.escape(src)}] <b>{word}</b>: {html.escape(text)}</li>" for src, word, text in _findings(report))
+            f"<li>[{html.escape(src)}] <b>{word}</b>: {html.escape(text)}</li>" for src, word, text in findings_rows(report))
          + "</ul>"),
         ("convergence", "Convergence of hb in N_h", _html_table(*convergence_table(report))
          + f'<p class="data">Data: {_data_links(["convergence.csv"])}</p>'),
@@ -497,6 +387,7 @@ def write(report: Report, out, *, progress=None) -> Path:
         say(f"wrote {len(figures)} figures")
         _write_csvs(report, tmp / "data")
         (tmp / "summary.md").write_text(render_markdown(report))
+        (tmp / "findings.md").write_text(findings_doc.render(report))
         (tmp / "index.html").write_text(render_html(report, figures))
         return out.commit(tmp)
     except BaseException:

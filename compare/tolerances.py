@@ -2,13 +2,13 @@
 
 Shooting against the refined hb (``N_ref`` harmonics, 4x the AFT samples; relative, per point)::
 
-    d   = |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|          (hb at the report's N_h vs refined hb)
-    tol = max(SOLVER_FLOOR, reference_factor(p, N_h, S / (4 S_ref)) * d)
+    d   = |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|     (hb at the report's N_h vs the refined hb)
+    tol = max(SOLVER_FLOOR, reference_factor(p, N_h) * d + REFERENCE_SAMPLING)
 
-``d`` is hb's own measure of its error at the report's ``N_h`` (independent of shooting); the
-refined hb's error is the part of it that survives the refinement, each part scaled down by its
-measured rate: the truncation in harmonics by ``(N_h / N_ref)^p`` and the AFT sampling error by
-``(S / 4 S_ref)^1.5`` (``reference_factor``). hb at ``N_h`` against shooting is then not a check
+``d`` is hb's own measure of its error at the report's ``N_h`` (independent of shooting): the
+refined hb's truncation error is the share of it that survives going from ``N_h`` to ``N_ref``
+harmonics at the measured rate ``p`` (``reference_factor``); its AFT sampling error (non-smooth
+laws only; 0 for the cubic law) is measured, ``REFERENCE_SAMPLING``. hb at ``N_h`` against shooting is then not a check
 but a measurement of hb's truncation error, reported beside hb's estimate of it,
 ``truncation_factor(p, N_h) / TRUNCATION_MARGIN * d``: shooting sits on the refined hb, so a
 tolerance built from ``d`` would fix the margin by construction.
@@ -48,6 +48,14 @@ REFERENCE_HARMONICS = 63
 # REFERENCE_HARMONICS (the sampling error falls like S^-1.5 .. S^-2: 8-16x smaller).
 SAMPLE_REFINEMENT = 4
 
+# The refined hb's own AFT sampling error for a non-smooth law (relative): hb at N_ref with
+# 4x the default samples (16384) against 16x (65536) differs by up to 1.2e-7 (contact, F1 and
+# zeta, X1 = 1 .. 3 m) and 2.2e-7 (Jenkins, zeta, X1 = 0.26 m); twice the largest, rounded up.
+# Measured by tests/crossval/test_reference_sampling.py (slow). It does not follow a rate that a
+# cheaper measurement at N_h could scale: the switches' positions relative to the sample grid
+# move with X1, so a difference at fewer samples can be small by chance (contact, EC, 3 m).
+REFERENCE_SAMPLING = 5e-7
+
 # PLL against shooting, promised by the PLL's issue (relative): the PLL settles to a phase error
 # of ~1e-6 rad and averages the fundamental over whole periods.
 PLL_OMEGA = 1e-6
@@ -75,19 +83,8 @@ def truncation_factor(rate: float | None, harmonics: int, reference: int = REFER
     return TRUNCATION_MARGIN / (1.0 - (harmonics / reference) ** _rate(rate))
 
 
-# Rate of the AFT sampling error in the number of samples S: the slow end of the measured
-# S^-1.5 .. S^-2 (hb.basis.default_samples).
-SAMPLING_RATE = 1.5
-
-
-def reference_factor(rate: float | None, harmonics: int, samples_ratio: float,
-                     reference: int = REFERENCE_HARMONICS) -> float:
-    """The refined hb's error as a multiple of its difference ``d`` from hb at ``harmonics``:
-    ``TRUNCATION_MARGIN * (1 / ((N_ref / N)^p - 1) + samples_ratio^SAMPLING_RATE)``.
-
-    For ``e(N) ~ C N^-p``, ``d = e(N) - e(N_ref)`` gives ``e(N_ref) = d / ((N_ref / N)^p - 1)``;
-    the sampling error, refined by ``1 / samples_ratio`` (0 for an alias-free law), falls by
-    ``samples_ratio^SAMPLING_RATE``. Either part of the error at ``N`` is at most ``d`` (up to
-    the margin), so the sum bounds the refined hb's error."""
-    return TRUNCATION_MARGIN * (1.0 / ((reference / harmonics) ** _rate(rate) - 1.0)
-                                + samples_ratio ** SAMPLING_RATE)
+def reference_factor(rate: float | None, harmonics: int, reference: int = REFERENCE_HARMONICS) -> float:
+    """The refined hb's truncation error as a multiple of its difference ``d`` from hb at
+    ``harmonics``: ``TRUNCATION_MARGIN / ((N_ref / N)^p - 1)`` (for ``e(N) ~ C N^-p``,
+    ``d = e(N) - e(N_ref)`` gives ``e(N_ref) = d / ((N_ref / N)^p - 1)``)."""
+    return TRUNCATION_MARGIN / ((reference / harmonics) ** _rate(rate) - 1.0)

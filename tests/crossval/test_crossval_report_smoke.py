@@ -33,7 +33,7 @@ def test_no_progress_line_is_cut(quick_report):
 def test_the_headline_table_gives_each_number_its_own_point(quick_report):
     """The largest difference comes with the tolerance at that same point, the worst margin with
     its own point; on every row the difference is within the tolerance beside it."""
-    from compare.report import CHECK_COLUMNS
+    from compare.tables import CHECK_COLUMNS
 
     header = [h for h, _ in CHECK_COLUMNS]
     assert header[:5] == ["largest rel. difference", "tolerance at that point", "at X1 [m]",

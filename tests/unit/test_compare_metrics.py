@@ -108,9 +108,7 @@ def test_reference_factor_bounds_the_refined_error():
     # e(N) = C N^-p: the refined error e(N_ref) is the 15-vs-N_ref difference / ((N_ref/15)^p - 1)
     for p in (1.0, 3.0):
         diff = 15.0 ** -p - float(REFERENCE_HARMONICS) ** -p
-        assert reference_factor(p, 15, 0.0) * diff == pytest.approx(TRUNCATION_MARGIN * REFERENCE_HARMONICS ** -p)
-    # the sampling part: refined 16x, it falls by 16^1.5 = 64
-    assert reference_factor(100.0, 15, 1 / 16) == pytest.approx(TRUNCATION_MARGIN / 64)
+        assert reference_factor(p, 15) * diff == pytest.approx(TRUNCATION_MARGIN * REFERENCE_HARMONICS ** -p)
 
 
 def test_identifier_tolerance_covers_the_frf_bias():
