@@ -34,7 +34,7 @@ from .cases import CaseResult, amplitude_grid, run_following, run_hb, run_shooti
 from .metrics import Check, make_check, make_estimate, point_metrics, relative
 from .pll import run_pll
 from .solvers import solver
-from .tolerances import (DEFAULT_RATE, PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
+from .tolerances import (DEFAULT_RATE, MIDDLE_HARMONICS, PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
                          REFERENCE_SAMPLING, SOLVER_FLOOR, TRUNCATION_MARGIN, identifier_tolerance,
                          reference_factor, truncation_factor)
 
@@ -73,6 +73,7 @@ class CaseSet:
     hb: CaseResult
     shooting: CaseResult
     hb_ref: CaseResult
+    hb_mid: CaseResult | None = None  # hb at MIDDLE_HARMONICS: the refined hb's last refinement step
     pll: CaseResult | None = None
     pll_ref: CaseResult | None = None
     checks: tuple = ()
@@ -99,6 +100,7 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
     # the reference keeps the compared problem's forced harmonics (MPPR forces 1..N_h only)
     hb_ref = _reference(system_name, scenario, pts, plan.harmonics, follow)
+    hb_mid = _reference(system_name, scenario, pts, plan.harmonics, follow, reference=MIDDLE_HARMONICS)
     shooting = run_shooting(pts, hb_ref.points if hb_ref.available else (), harmonics=plan.harmonics,
                             curves=tuple(curves), **follow)
     pll = pll_ref = None
@@ -106,12 +108,13 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
         pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,
                                harmonics=plan.harmonics, solvers=solvers, progress=progress)
     cs = CaseSet(system=system_name, scenario=scenario, hb=hb, shooting=shooting, hb_ref=hb_ref,
-                 pll=pll, pll_ref=pll_ref)
+                 hb_mid=hb_mid, pll=pll, pll_ref=pll_ref)
     return evaluate(cs, rate=rate, harmonics=plan.harmonics)
 
 
-def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dict) -> CaseResult:
-    """hb's own accuracy reference at the points ``pts``: REFERENCE_HARMONICS harmonics, the
+def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dict,
+               reference: int = REFERENCE_HARMONICS) -> CaseResult:
+    """hb's own accuracy reference at the points ``pts``: ``reference`` harmonics, the
     compared problem's forced harmonics (MPPR forces 1..N_h only) and, for a non-smooth law,
     SAMPLE_REFINEMENT x the default AFT samples (a cubic law is sampled alias-free already)."""
     from hb import HBOptions
@@ -120,9 +123,9 @@ def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dic
     system = make_system(system_name)
     options, label = None, ""
     if not _smooth(system):
-        samples = SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False)
+        samples = SAMPLE_REFINEMENT * default_samples(reference, smooth=False)
         options, label = HBOptions(n_samples=samples), f", S={samples}"
-    return run_following("hb", pts, harmonics=REFERENCE_HARMONICS, options=options, label=label,
+    return run_following("hb", pts, harmonics=reference, options=options, label=label,
                          resonant=resonant_set(system, scenario, harmonics), **follow)
 
 
@@ -147,7 +150,7 @@ def _by_key(rows):
 def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
     """Fill in ``metrics``, ``checks``, ``estimates`` and ``notes`` of a CaseSet from its solver results."""
     system = make_system(cs.system)
-    m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "pll", "pll_ref")}
+    m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "hb_mid", "pll", "pll_ref")}
     checks, notes = [], []
     kw = dict(system=cs.system, scenario=cs.scenario)
     for res in (cs.hb, cs.shooting, cs.pll):
@@ -167,17 +170,27 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
         # a shooting point that did not converge counts as a failed comparison
         failed = [(round(p.amplitude, 12), p.match) for p in cs.shooting.points if not p.ok]
         amps = [k[0] for k in keys + failed]
-        rt = reference_factor(rate, harmonics)
+        mid = _by_key(m["hb_mid"])
+        rt, rm = reference_factor(rate, harmonics), reference_factor(rate, MIDDLE_HARMONICS)
         sampling = 0.0 if _smooth(system) else REFERENCE_SAMPLING  # the reference's own AFT error
         tf = truncation_factor(rate, harmonics) / TRUNCATION_MARGIN
+
+        def to_ref(rows, q):
+            """Relative difference of ``rows`` from the refined hb per point; NaN where missing."""
+            return np.array([relative(rows[k][q], ref[k][q]) if k in rows and k in ref else np.nan
+                             for k in keys + failed])
+
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
-            # d: hb's difference from the refined hb, NaN where the reference did not converge
-            d = np.array([relative(hb[k][q], ref[k][q]) if k in ref else np.nan for k in keys + failed])
+            # the refined hb's truncation error, estimated from both of its refinement steps (its
+            # convergence oscillates on the non-smooth curves: either step alone can be small by chance)
+            d, dm = to_ref(hb, q), to_ref(mid, q)
+            allowance = np.fmax(rt * d, rm * dm)
             diffs = [relative(shot[k][q], ref[k][q]) if k in ref else np.nan for k in keys] + [np.nan] * len(failed)
-            rule = (f"max({SOLVER_FLOOR:g}, {rt:.3g} x |hb(N_h={harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
-                    f"{SAMPLE_REFINEMENT}x S)|" + (f" + {sampling:g})" if sampling else ")"))
+            rule = (f"max({SOLVER_FLOOR:g}, max({rt:.3g} x |hb(N_h={harmonics}) - hb_ref|, {rm:.3g} x "
+                    f"|hb(N_h={MIDDLE_HARMONICS}) - hb_ref|)" + (f" + {sampling:g})" if sampling else ")")
+                    + f", hb_ref = hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT}x S)")
             checks.append(make_check(**kw, kind="shooting-refined-hb", quantity=label, diffs=diffs,
-                                     tolerances=np.maximum(SOLVER_FLOOR, rt * np.nan_to_num(d, nan=0.0) + sampling),
+                                     tolerances=np.maximum(SOLVER_FLOOR, np.nan_to_num(allowance, nan=0.0) + sampling),
                                      amplitudes=amps, rule=rule))
             measured = [relative(hb[k][q], shot[k][q]) for k in keys]
             estimates.append(make_estimate(**kw, quantity=label, measured=measured, estimates=tf * d[:len(keys)],

@@ -38,7 +38,7 @@ from .findings import SYSTEMS, all_findings
 from .outputs import ReportDir
 from .tables import (checks_table, convergence_table, findings_rows, md_table, reference_table, reference_text,
                      truncation_table, truncation_text)
-from .tolerances import REFERENCE_HARMONICS
+from .tolerances import MIDDLE_HARMONICS, REFERENCE_HARMONICS
 from .workers import worker_pool
 
 
@@ -307,7 +307,7 @@ def _write_csvs(report, data: Path):
         w.writerow(POINT_COLUMNS + [f"ratio_{n}" for n in range(n_ratio)])
         for (name, scenario), cs in report.results.items():
             for which, label, nh in (("hb", "hb", report.plan.harmonics), ("shooting", "shooting", report.plan.harmonics),
-                                     ("hb_ref", "hb", REFERENCE_HARMONICS),
+                                     ("hb_ref", "hb", REFERENCE_HARMONICS), ("hb_mid", "hb", MIDDLE_HARMONICS),
                                      ("pll", "pll", report.plan.harmonics),
                                      ("pll_ref", "shooting", report.plan.harmonics)):
                 for r in cs.metrics_of(which):

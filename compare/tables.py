@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tolerances import REFERENCE_HARMONICS, SAMPLE_REFINEMENT
+from .tolerances import MIDDLE_HARMONICS, REFERENCE_HARMONICS, SAMPLE_REFINEMENT
 
 
 def _fmt(v, spec=".2e"):
@@ -112,10 +112,10 @@ def reference_text(report) -> str:
     n = report.plan.harmonics
     return (f"Shooting against hb refined to N_h = {REFERENCE_HARMONICS} with {SAMPLE_REFINEMENT}x the AFT "
             f"samples, at matched points, within the refined hb's own error estimate: the share of hb's "
-            f"truncation error at N_h = {n} (|hb - refined hb|) and of its AFT sampling error (|hb - hb "
-            f"with {SAMPLE_REFINEMENT}x the samples|, non-smooth laws) that survives the refinement at the "
-            f"measured rates, at least 1e-8 (`compare/tolerances.py`). Each point has its own tolerance: the "
-            f"largest difference is given with the tolerance at that point, the worst margin "
+            f"error at N_h = {n} and at N_h = {MIDDLE_HARMONICS} (each |hb - refined hb|) that survives the "
+            f"refinement at the measured convergence rate, plus the refined hb's measured AFT sampling error "
+            f"(non-smooth laws), at least 1e-8 (`compare/tolerances.py`). Each point has its own tolerance: "
+            f"the largest difference is given with the tolerance at that point, the worst margin "
             f"(difference / tolerance; above 1 fails) with the point where it occurs.")
 
 

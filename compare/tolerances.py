@@ -2,13 +2,19 @@
 
 Shooting against the refined hb (``N_ref`` harmonics, 4x the AFT samples; relative, per point)::
 
-    d   = |q(N_h, S) - q(N_ref, 4 S_ref)| / |q|     (hb at the report's N_h vs the refined hb)
-    tol = max(SOLVER_FLOOR, reference_factor(p, N_h) * d + REFERENCE_SAMPLING)
+    d(N) = |q(N, 4 S_N) - q(N_ref, 4 S_ref)| / |q|    (hb at N harmonics vs the refined hb)
+    tol  = max(SOLVER_FLOOR, max(reference_factor(p, N_h) d(N_h), reference_factor(p, N_mid) d(N_mid))
+                             + REFERENCE_SAMPLING)
 
-``d`` is hb's own measure of its error at the report's ``N_h`` (independent of shooting): the
-refined hb's truncation error is the share of it that survives going from ``N_h`` to ``N_ref``
-harmonics at the measured rate ``p`` (``reference_factor``); its AFT sampling error (non-smooth
-laws only; 0 for the cubic law) is measured, ``REFERENCE_SAMPLING``. hb at ``N_h`` against shooting is then not a check
+(``d(N_h)`` at the report's default samples.) Each ``d`` is hb's own measure of its error at
+``N`` (independent of shooting): the refined hb's truncation error is the share of it that
+survives going from ``N`` to ``N_ref`` harmonics at the measured rate ``p``
+(``reference_factor``). Two steps, because on the non-smooth curves hb's convergence in ``N``
+oscillates about its trend: at Jenkins MPPR, X1 = 0.19 m, omega goes 1.09681, 1.09700, 1.09698,
+1.09698 at N = 15, 31, 63, 127 (shooting 1.096978): the refined hb is 3e-6 off, more than the
+step from 15 predicts (2.4e-6 with its margin), less than the step from 31 does (4.6e-6). The
+refined hb's AFT sampling error (non-smooth laws only; 0 for the cubic law) is measured,
+``REFERENCE_SAMPLING``. hb at ``N_h`` against shooting is then not a check
 but a measurement of hb's truncation error, reported beside hb's estimate of it,
 ``truncation_factor(p, N_h) / TRUNCATION_MARGIN * d``: shooting sits on the refined hb, so a
 tolerance built from ``d`` would fix the margin by construction.
@@ -43,6 +49,10 @@ DEFAULT_RATE = 1.0
 # The harmonic count of hb's accuracy reference: four times the report's N_h = 15, so that its
 # truncation error is 60-100x smaller at the measured algebraic rates (3.4-4.4).
 REFERENCE_HARMONICS = 63
+
+# The refined hb's previous step: its truncation error is also estimated from hb at this harmonic
+# count (with SAMPLE_REFINEMENT x its default samples), where the step from N_h does not show it.
+MIDDLE_HARMONICS = 31
 
 # AFT samples of the reference for a non-smooth law, as a multiple of the default for
 # REFERENCE_HARMONICS (the sampling error falls like S^-1.5 .. S^-2: 8-16x smaller).
