@@ -246,7 +246,7 @@ STYLE = ("body{font-family:sans-serif;max-width:1300px;margin:2em auto;padding:0
          "th{background:#f2f2f2;vertical-align:bottom}.fail{background:#fcc}.pass{background:#cfc}"
          ".verdict{font-size:1.2em;padding:.5em 1em;border-radius:4px}.verdict.ok{background:#cfc}"
          ".verdict.bad{background:#fcc}img{max-width:100%}figure{margin:2em 0}nav{font-size:14px}"
-         "nav ul{margin:.2em 0}nav ul ul li{display:inline;margin-right:1em}p.data{font-size:13px;margin:.3em 0}")
+         "nav ul{margin:.2em 0}nav ul ul li{display:inline-block;margin-right:1em}p.data{font-size:13px;margin:.3em 0}")
 
 
 def render_html(report, figures) -> str:
@@ -256,15 +256,17 @@ def render_html(report, figures) -> str:
     sections = []  # (id, title, html)
     if report.failed:
         sections.append(("failed", f"Failed checks ({len(report.failed)})", _html_table(*checks_table(report.failed))))
-    if report.notes:
-        sections.append(("notes", "Not available or failed points",
-                         "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in report.notes) + "</ul>"))
     sections += [
         ("shooting-refined-hb", "Shooting against the refined hb",
          f"<p>{html.escape(reference_text(report))}</p>" + _html_table(*reference_table(report))),
         ("truncation", f"hb at N_h = {report.plan.harmonics} against shooting: hb's truncation error",
          f"<p>{html.escape(truncation_text(report))}</p>" + _html_table(*truncation_table(report))
          + f'<p class="data">Data: {_data_links(["estimates.csv"])}</p>'),
+    ]
+    if report.notes:  # after the headline tables: failed points, not failed checks
+        sections.append(("notes", "Not available or failed points",
+                         "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in report.notes) + "</ul>"))
+    sections += [
         ("findings", "Findings", "<ul>" + "".join(
             f"<li>[{html.escape(src)}] <b>{word}</b>: {html.escape(text)}</li>" for src, word, text in findings_rows(report))
          + "</ul>"),

@@ -106,7 +106,7 @@ def test_the_swap_is_one_exchange_of_complete_directories(tmp_path, monkeypatch,
 
     monkeypatch.setattr(outputs, "_exchange", spy)
     report_mod.write(tiny, out)
-    complete = [".nfa-report", "data", "index.html", "summary.md"]
+    complete = [".nfa-report", "data", "findings.md", "index.html", "summary.md"]
     if seen and seen != [(complete, complete)]:
         pytest.fail(f"exchanged incomplete directories: {seen}")
     assert sorted(os.listdir(out)) == complete
