@@ -100,7 +100,7 @@ def _solve(mod, system, guess=None, **kw) -> tuple[PeriodicSolution | None, str]
         return None, f"{type(exc).__name__}: {exc}"
     if sol.converged and not (sol.omega > 0.0 and sol.amplitude > 0.0):
         return sol, f"converged to a non-physical orbit (omega {sol.omega:g}, X1 {sol.amplitude:g})"
-    return sol, ("" if sol.converged else sol.status.value)
+    return sol, ("" if sol.converged else sol.status.value + (f": {sol.reason}" if sol.reason else ""))
 
 
 def branch_matches(branch: Branch, grid) -> list[tuple[float, int, PeriodicSolution]]:
@@ -403,7 +403,7 @@ def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> 
         for name, b in branches.items():
             messages[(solver, name)] = f"{len(b)} points, {b.stop.name}: {b.message}"
             if progress:
-                progress(f"  {solver} {system_name} curve {name}: {messages[(solver, name)][:120]}")
+                progress(f"  {solver} {system_name} curve {name}: {messages[(solver, name)]}")
     folds = {(s, n): folds_in_amplitude(b) for s in out for n, b in out[s].items()}
     return Curves(system=system_name, hb=hbc, shooting=out["shooting"],
                   junction=junction(hbc["stuck"], hbc["large_down"]), folds=folds, messages=messages,

@@ -3,9 +3,12 @@ identifier, solver against the analytic approximations (paper Sections 3.4, 5, 6
 
 Checks (each a :class:`compare.metrics.Check`, tolerances from :mod:`compare.tolerances`):
 
-- ``hb-shooting``: omega, zeta (EPMC, Eq. 9) and F1 at matched points; per-point tolerance from
-  hb's own error estimate (against hb with 63 harmonics and 4x the AFT samples) and the
-  solvers' floor.
+- ``shooting-refined-hb``: omega, zeta (EPMC, Eq. 9) and F1 of shooting against the refined
+  hb (63 harmonics, 4x the AFT samples) at matched points, within the refined hb's own error
+  estimate (``compare.tolerances``: its truncation error from hb at the report's N_h against
+  the refined hb, its AFT sampling error as measured) and the solvers' floor. Beside it, not a
+  check: hb at the report's N_h against shooting, its truncation error, with hb's own estimate
+  of it (:class:`compare.metrics.Estimate`, ``CaseSet.estimates``).
 - ``pll-shooting``: omega, X1 and zeta of each settled PLL level against shooting solved at the
   PLL's force level (baseline).
 - ``identifiers``: modal power (Eq. 25) and FRF (Eq. 28) against EPMC (Eq. 9) on every hb and
@@ -28,11 +31,12 @@ from systems.scenarios import resonant_set
 
 from . import analytic
 from .cases import CaseResult, amplitude_grid, run_following, run_hb, run_shooting, subset
-from .metrics import Check, make_check, point_metrics, relative
+from .metrics import Check, make_check, make_estimate, point_metrics, relative
 from .pll import run_pll
 from .solvers import solver
-from .tolerances import (PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
-                         SOLVER_FLOOR, identifier_tolerance, truncation_factor)
+from .tolerances import (DEFAULT_RATE, MIDDLE_HARMONICS, PLL_OMEGA, PLL_X1, PLL_ZETA, REFERENCE_HARMONICS, SAMPLE_REFINEMENT,
+                         REFERENCE_SAMPLING, SOLVER_FLOOR, TRUNCATION_MARGIN, identifier_tolerance,
+                         reference_factor, truncation_factor)
 
 # Distortion (neglected-harmonic content) below which the first-order bound is checked.
 LOW_DISTORTION = 1e-2
@@ -69,9 +73,11 @@ class CaseSet:
     hb: CaseResult
     shooting: CaseResult
     hb_ref: CaseResult
+    hb_mid: CaseResult | None = None  # hb at MIDDLE_HARMONICS: the refined hb's last refinement step
     pll: CaseResult | None = None
     pll_ref: CaseResult | None = None
     checks: tuple = ()
+    estimates: tuple = ()  # compare.metrics.Estimate: hb's truncation error, measured and estimated
     notes: tuple = ()
     metrics: dict = field(default_factory=dict)
 
@@ -94,6 +100,7 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
     follow = dict(solvers=solvers, progress=progress, system_name=system_name, scenario=scenario)
     # the reference keeps the compared problem's forced harmonics (MPPR forces 1..N_h only)
     hb_ref = _reference(system_name, scenario, pts, plan.harmonics, follow)
+    hb_mid = _reference(system_name, scenario, pts, plan.harmonics, follow, reference=MIDDLE_HARMONICS)
     shooting = run_shooting(pts, hb_ref.points if hb_ref.available else (), harmonics=plan.harmonics,
                             curves=tuple(curves), **follow)
     pll = pll_ref = None
@@ -101,12 +108,13 @@ def run_caseset(system_name: str, scenario: str, plan: Plan = FULL, *, solvers=N
         pll, pll_ref = run_pll(system_name, scenario, hb.points, levels=plan.pll_levels,
                                harmonics=plan.harmonics, solvers=solvers, progress=progress)
     cs = CaseSet(system=system_name, scenario=scenario, hb=hb, shooting=shooting, hb_ref=hb_ref,
-                 pll=pll, pll_ref=pll_ref)
+                 hb_mid=hb_mid, pll=pll, pll_ref=pll_ref)
     return evaluate(cs, rate=rate, harmonics=plan.harmonics)
 
 
-def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dict) -> CaseResult:
-    """hb's own accuracy reference at the points ``pts``: REFERENCE_HARMONICS harmonics, the
+def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dict,
+               reference: int = REFERENCE_HARMONICS) -> CaseResult:
+    """hb's own accuracy reference at the points ``pts``: ``reference`` harmonics, the
     compared problem's forced harmonics (MPPR forces 1..N_h only) and, for a non-smooth law,
     SAMPLE_REFINEMENT x the default AFT samples (a cubic law is sampled alias-free already)."""
     from hb import HBOptions
@@ -114,11 +122,15 @@ def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dic
 
     system = make_system(system_name)
     options, label = None, ""
-    if not all(type(e).__name__ == "CubicSpring" for e in system.elements):
-        samples = SAMPLE_REFINEMENT * default_samples(REFERENCE_HARMONICS, smooth=False)
+    if not _smooth(system):
+        samples = SAMPLE_REFINEMENT * default_samples(reference, smooth=False)
         options, label = HBOptions(n_samples=samples), f", S={samples}"
-    return run_following("hb", pts, harmonics=REFERENCE_HARMONICS, options=options, label=label,
+    return run_following("hb", pts, harmonics=reference, options=options, label=label,
                          resonant=resonant_set(system, scenario, harmonics), **follow)
+
+
+def _smooth(system) -> bool:
+    return all(type(e).__name__ == "CubicSpring" for e in system.elements)
 
 
 def _metrics(res: CaseResult | None, system) -> list[dict]:
@@ -136,9 +148,9 @@ def _by_key(rows):
 
 
 def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
-    """Fill in ``metrics``, ``checks`` and ``notes`` of a CaseSet from its solver results."""
+    """Fill in ``metrics``, ``checks``, ``estimates`` and ``notes`` of a CaseSet from its solver results."""
     system = make_system(cs.system)
-    m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "pll", "pll_ref")}
+    m = {k: _metrics(getattr(cs, k), system) for k in ("hb", "shooting", "hb_ref", "hb_mid", "pll", "pll_ref")}
     checks, notes = [], []
     kw = dict(system=cs.system, scenario=cs.scenario)
     for res in (cs.hb, cs.shooting, cs.pll):
@@ -146,32 +158,45 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
             notes.append(f"{res.solver} {cs.system}/{cs.scenario}: not available ({res.message})")
         elif res is not None:
             for p in res.failures:
-                notes.append(f"{res.solver} {cs.system}/{cs.scenario}: X1 = {p.amplitude:.4g} m "
-                             f"failed ({p.message})")
+                where = f"X1 = {p.amplitude:.4g} m " if np.isfinite(p.amplitude) else ""
+                notes.append(f"{res.solver} {cs.system}/{cs.scenario}: {where}failed ({p.message})")
 
-    # hb against shooting, at the matched points
+    # shooting against the refined hb at the matched points (a check), and hb at N_h against
+    # shooting (a measurement of hb's truncation error, beside hb's own estimate of it)
+    estimates = []
     if m["hb"] and cs.shooting.available:
-        hb, ref = _by_key(m["hb"]), _by_key(m["hb_ref"])
-        factor = truncation_factor(rate, harmonics)
-
-        def hb_error(key, q):
-            """hb's own error estimate at one point (relative); NaN without a reference."""
-            return relative(hb[key][q], ref[key][q]) if key in ref else np.nan
-
-        keys = [k for k in _by_key(m["shooting"]) if k in hb]
-        shot = _by_key(m["shooting"])
+        hb, ref, shot = _by_key(m["hb"]), _by_key(m["hb_ref"]), _by_key(m["shooting"])
+        keys = [k for k in shot if k in hb]
         # a shooting point that did not converge counts as a failed comparison
         failed = [(round(p.amplitude, 12), p.match) for p in cs.shooting.points if not p.ok]
-        amps = [hb[k]["amplitude"] for k in keys] + [k[0] for k in failed]
+        amps = [k[0] for k in keys + failed]
+        mid = _by_key(m["hb_mid"])
+        rt, rm = reference_factor(rate, harmonics), reference_factor(rate, MIDDLE_HARMONICS)
+        sampling = 0.0 if _smooth(system) else REFERENCE_SAMPLING  # the reference's own AFT error
+        tf = truncation_factor(rate, harmonics) / TRUNCATION_MARGIN
+
+        def to_ref(rows, q):
+            """Relative difference of ``rows`` from the refined hb per point; NaN where missing."""
+            return np.array([relative(rows[k][q], ref[k][q]) if k in rows and k in ref else np.nan
+                             for k in keys + failed])
+
         for q, label in (("omega", "omega"), ("zeta_epmc", "zeta"), ("F1", "F1")):
-            diffs = np.array([relative(hb[k][q], shot[k][q]) for k in keys] + [np.nan] * len(failed))
-            # a point without hb's own estimate gets the floor: no estimate, no allowance
-            est = np.array([hb_error(k, q) if k in hb else np.nan for k in keys + failed])
-            tol = np.maximum(SOLVER_FLOOR, factor * np.nan_to_num(est, nan=0.0))
-            checks.append(make_check(**kw, kind="hb-shooting", quantity=label, diffs=diffs,
-                                     tolerances=tol, amplitudes=amps,
-                                     rule=f"max({SOLVER_FLOOR:g}, {factor:.2f} x |hb(N_h={harmonics}) - "
-                                          f"hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT} S)|)"))
+            # the refined hb's truncation error, estimated from both of its refinement steps (its
+            # convergence oscillates on the non-smooth curves: either step alone can be small by chance)
+            d, dm = to_ref(hb, q), to_ref(mid, q)
+            allowance = np.fmax(rt * d, rm * dm)
+            diffs = [relative(shot[k][q], ref[k][q]) if k in ref else np.nan for k in keys] + [np.nan] * len(failed)
+            rule = (f"max({SOLVER_FLOOR:g}, max({rt:.3g} x |hb(N_h={harmonics}) - hb_ref|, {rm:.3g} x "
+                    f"|hb(N_h={MIDDLE_HARMONICS}) - hb_ref|)" + (f" + {sampling:g})" if sampling else ")")
+                    + f", hb_ref = hb(N_h={REFERENCE_HARMONICS}, {SAMPLE_REFINEMENT}x S)")
+            checks.append(make_check(**kw, kind="shooting-refined-hb", quantity=label, diffs=diffs,
+                                     tolerances=np.maximum(SOLVER_FLOOR, np.nan_to_num(allowance, nan=0.0) + sampling),
+                                     amplitudes=amps, rule=rule))
+            measured = [relative(hb[k][q], shot[k][q]) for k in keys]
+            estimates.append(make_estimate(**kw, quantity=label, measured=measured, estimates=tf * d[:len(keys)],
+                                           amplitudes=amps[:len(keys)], floor=SOLVER_FLOOR,
+                                           rule=f"{tf:.4g} x |hb(N_h={harmonics}) - hb(N_h={REFERENCE_HARMONICS}, "
+                                                f"{SAMPLE_REFINEMENT}x S)| (rate {_rate_text(rate)})"))
 
     # identifiers against each other
     for which in ("hb", "shooting"):
@@ -200,7 +225,12 @@ def evaluate(cs: CaseSet, *, rate=None, harmonics=15) -> CaseSet:
 
     if cs.scenario == "baseline" and m["hb"]:
         checks += _analytic_checks(cs.system, system, m["hb"], kw)
-    return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "notes": tuple(notes), "metrics": m})
+    return CaseSet(**{**cs.__dict__, "checks": tuple(checks), "estimates": tuple(estimates), "notes": tuple(notes),
+                      "metrics": m})
+
+
+def _rate_text(rate) -> str:
+    return f"{rate:.3g}" if rate is not None and np.isfinite(rate) else f"none measured, {DEFAULT_RATE:g} assumed"
 
 
 def _analytic_checks(name, system, rows, kw) -> list[Check]:
