@@ -6,6 +6,7 @@ import sys
 import warnings
 
 import matplotlib
+import numpy as np
 import pytest
 
 from compare import cli
@@ -65,12 +66,22 @@ def test_solver_warnings_are_collected_into_the_record(monkeypatch, capsys):
     assert err == "" and "status: converged" in out and "(numerical warnings: overflow" in out
 
 
-def test_a_numerical_failure_is_one_line_and_status_1(capsys):
-    """No damping: shooting's linear guess at resonance is singular (an honest failure)."""
-    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "0.3", "--set", "c=0"]) == 1
+def test_a_numerical_failure_is_one_line_and_status_1(monkeypatch, capsys):
+    """A step numpy cannot take (here a singular matrix put into shooting's linear guess; the
+    undamped system that once caused it converges now) is one line and exit status 1."""
+    import shooting.api
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(shooting.api, "_linear_guess", singular)
+    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "0.3"]) == 1
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1
     assert err.startswith("nfa: the computation failed: LinAlgError")
+    monkeypatch.undo()
+    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "0.3", "--set", "c=0"]) == 0
+    assert "status: converged" in capsys.readouterr().out
 
 
 # ---- item 5: the PLL's lock tolerance never changes silently ---------------------------------

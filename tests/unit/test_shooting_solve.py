@@ -11,6 +11,7 @@ from shooting.api import _guess_from_solution
 from shooting.integrator import IntegratorOptions
 from shooting.model import model_of
 from shooting.period import prepared_map
+from shooting.periodicity import size_floor
 from shooting.solve import _Equations, phase_resonance
 from systems import make_system
 from systems.solution import Status
@@ -170,7 +171,8 @@ def test_record_pass_verified_point_is_the_orbit_and_its_residual_is_its_own(for
     rec = prepared_map(model, (1,), harmonics=15, sensitivities=False, options=opts)
     out = rec.run(res.point.y0, res.point.omega, res.point.forces)
     eq = _Equations(model, (1,), kw["amplitude"], kw["fixed_omega"])
-    assert eq.verify(out[0], out[3], out[4], 15, res.point.omega, opts.atol)[0] == res.residual
+    floor = size_floor(opts.atol, 1e-10)
+    assert eq.verify(out[0], out[3], out[4], 15, res.point.omega, floor)[0] == res.residual
     assert np.array_equal(out[4][:16, 0], res.period.x_cos[:, 0])
     # without the verification shortcut (a factor no update meets), the same orbit
     old = solve_module.VERIFY_FACTOR
