@@ -39,6 +39,7 @@ from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .newton import newton
 from .ec import ECProblem
+from .epmc import EPMCProblem, check_resonant
 from .residual import PhaseResonanceResidual
 from .timecheck import TimeCheck, check as check_orbit, record_entries
 
@@ -198,6 +199,9 @@ def _problem(system, scenario, harmonics, resonant, shaker, options):
     check_hb_size(system.n_dof, harmonics, options.n_samples)
     if scenario == "ec":
         return _ec_problem(system, harmonics, resonant, shaker, options)
+    if scenario == "epmc":
+        check_resonant(resonant)
+        return EPMCProblem(system, harmonics, options)
     return _Problem(system, scenario, harmonics, resonant, options)
 
 
@@ -285,6 +289,8 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
                          f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
     if voltage is not None and scenario != "ec":
         raise InputError(f"voltage applies only to scenario 'ec', got scenario {scenario!r}")
+    if force is not None and scenario == "epmc":
+        raise InputError("scenario 'epmc' is autonomous (no force): give amplitude, not force")
     p = _problem(system, scenario, harmonics, resonant, shaker, options)
     if amplitude is not None:
         target, index = check_level("amplitude", amplitude), p.i_amp

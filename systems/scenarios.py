@@ -7,6 +7,12 @@
 - ``ec``: experimental conditions; the structure is driven by a voltage-driven shaker through a
   stinger, quadrature is enforced between the *stinger force* and the displacement at the
   fundamental, and the higher force harmonics are whatever the interaction makes them.
+- ``epmc``: no force; the extended periodic motion concept (Krack 2015), the autonomous
+  nonlinear mode of ``M q'' + (C - xi M) q' + K q + f_nl = 0`` with its modal damping
+  ``zeta = xi / (2 omega)``, the reference the identifiers are compared against.
+
+``SCENARIOS`` are the forced scenarios of the paper (what the report runs); ``ALL_SCENARIOS``
+adds the autonomous ``epmc``, which the solvers and ``nfa solve`` / ``nfa backbone`` accept.
 """
 from __future__ import annotations
 
@@ -14,6 +20,8 @@ from .errors import InputError, check_int
 from .oscillators import System
 
 SCENARIOS = ("baseline", "mppr", "ec")
+AUTONOMOUS = ("epmc",)
+ALL_SCENARIOS = SCENARIOS + AUTONOMOUS
 
 # Fundamental displacement amplitudes (m) the paper's figures cover, used as defaults.
 PAPER_AMPLITUDE_RANGE = {
@@ -25,16 +33,18 @@ PAPER_AMPLITUDE_RANGE = {
 
 
 def check_scenario(scenario: str) -> str:
-    if scenario not in SCENARIOS:
-        raise InputError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}")
+    if scenario not in ALL_SCENARIOS:
+        raise InputError(f"scenario must be one of {', '.join(ALL_SCENARIOS)}, got {scenario!r}")
     return scenario
 
 
 def resonant_set(system: System, scenario: str, harmonics: int) -> tuple[int, ...]:
     """Harmonic indices held in phase resonance: ``(1,)`` for baseline and EC; for MPPR the odd
-    harmonics up to N for an odd system, else all of 1..N."""
+    harmonics up to N for an odd system, else all of 1..N; none for the autonomous EPMC."""
     check_scenario(scenario)
     check_int("harmonics", harmonics, 1)
+    if scenario in AUTONOMOUS:
+        return ()
     if scenario != "mppr":
         return (1,)
     step = 2 if system.odd else 1
