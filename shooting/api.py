@@ -22,6 +22,7 @@ from systems.solution import Branch, PeriodicSolution, Status
 
 from .continuation import ArcStep, arc
 from .ec_api import continuation_ec, solve_point_ec
+from .epmc_api import check_inputs as check_epmc_inputs, continuation_epmc, solve_point_epmc
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
 from .model import StructureModel, model_of
@@ -104,11 +105,15 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
         raise InputError(f"scenario 'ec' holds the fundamental only in phase resonance; resonant "
                          f"must be None or (1,), got {resonant!r}")
     harmonics = check_harmonics("harmonics", harmonics)
-    if resonant is None:
-        resonant = resonant_set(system, scenario, harmonics)
-    resonant = tuple(sorted({check_int("resonant harmonic", h, 1, harmonics) for h in resonant}))
-    if resonant[0] != 1:
-        raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
+    if scenario == "epmc":  # autonomous: no force, no resonant set (shooting.epmc_api)
+        check_epmc_inputs(resonant, shaker, voltage)
+        resonant = ()
+    else:
+        if resonant is None:
+            resonant = resonant_set(system, scenario, harmonics)
+        resonant = tuple(sorted({check_int("resonant harmonic", h, 1, harmonics) for h in resonant}))
+        if resonant[0] != 1:
+            raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
     if options is None:
         options = _DEFAULT_OPTIONS
     if not isinstance(options, ShootingOptions):
@@ -243,6 +248,10 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
                              f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
         return solve_point_ec(system, amplitude=amplitude, force=force, voltage=voltage,
                               harmonics=harmonics, shaker=shaker, guess=guess, options=options)
+    if scenario == "epmc":
+        check_epmc_inputs(None, None, None, force)
+        return solve_point_epmc(system, amplitude=check_level("amplitude", amplitude), harmonics=harmonics,
+                                guess=guess, options=options, settings=dict(_settings_of(options)))
     if (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
@@ -320,6 +329,10 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
             raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
+    if scenario == "epmc":
+        return continuation_epmc(system, harmonics=harmonics, x0=x0, x1=x1, guess=guess, options=options,
+                                 settings=dict(_settings_of(options)), progress=progress,
+                                 max_points=max_points)
     model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
