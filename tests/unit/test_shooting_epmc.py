@@ -1,0 +1,83 @@
+"""shooting.epmc against hb.epmc (independent solvers of the same autonomous EPMC flow): smooth
+systems to round-off of the integration, non-smooth ones to hb's truncation (which shrinks with
+N_h); the linear limit; the continuation; bad input."""
+import numpy as np
+import pytest
+
+import hb
+import shooting
+from systems import InputError, make_system
+
+
+def _zeta(sol):
+    return sol.settings["zeta_epmc_mode"]
+
+
+@pytest.mark.parametrize("name, X", [("duffing", 0.3), ("duffing", 1.2), ("duffing2dof", 0.5)])
+def test_smooth_agrees_with_hb(name, X):
+    """Measured: omega 1e-13 .. 5e-13, zeta 1e-13 .. 3e-12, shapes 3e-13 .. 7e-13 relative."""
+    system = make_system(name)
+    h = hb.solve_point(system, amplitude=X, scenario="epmc")
+    s = shooting.solve_point(system, amplitude=X, scenario="epmc")   # from the linear mode
+    assert h.converged and s.converged
+    assert s.force_amplitude == 0.0 and s.scenario == "epmc" and s.solver == "shooting"
+    assert abs(s.omega - h.omega) <= 1e-10 * h.omega
+    assert abs(_zeta(s) - _zeta(h)) <= 1e-10 * _zeta(h)
+    np.testing.assert_allclose(s.x_sin, h.x_sin, rtol=0, atol=1e-10 * X)
+    np.testing.assert_allclose(s.x_cos, h.x_cos, rtol=0, atol=1e-10 * X)
+    assert s.amplitude == pytest.approx(X, rel=1e-10) and abs(s.x_cos[1, 0]) <= 1e-10 * X
+
+
+@pytest.mark.parametrize("X, tol", [(0.02, 3e-4), (0.3, 1.5e-3)])
+def test_jenkins_agrees_to_hb_truncation(X, tol):
+    """Measured at N_h = 15: zeta 1.5e-4 (X1 = 0.02 m) and 7.4e-4 (0.3 m) relative, omega 5e-5
+    and 3e-4; at N_h = 31 the zeta difference falls to 6e-6 and 1.1e-4: it is hb's truncation."""
+    system = make_system("jenkins")
+    h = hb.solve_point(system, amplitude=X, scenario="epmc")
+    s = shooting.solve_point(system, amplitude=X, scenario="epmc", guess=h)
+    assert h.converged and s.converged
+    d15 = abs(_zeta(s) - _zeta(h)) / _zeta(h)
+    assert d15 <= tol and abs(s.omega - h.omega) <= tol * h.omega
+    h31 = hb.solve_point(system, amplitude=X, scenario="epmc", harmonics=31, guess=h)
+    assert abs(_zeta(s) - _zeta(h31)) / _zeta(h31) <= d15 / 5.0
+
+
+def test_contact_agrees_to_hb_truncation():
+    """Measured: omega and zeta 1.0e-7, shapes 4.4e-7 relative at X1 = 1.5 m (gap 0.5 m)."""
+    system = make_system("contact")
+    h = hb.solve_point(system, amplitude=1.5, scenario="epmc")
+    s = shooting.solve_point(system, amplitude=1.5, scenario="epmc")
+    assert h.converged and s.converged
+    assert abs(s.omega - h.omega) <= 1e-5 * h.omega
+    assert abs(_zeta(s) - _zeta(h)) <= 1e-5 * _zeta(h)
+
+
+def test_linear_limit():
+    system = make_system("duffing", m=2.0, c=0.3, k=5.0)
+    s = shooting.solve_point(system, amplitude=1e-4, scenario="epmc")
+    assert s.converged
+    assert _zeta(s) == pytest.approx(0.3 / (2.0 * np.sqrt(5.0 * 2.0)), rel=1e-8)
+
+
+def test_continuation_matches_hb_points():
+    system = make_system("duffing")
+    b = shooting.continuation(system, scenario="epmc", start_amplitude=0.05, stop_amplitude=1.0)
+    assert b.stop.ok and b.amplitude[-1] == pytest.approx(1.0, rel=1e-9)
+    assert all(s.converged for s in b)
+    for s in b.solutions[:: max(1, len(b) // 4)]:
+        h = hb.solve_point(system, amplitude=s.amplitude, scenario="epmc")
+        assert abs(_zeta(s) - _zeta(h)) <= 1e-10 * _zeta(h)
+
+
+def test_bad_input():
+    system = make_system("duffing")
+    with pytest.raises(InputError, match="autonomous"):
+        shooting.solve_point(system, force=0.1, scenario="epmc")
+    with pytest.raises(InputError, match="autonomous"):
+        shooting.solve_point(system, amplitude=0.1, scenario="epmc", resonant=(1,))
+    with pytest.raises(InputError, match="amplitude"):
+        shooting.solve_point(system, scenario="epmc")
+    with pytest.raises(InputError, match="voltage"):
+        shooting.solve_point(system, voltage=1.0, scenario="epmc")
+    with pytest.raises(InputError, match="guess"):
+        shooting.solve_point(system, amplitude=0.1, scenario="epmc", guess=1.0)
