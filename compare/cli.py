@@ -22,7 +22,7 @@ import numpy as np
 from systems import PRESETS, SHAKER_PRESETS, InputError
 from systems.errors import check_int
 from systems.limits import check_harmonics, check_level, record_bytes
-from systems.scenarios import SCENARIOS, amplitude_range
+from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range
 
 from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json, parse_range,
                          solution_record, warning_note)
@@ -51,6 +51,13 @@ def _note_warnings(rec: dict, caught) -> None:
         rec["warnings"] = note
 
 
+def _supported(args) -> None:
+    """The solver runs the scenario (the registry's entry), else one line."""
+    if not REGISTRY[args.solver].supports(args.scenario):
+        have = ", ".join(REGISTRY[args.solver].levels)
+        raise InputError(f"--solver {args.solver} does not run --scenario {args.scenario} (it runs {have})")
+
+
 def _level(args) -> dict:
     given = {k: getattr(args, k) for k in ("amplitude", "force", "voltage") if getattr(args, k) is not None}
     if len(given) != 1:
@@ -59,6 +66,8 @@ def _level(args) -> dict:
     given[key] = check_level(f"--{key}", value)
     if key == "voltage" and args.scenario != "ec":
         raise InputError("--voltage is the level of the ec scenario only (use --scenario ec)")
+    if args.scenario == "epmc" and key != "amplitude":
+        raise InputError("--scenario epmc is autonomous (no force): give --amplitude")
     return given
 
 
@@ -142,6 +151,8 @@ def _print_solution(rec):
         return
     print(f"{head}: X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} rad/s  "
           f"F1 = {rec['force_amplitude']:.10g} N")
+    if "zeta_epmc_mode" in rec:
+        print(f"  zeta: EPMC mode {rec['zeta_epmc_mode']:.10g}  (xi = {rec['xi']:.10g} 1/s)")
     if z:
         print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
@@ -149,6 +160,7 @@ def _print_solution(rec):
 
 
 def cmd_solve(args) -> int:
+    _supported(args)
     system, shaker = build_system(args)
     level = _level(args)
     harmonics = _harmonics(args)
@@ -190,6 +202,7 @@ def cmd_backbone(args) -> int:
     if not REGISTRY[args.solver].continuation and args.amplitudes is None:  # the PLL
         raise InputError("--solver pll has no continuation: give --amplitudes START:STOP:COUNT "
                          "(one PLL test per amplitude), or run a stepped test with nfa pll")
+    _supported(args)
     system, shaker = build_system(args)
     harmonics = _harmonics(args)
     grid = (None if args.amplitudes is None
@@ -208,7 +221,7 @@ def cmd_backbone(args) -> int:
         print(f"{'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>12s} "
               f"{'zeta modal':>12s} {'zeta FRF':>12s}  status")
         for r in recs:
-            z = r["zeta"]
+            z = r["zeta"] or {"epmc": r.get("zeta_epmc_mode", float("nan"))}
             print(f"{r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):12.6g} {z.get('modal', float('nan')):12.6g} "
                   f"{z.get('frf', float('nan')):12.6g}  {r['status']}")
@@ -269,7 +282,7 @@ def _common(p, solver: bool):
     p.add_argument("--json", action="store_true", help="machine-readable output")
     if solver:
         p.add_argument("--solver", choices=SOLVERS, default="hb")
-        p.add_argument("--scenario", choices=SCENARIOS, default="baseline")
+        p.add_argument("--scenario", choices=ALL_SCENARIOS, default="baseline")
         p.add_argument("--harmonics", type=int, default=15, help="harmonics N_h (default 15, as in the paper)")
         p.add_argument("--shaker", choices=sorted(SHAKER_PRESETS), help="shaker preset for --scenario ec")
 

@@ -88,7 +88,8 @@ def solution_record(sol, system) -> dict:
     from compare.identifiers import identify, zeta_multiharmonic
 
     d = sol.drive_dof
-    measurable = sol.amplitude > 0 and sol.omega > 0
+    # an EPMC orbit has no force for the identifiers: its damping is the mode's own (below)
+    measurable = sol.amplitude > 0 and sol.omega > 0 and sol.scenario != "epmc"
     zeta = identify(sol, system) if measurable else {}
     rec = {
         "system": sol.system, "solver": sol.solver, "scenario": sol.scenario,
@@ -100,6 +101,9 @@ def solution_record(sol, system) -> dict:
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
         "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
     }
+    if sol.scenario == "epmc":
+        rec["xi"] = sol.settings.get("xi")
+        rec["zeta_epmc_mode"] = sol.settings.get("zeta_epmc_mode")
     for name, (c, s) in sol.signals.items():
         rec.setdefault("signals", {})[name] = {"mean": float(c[0]), "cos": c[1:].tolist(), "sin": s[1:].tolist()}
     return rec

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from types import ModuleType
 
 # level keywords of solve_point per scenario, for a solver that runs every scenario of the paper
+# and the autonomous EPMC (amplitude only: it has no force)
 _ALL_SCENARIOS = {"baseline": ("amplitude", "force"), "mppr": ("amplitude", "force"),
-                  "ec": ("amplitude", "force", "voltage")}
+                  "ec": ("amplitude", "force", "voltage"), "epmc": ("amplitude",)}
 
 
 @dataclass(frozen=True, kw_only=True)
