@@ -4,7 +4,8 @@ Entry points per ``docs/dev/solver-api.md``: :func:`solve_point`, :func:`continu
 :class:`HBOptions` (step control in :class:`ContinuationOptions`). The pieces: :mod:`hb.basis`
 (layout, real-FFT AFT), :mod:`hb.forces` (force laws over samples), :mod:`hb.residual` (one class
 per formulation), :mod:`hb.newton`, :mod:`hb.arclength` (generic pseudo-arclength),
-:mod:`hb.firstorder` (first-order guesses, paper Section 5), :mod:`hb.timecheck` with
+:mod:`hb.firstorder` (first-order guesses, paper Section 5), :mod:`hb.epmc` (the
+autonomous nonlinear mode, scenario ``"epmc"``), :mod:`hb.timecheck` with
 :mod:`hb.timeflow` (the a-posteriori check of every converged point against a time integration
 of the equations of motion).
 """

@@ -45,21 +45,30 @@ def test_jacobian_against_finite_differences(name, amp):
 
 def test_epmc_equals_mppr_on_sdof_duffing():
     """MPPR cancels c x' in every harmonic, EPMC with xi = c / m removes it: the same
-    conservative orbit at the same X1 (measured: omega and zeta to 1e-15, shapes to 1e-18)."""
+    conservative orbit at the same X1. Along hb's MPPR backbone (measured over the EPMC
+    backbone's 25 points: omega 1.5e-16, zeta 3.7e-16, shapes 1.4e-16 relative)."""
     system = make_system("duffing")
-    epmc = hb.continuation(system, scenario="epmc", start_amplitude=0.05, stop_amplitude=1.2)
-    assert epmc.stop is Status.TARGET_REACHED and len(epmc) > 5
-    for e in epmc.solutions[:: max(1, len(epmc) // 5)]:
+    mppr = hb.continuation(system, scenario="mppr")
+    assert mppr.stop is Status.TARGET_REACHED and len(mppr) > 10
+    for m in mppr.solutions[:: max(1, len(mppr) // 8)]:
+        e = hb.solve_point(system, amplitude=m.amplitude, scenario="epmc", guess=m)   # xi from its power
         assert e.converged and e.settings["time_check"] == "passed"
-        m = hb.solve_point(system, amplitude=e.amplitude, scenario="mppr", guess=e)
-        assert m.converged
         zeta_mppr = m.force_amplitude / (2.0 * m.omega ** 2 * m.amplitude)   # Eq. 39, m = 1
         assert abs(e.omega - m.omega) <= 1e-12 * m.omega
         assert abs(e.settings["zeta_epmc_mode"] - zeta_mppr) <= 1e-12 * zeta_mppr
         np.testing.assert_allclose(e.x_sin, m.x_sin, rtol=0, atol=1e-12 * e.amplitude)
-        # and both are c / (2 m omega): viscous damping seen through omega (reference epmc.md)
+        # both are c / (2 m omega): viscous damping seen through omega (reference epmc.md)
         assert abs(e.settings["zeta_epmc_mode"] - 0.05 / (2.0 * e.omega)) <= 1e-12
         assert e.force_amplitude == 0.0 and e.settings["xi"] == pytest.approx(0.05, rel=1e-12)
+
+
+def test_epmc_continuation_reaches_the_range():
+    """The EPMC backbone by pseudo-arclength over the paper's range, every point verified."""
+    system = make_system("duffing")
+    b = hb.continuation(system, scenario="epmc")
+    assert b.stop is Status.TARGET_REACHED and b.amplitude[-1] == pytest.approx(1.3, rel=1e-9)
+    assert all(s.converged and s.scenario == "epmc" for s in b)
+    assert np.all(np.diff(b.omega) < 0)     # softening
 
 
 @pytest.mark.parametrize("m, c, k", [(1.0, 0.05, 1.0), (2.0, 0.3, 5.0)])

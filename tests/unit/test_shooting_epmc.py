@@ -6,7 +6,7 @@ import pytest
 
 import hb
 import shooting
-from systems import InputError, make_system
+from systems import CubicSpring, InputError, JenkinsElement, System, make_system
 
 
 def _zeta(sol):
@@ -50,6 +50,22 @@ def test_contact_agrees_to_hb_truncation():
     assert h.converged and s.converged
     assert abs(s.omega - h.omega) <= 1e-5 * h.omega
     assert abs(_zeta(s) - _zeta(h)) <= 1e-5 * _zeta(h)
+
+
+@pytest.mark.parametrize("X, tol", [(0.1, 1e-10), (0.5, 1e-3)])
+def test_joint_between_two_dofs_agrees_with_hb(X, tol):
+    """A Jenkins joint on x0 - x1 plus a cubic spring, driven at DOF 1. Measured: stuck
+    (X1 = 0.1 m) zeta 7e-15; slipping (0.5 m, zeta 0.054) zeta 1.3e-4, omega 5e-6 (hb's N_h = 15
+    truncation)."""
+    M = np.diag([1.0, 0.5])
+    K = np.array([[2.0, -1.0], [-1.0, 1.0]])
+    system = System(name="joint", M=M, C=0.02 * K + 0.01 * M, K=K, drive_dof=1,
+                    elements=(JenkinsElement(dof=0, dof2=1, k_T=5.0, mu=0.2, k_N=1.0, y0=-0.5),
+                              CubicSpring(dof=1, k_nl=0.3)))
+    h = hb.solve_point(system, amplitude=X, scenario="epmc")
+    s = shooting.solve_point(system, amplitude=X, scenario="epmc")
+    assert h.converged and s.converged
+    assert abs(_zeta(s) - _zeta(h)) <= tol * _zeta(h) and abs(s.omega - h.omega) <= tol * h.omega
 
 
 def test_linear_limit():
