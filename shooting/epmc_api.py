@@ -29,7 +29,7 @@ def check_inputs(resonant, shaker, voltage, force=None):
                          "voltage or shaker")
 
 
-def _record(system, harmonics, options, settings, res: EPMCResult) -> PeriodicSolution:
+def _record(system, harmonics, settings, res: EPMCResult) -> PeriodicSolution:
     n = system.n_dof
     nan = np.full((harmonics + 1, n), np.nan)
     xc = res.x_cos if res.x_cos is not None else nan
@@ -53,7 +53,7 @@ def _solver(model, options, harmonics):
     return solve_at
 
 
-def _march(system, model, options, harmonics, x0, x1, start, progress=None, max_points=None):
+def _march(model, options, harmonics, x0, x1, start, progress=None, max_points=None):
     return march(_solver(model, options, harmonics), start, x0, x1, step=options.arc_step,
                  min_step=options.arc_min_step, max_step=options.arc_max_step,
                  max_points=max_points or options.max_points, progress=progress)
@@ -64,16 +64,16 @@ def solve_point_epmc(system, *, amplitude, harmonics, guess, options, settings) 
     model = model_of(system)
     solve_at = _solver(model, options, harmonics)
     if guess is not None:
-        return _record(system, harmonics, options, settings, solve_at(amplitude, start_from(guess, model)))
+        return _record(system, harmonics, settings, solve_at(amplitude, start_from(guess, model)))
     lo = amplitude_range(system)[0]
     if amplitude <= lo:
-        return _record(system, harmonics, options, settings,
+        return _record(system, harmonics, settings,
                        solve_at(amplitude, linear_start(system, model, amplitude)))
-    out, status, _ = _march(system, model, options, harmonics, lo, amplitude, linear_start(system, model, lo))
+    out, status, _ = _march(model, options, harmonics, lo, amplitude, linear_start(system, model, lo))
     res = out[-1]
     if status is not Status.TARGET_REACHED and res.status is Status.CONVERGED:
         res = solve_at(amplitude, res.point)     # the march stopped short: a last try at the target
-    return _record(system, harmonics, options, settings, res)
+    return _record(system, harmonics, settings, res)
 
 
 def continuation_epmc(system, *, harmonics, x0, x1, guess, options, settings, progress=None,
@@ -81,8 +81,8 @@ def continuation_epmc(system, *, harmonics, x0, x1, guess, options, settings, pr
     """The EPMC backbone from ``x0`` to ``x1`` (m) by :func:`shooting.epmc.march`."""
     model = model_of(system)
     start = linear_start(system, model, x0) if guess is None else start_from(guess, model)
-    out, status, message = _march(system, model, options, harmonics, x0, x1, start, progress, max_points)
+    out, status, message = _march(model, options, harmonics, x0, x1, start, progress, max_points)
     if out[0].status is not Status.CONVERGED:
         return Branch(solutions=(), stop=status, message=message)
-    return Branch(solutions=tuple(_record(system, harmonics, options, settings, r) for r in out),
+    return Branch(solutions=tuple(_record(system, harmonics, settings, r) for r in out),
                   stop=status, message=message)
