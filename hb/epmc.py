@@ -28,9 +28,10 @@ solves and continuation run unchanged on it.
 Why EPMC equals MPPR on an SDOF with viscous damping and a conservative element: MPPR cancels
 the damping force in every harmonic, ``F_n = n w c X_n`` in quadrature, i.e. ``f = c x'``; then
 ``m x'' + k x + f_nl = 0``, the conservative orbit, and EPMC with ``xi = c / m`` gives
-``(c - xi m) x' = 0``, the same equation at the same ``X1``. The same holds on MDOF systems
-with mass-proportional damping, ``C = alpha M`` (``xi = alpha``), but not for a single drive
-point: MPPR appropriates one DOF, EPMC distributes ``xi M q'`` over all.
+``(c - xi m) x' = 0``, the same equation at the same ``X1``. On an MDOF system the suite's
+MPPR forces the drive DOF only, while EPMC distributes ``xi M q'`` over all DOFs: they part ways
+(with mass-proportional damping ``C = alpha M`` the EPMC has ``xi = alpha`` at every amplitude,
+the conservative nonlinear normal mode, which a single drive point does not reproduce).
 
 The a-posteriori check (:mod:`hb.timecheck`) integrates the same autonomous equation, with
 ``C - xi M`` as the damping matrix and no force, over one period in windows: an EPMC point is

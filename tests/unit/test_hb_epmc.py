@@ -132,3 +132,20 @@ def test_bad_input():
         hb.solve_point(system, amplitude=-1.0, scenario="epmc")
     with pytest.raises(InputError, match="scenario"):
         hb.solve_point(system, amplitude=0.1, scenario="nma")
+
+
+def test_mass_proportional_damping_gives_xi_alpha_at_every_amplitude():
+    """C = alpha M: C - xi M vanishes at xi = alpha, so the EPMC orbit is the conservative
+    nonlinear normal mode and xi = alpha exactly, at any amplitude (hb and shooting)."""
+    import shooting
+
+    M = np.diag([1.0, 2.0])
+    K = np.array([[3.0, -1.0], [-1.0, 1.5]])
+    alpha = 0.04
+    system = System(name="massprop", M=M, C=alpha * M, K=K, elements=(CubicSpring(dof=0, k_nl=0.4),))
+    for X in (0.05, 0.6):
+        h = hb.solve_point(system, amplitude=X, scenario="epmc")
+        s = shooting.solve_point(system, amplitude=X, scenario="epmc", guess=h)
+        assert h.converged and s.converged
+        assert h.settings["xi"] == pytest.approx(alpha, rel=1e-12)
+        assert s.settings["xi"] == pytest.approx(alpha, rel=1e-9)
