@@ -97,3 +97,21 @@ def test_bad_input():
         shooting.solve_point(system, voltage=1.0, scenario="epmc")
     with pytest.raises(InputError, match="guess"):
         shooting.solve_point(system, amplitude=0.1, scenario="epmc", guess=1.0)
+
+
+def test_strongly_self_excited_jenkins():
+    """Jenkins near its damping peak (zeta ~ 1: xi = 2.3 1/s against c/m = 0.01): the flow
+    C - xi M grows ~600x per period between slips, which amplifies the integration error of
+    the default tolerances (1e-12) past the periodicity tolerance; at rtol = atol = 1e-13 the
+    shooting backbone covers the whole range. hb converges onto it as N_h grows (measured at
+    X1 = 0.1 m, zeta: N_h = 15 3.7e-3, 31 3.0e-4, 63 1.2e-5, 127 1.2e-6)."""
+    system = make_system("jenkins")
+    tight = shooting.ShootingOptions(rtol=1e-13, atol=1e-13)
+    h15 = hb.solve_point(system, amplitude=0.1, scenario="epmc")
+    h63 = hb.solve_point(system, amplitude=0.1, scenario="epmc", harmonics=63, guess=h15)
+    s = shooting.solve_point(system, amplitude=0.1, scenario="epmc", guess=h63, options=tight)
+    assert s.converged and h15.converged and h63.converged
+    assert _zeta(s) > 0.9
+    assert abs(_zeta(s) - _zeta(h63)) <= 3e-5 * _zeta(s) < abs(_zeta(s) - _zeta(h15)) <= 6e-3 * _zeta(s)
+    b = shooting.continuation(system, scenario="epmc", options=tight)
+    assert b.stop.ok and b.amplitude[-1] == pytest.approx(0.5, rel=1e-9)
