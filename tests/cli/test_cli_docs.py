@@ -70,10 +70,11 @@ def test_every_table_is_checked():
 def test_solution_record_keys_are_documented(capsys, monkeypatch):
     base = _run(["solve", "duffing", "--solver", "hb", "--amplitude", "0.5", "--json"], capsys)
     ec = _run(["solve", "duffing", "--solver", "hb", "--scenario", "ec", "--amplitude", "0.5", "--json"], capsys)
+    epmc = _run(["solve", "duffing", "--solver", "hb", "--scenario", "epmc", "--amplitude", "0.5", "--json"], capsys)
     monkeypatch.setattr(cli, "solution_record", _warning(cli.solution_record))
     noisy = _run(["solve", "duffing", "--solver", "hb", "--amplitude", "0.5", "--json"], capsys)
     assert noisy["warnings"].startswith("numerical warnings: overflow")
-    _compare("`--json` record of a solution", [base, ec, noisy])
+    _compare("`--json` record of a solution", [base, ec, epmc, noisy])
 
 
 def test_analytic_keys_are_documented(capsys, monkeypatch):
