@@ -13,6 +13,7 @@ import numpy as np
 
 from .errors import InputError, check_nonnegative, check_positive
 from .limits import check_magnitude
+from .generators import beam, chain, modal_damping
 from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
 
 
@@ -71,6 +72,43 @@ def duffing2dof(*, m=1.0, k=1.0, c=0.02, k_nl=0.5) -> System:
                   drive_dof=0, parameters=dict(m=m, k=k, c=c, k_nl=spring.k_nl))
 
 
+def chain3_joint(*, m=1.0, k=1.0, c=0.02, k_T=2.0, mu=0.1, k_N=1.0, k_2=1.0, preload=-0.5) -> System:
+    """Three-mass chain with a Jenkins joint between masses 2 and 3 (driven and measured at mass 1).
+
+    ground - k - m - k - m - k - m - k - ground, proportional damping ``C = (c/k) K``; the joint
+    (spring ``k_T`` in series with a slider of slip force ``mu k_N |y0|``, ``y0 = preload /
+    (k_2 + k_N)``, as the ``jenkins`` preset) acts on ``x_2 - x_3`` (DOFs 1 and 2): 0.025 N
+    at the defaults, so it slips within the default range 0.01-0.5 m.
+    """
+    m = check_magnitude("m", check_positive("m", m), zero=False)
+    k = check_magnitude("k", check_positive("k", k), zero=False)
+    c = check_magnitude("c", check_nonnegative("c", c))
+    M, K = chain(n=3, m=m, k=k)
+    joint = JenkinsElement.from_preload(dof=1, dof2=2, k_T=k_T, mu=mu, k_N=k_N, k_2=k_2, preload=preload)
+    return System(name="chain3_joint", M=M, C=(c / k) * K, K=K, elements=(joint,), drive_dof=0,
+                  parameters=dict(m=m, k=k, c=c, k_T=k_T, mu=mu, k_N=k_N, k_2=k_2, preload=preload),
+                  amplitude_range=(0.01, 0.5))
+
+
+def beam_cubic(*, length=0.7, width=0.014, height=0.014, E=2.05e11, rho=7800.0, elements=20,
+               zeta=0.01, k_nl=-6e9) -> System:
+    """Clamped-free steel beam with a hardening cubic spring at the free end (issue 14's benchmark).
+
+    Euler-Bernoulli, cubic Hermite elements with consistent mass (``systems.generators.beam``;
+    DOFs per node: transverse displacement, rotation; the clamped node removed), modal damping
+    ``zeta`` on every mode, a grounded spring ``f = -k_nl q_tip^3`` (``k_nl < 0``: hardening,
+    +6e9 N/m^3 q^3 at the defaults) at the tip's transverse DOF, where the force acts and the
+    response is measured. Default range 0.1-3 mm of tip amplitude (first bending mode).
+    """
+    b = beam(length=length, width=width, height=height, E=E, rho=rho, elements=elements)
+    spring = CubicSpring(dof=b.tip, k_nl=k_nl)
+    C = modal_damping(b.M, b.K, zeta)
+    return System(name="beam_cubic", M=b.M, C=C, K=b.K, elements=(spring,), drive_dof=b.tip,
+                  parameters=dict(length=length, width=width, height=height, E=E, rho=rho,
+                                  elements=elements, zeta=zeta, k_nl=spring.k_nl),
+                  amplitude_range=(1e-4, 3e-3))
+
+
 @dataclass(frozen=True)
 class Preset:
     build: Callable[..., System]
@@ -90,6 +128,8 @@ PRESETS: dict[str, Preset] = {
     "contact": Preset(contact, paper=True),
     "jenkins": Preset(jenkins, paper=True),
     "duffing2dof": Preset(duffing2dof, paper=False),
+    "chain3_joint": Preset(chain3_joint, paper=False),
+    "beam_cubic": Preset(beam_cubic, paper=False),
 }
 
 PAPER_SYSTEMS = tuple(name for name, p in PRESETS.items() if p.paper)
