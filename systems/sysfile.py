@@ -30,6 +30,8 @@ from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
 
 TOP_KEYS = {"name", "linear", "elements", "excitation"}
 LINEAR_KEYS = {"M", "C", "K", "zeta", "alpha", "beta", "generator"}
+# a modal model instead of matrices: omega (rad/s) or frequency (Hz), shapes, zeta; or a UFF file
+MODAL_KEYS = {"omega", "frequency", "shapes", "zeta", "uff", "uff_direction"}
 GENERATORS = {"chain": {"n", "m", "k"}, "beam": {"length", "width", "height", "E", "rho", "elements"}}
 EXCITATION_KEYS = {"drive_dof", "response_dof", "amplitude_range"}
 # type -> (required keys, optional keys) besides ``type`` and ``dof``
@@ -95,6 +97,9 @@ def _linear(lin: dict, base: Path):
     if not isinstance(lin, dict):
         raise InputError("linear must be a table")
     gen, tip = lin.get("generator"), None
+    if "shapes" in lin or "uff" in lin:
+        _unknown("linear", lin, MODAL_KEYS)
+        return (*_modal(lin, base), None)
     _unknown("linear", lin, LINEAR_KEYS | GENERATORS.get(gen, set()))
     if gen is not None:
         if gen not in GENERATORS:
@@ -133,6 +138,84 @@ def _linear(lin: dict, base: Path):
     else:
         C = np.zeros_like(M)
     return M, C, K, tip
+
+
+def _numbers(key: str, value, n: int | None = None) -> np.ndarray:
+    """A list of finite numbers (``n`` of them when given); one number stands for all ``n``."""
+    a = np.atleast_1d(np.asarray(value, dtype=float)) if not isinstance(value, str) else None
+    if a is None or a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise InputError(f"{key} must be a list of finite numbers, got {value!r}")
+    if n is not None and a.size == 1:
+        a = np.full(n, a[0])
+    if n is not None and a.size != n:
+        raise InputError(f"{key} must have {n} entries (one per mode), got {a.size}")
+    return a
+
+
+def _uff_modes(key: str, lin: dict, base: Path):
+    """``(omega, zeta, shapes)`` of the normal-mode datasets 55 of a Universal File (pyuff):
+    frequency (Hz), viscous damping ratio and the shape at every node in one direction
+    (``uff_direction``, 1-6, default 3: z), scaled by the modal mass to unit modal mass."""
+    try:
+        import pyuff
+    except ModuleNotFoundError:
+        raise InputError(f"{key}: UFF files need pyuff: pip install '.[uff]'") from None
+    path = base / str(lin["uff"])
+    if not path.is_file():
+        raise InputError(f"{key}: file {str(path)!r} not found")
+    direction = check_int("linear.uff_direction", lin.get("uff_direction", 3), 1, 6)
+    try:
+        sets = [d for d in pyuff.UFF(str(path)).read_sets() if d.get("type") == 55 and d.get("analysis_type") == 2]
+    except Exception as e:  # pyuff raises bare Exceptions on malformed files
+        raise InputError(f"{key}: cannot read {path.name} as UFF: {e}") from None
+    if not sets:
+        raise InputError(f"{key}: {path.name} has no normal-mode dataset 55")
+    nodes = list(sets[0]["node_nums"])
+    shapes, omega, zeta = [], [], []
+    for d in sorted(sets, key=lambda d: d.get("mode_n", 0)):
+        if list(d["node_nums"]) != nodes:
+            raise InputError(f"{key}: the datasets 55 of {path.name} list different nodes")
+        m = float(d.get("modal_m") or 1.0)
+        shapes.append(np.asarray(d[f"r{direction}"], dtype=float) / np.sqrt(m))
+        omega.append(2.0 * np.pi * float(d["freq"]))
+        zeta.append(float(d.get("modal_damp_vis") or 0.0))
+    return np.array(omega), np.array(zeta), np.array(shapes).T
+
+
+def _modal(lin: dict, base: Path):
+    """``(M, C, K)`` of a modal model: ``n`` mass-normalized shapes at ``n`` DOFs (``Phi``,
+    columns the modes), frequencies and damping ratios. With ``Phi`` square, the structure at
+    those DOFs is ``M = Phi^-T Phi^-1`` (the experimental mass of Eq. 10), ``K = Phi^-T
+    diag(omega^2) Phi^-1``, ``C = Phi^-T diag(2 zeta omega) Phi^-1``."""
+    if "uff" in lin:
+        if {"shapes", "omega", "frequency"} & set(lin):
+            raise InputError("linear: give uff, or shapes with omega or frequency, not both")
+        omega, zeta, phi = _uff_modes("linear.uff", lin, base)
+        if "zeta" in lin:
+            zeta = _numbers("linear.zeta", lin["zeta"], omega.size)
+    else:
+        phi = _matrix("linear.shapes", lin["shapes"], base)
+        if ("omega" in lin) == ("frequency" in lin):
+            raise InputError("linear: a modal model needs omega (rad/s) or frequency (Hz), one of them")
+        omega = (_numbers("linear.omega", lin["omega"], phi.shape[1]) if "omega" in lin
+                 else 2.0 * np.pi * _numbers("linear.frequency", lin["frequency"], phi.shape[1]))
+        zeta = _numbers("linear.zeta", lin.get("zeta", 0.0), phi.shape[1])
+    n, modes = phi.shape
+    if n != modes:
+        raise InputError(f"linear.shapes: a modal model needs as many modes as DOFs ({n} DOFs, "
+                         f"{modes} modes): with fewer modes Eq. 10's experimental mass is singular")
+    if np.any(omega <= 0.0) or np.any(zeta < 0.0):
+        raise InputError("linear: a modal model needs omega > 0 and zeta >= 0 for every mode")
+    try:
+        P = np.linalg.inv(phi)
+    except np.linalg.LinAlgError:
+        raise InputError("linear.shapes: the mode shapes are linearly dependent (singular)") from None
+
+    def physical(d):
+        a = P.T @ np.diag(d) @ P
+        return 0.5 * (a + a.T)
+
+    return physical(np.ones(n)), physical(2.0 * zeta * omega), physical(omega**2)
 
 
 def _element(i: int, e, n: int):

@@ -8,7 +8,7 @@ import pytest
 import hb
 import shooting
 from compare.cli import main
-from systems import InputError, make_system
+from systems import InputError, System, make_system
 from systems.generators import accurate_modes, beam, chain, modal_damping
 from systems.sysfile import load_system
 
@@ -268,3 +268,68 @@ def test_amplitude_range_of_a_file_is_the_commands_default(tmp_path):
     assert amplitude_range(s) == (0.02, 0.4)
     br = hb.continuation(s)
     assert br.amplitude[0] == pytest.approx(0.02) and br.amplitude[-1] == pytest.approx(0.4)
+
+
+def _modal_text(omega, zeta, phi, extra=""):
+    rows = ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in phi)
+    return f"""
+[linear]
+omega = {[float(w) for w in omega]}
+zeta = {[float(z) for z in zeta]}
+shapes = [{rows}]
+{extra}[[elements]]
+type = "cubic"
+dof = 0
+k_nl = 0.3
+"""
+
+
+def _chain_modes():
+    M, K = chain(n=3, m=1.5, k=2.0)
+    omega, phi = accurate_modes(M, K)
+    return M, K, omega, np.array([0.01, 0.02, 0.03]), phi
+
+
+def test_a_modal_model_is_the_structure_it_was_measured_on(tmp_path):
+    """Mass-normalized shapes, frequencies and damping ratios of a known chain give back its M, K
+    and the modal damping's C, and the same orbit (measured: omega equal to 3e-16)."""
+    M, K, omega, zeta, phi = _chain_modes()
+    s = load_system(_write(tmp_path, _modal_text(omega, zeta, phi)))
+    np.testing.assert_allclose(s.M, M, atol=1e-13)
+    np.testing.assert_allclose(s.K, K, atol=1e-12)
+    np.testing.assert_allclose(s.C, modal_damping(M, K, zeta), atol=1e-13)
+    ref = System(name="chain", M=M, C=modal_damping(M, K, zeta), K=K, elements=(s.elements[0],))
+    a, b = hb.solve_point(s, amplitude=0.2), hb.solve_point(ref, amplitude=0.2)
+    assert a.converged and a.omega == pytest.approx(b.omega, rel=1e-12)
+
+
+def test_uff_55_round_trip(tmp_path):
+    """Write the chain's modes as UFF dataset 55 with pyuff (frequency in Hz, shapes in z scaled
+    to a modal mass of 2), read the system back: the same matrices as the inline modal model."""
+    pyuff = pytest.importorskip("pyuff")
+    M, K, omega, zeta, phi = _chain_modes()
+    uff = pyuff.UFF(str(tmp_path / "modes.uff"))
+    for j in range(3):
+        uff.write_sets(pyuff.prepare_55(
+            model_type=1, id1="chain", id2="NONE", id3="NONE", id4="NONE", id5="NONE", analysis_type=2,
+            data_ch=2, spec_data_type=8, data_type=2, n_data_per_node=3, node_nums=[1, 2, 3],
+            r1=np.zeros(3), r2=np.zeros(3), r3=phi[:, j] * np.sqrt(2.0), load_case=1, mode_n=j + 1,
+            modal_m=2.0, modal_damp_vis=float(zeta[j]), freq=float(omega[j] / (2 * np.pi))), mode="add")
+    text = '[linear]\nuff = "modes.uff"\n[[elements]]\ntype = "cubic"\ndof = 0\nk_nl = 0.3\n'
+    got = load_system(_write(tmp_path, text))
+    ref = load_system(_write(tmp_path, _modal_text(omega, zeta, phi), "ref.toml"))
+    # dataset 55 stores 6 significant digits (pyuff writes E13.5): measured 1.5e-6 of M's largest
+    for a, b in ((got.M, ref.M), (got.C, ref.C), (got.K, ref.K)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-5 * np.abs(b).max())
+
+
+def test_modal_model_errors(tmp_path):
+    M, K, omega, zeta, phi = _chain_modes()
+    bad_square = _modal_text(omega[:2], zeta[:2], phi[:, :2])
+    with pytest.raises(InputError, match="as many modes as DOFs"):
+        load_system(_write(tmp_path, bad_square))
+    with pytest.raises(InputError, match="omega .rad/s. or frequency"):
+        load_system(_write(tmp_path, _modal_text(omega, zeta, phi).replace("omega = ", "frequency = ", 1)
+                           .replace("zeta =", "omega = [1.0, 2.0, 3.0]\nzeta =", 1)))
+    with pytest.raises(InputError, match="linear.zeta must have 3 entries"):
+        load_system(_write(tmp_path, _modal_text(omega, zeta[:2], phi)))
