@@ -1,0 +1,117 @@
+"""Where the damping identifiers part ways (issue 14, item 4): on MDOF structures, the three
+identifiers of the paper against the damping of the nonlinear mode itself.
+
+For each amplitude of a structure's phase-resonance backbone (hb) this tabulates
+
+- ``epmc``, ``modal``, ``frf``: the identifiers with the model's data (``identify``: the full
+  mass matrix, every linear mode; FRF at the drive point);
+- ``frf_nc``: the FRF identifier with a non-collocated output (the ``phi_i phi_o`` variant);
+- ``epmc_s``, ``modal_s``: the same two from a test's view, ``SENSORS`` measured DOFs and the
+  first ``MODES`` linear modes at them (experimental mass of Eq. 10, modal filter of Eq. 13),
+  where the filter leaks the unmeasured modes;
+- ``mode``: the damping ratio of the nonlinear mode at the same drive amplitude, by the EPMC
+  backbone (``hb``, scenario ``epmc``: the reference the identifiers try to measure);
+- ``mac``: the MAC of the fundamental deflection shape against the first linear mode, the
+  measure of how far the mode shape has changed.
+
+Run ``python -m compare.mdof`` (prints the tables; docs/findings.md quotes them).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+import hb
+from compare.identifiers import identify, zeta_epmc, zeta_frf, zeta_modal
+from systems import PeriodicSolution, System, make_system
+
+# preset -> (amplitudes of the drive DOF (m), non-collocated output DOF, sensor DOFs)
+CASES = {
+    "duffing2dof": (np.linspace(0.05, 0.8, 4), 1, (0, 1)),
+    "chain3_joint": (np.array([0.01, 0.05, 0.2, 0.5]), 2, (0, 1, 2)),
+    "beam_cubic": (np.array([2e-4, 1e-3, 2e-3, 3e-3]), 18, (38, 18, 8)),
+}
+MODES = 2
+
+
+@dataclass(frozen=True)
+class Row:
+    amplitude: float
+    omega: float
+    epmc: float
+    modal: float
+    frf: float
+    frf_nc: float
+    epmc_s: float
+    modal_s: float
+    mode: float
+    mac: float
+
+
+def _mac(a: np.ndarray, b: np.ndarray) -> float:
+    return float(abs(a @ b) ** 2 / ((a @ a) * (b @ b)))
+
+
+def _sensor_view(sol: PeriodicSolution, sensors) -> PeriodicSolution:
+    """The record at the sensor DOFs only (the drive DOF first among them)."""
+    idx = list(sensors)
+    return replace(sol, x_cos=sol.x_cos[:, idx], x_sin=sol.x_sin[:, idx], f_cos=sol.f_cos[:, idx],
+                   f_sin=sol.f_sin[:, idx], drive_dof=idx.index(sol.drive_dof),
+                   response_dof=idx.index(sol.drive_dof))
+
+
+def study(name: str, system: System | None = None) -> tuple[list[Row], list[str]]:
+    """The rows of preset ``name`` and a line per amplitude that did not converge (``system``:
+    overrides the preset)."""
+    amplitudes, nc, sensors = CASES[name]
+    system = make_system(name) if system is None else system
+    modes = system.linear_modes()
+    phi1 = modes.phi[:, 0]
+    phi_s = modes.phi[list(sensors), :MODES]
+    rows, failed = [], []
+    guess = guess_m = None
+    for X in amplitudes:
+        sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, guess=g)
+                     for sc, g in (("baseline", guess), ("epmc", guess_m)))
+        if not (sol.converged and mode.converged):   # a step too far for the neighbour's guess
+            sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc)
+                         for sc in ("baseline", "epmc"))
+        if not (sol.converged and mode.converged):
+            bad = sol if not sol.converged else mode
+            failed.append(f"X1 = {X:g} m: the {bad.scenario} orbit did not converge ({bad.status.value})")
+            continue
+        guess, guess_m = sol, mode
+        z = identify(sol, system)
+        view = _sensor_view(sol, sensors)
+        psi = np.hypot(sol.x_cos[1], sol.x_sin[1]) * np.sign(sol.x_sin[1])
+        rows.append(Row(amplitude=float(X), omega=sol.omega, epmc=z["epmc"], modal=z["modal"], frf=z["frf"],
+                        frf_nc=zeta_frf(sol, phi=modes.phi, output_dof=nc),
+                        epmc_s=zeta_epmc(view, phi=phi_s), modal_s=zeta_modal(view, phi=phi_s),
+                        mode=float(mode.settings["zeta_epmc_mode"]), mac=_mac(psi, phi1)))
+    return rows, failed
+
+
+def format_table(name: str, rows: list[Row], failed=()) -> str:
+    head = (f"{'X1 m':>9s} {'omega':>10s} {'mode':>9s} {'epmc':>9s} {'modal':>9s} {'frf':>9s} "
+            f"{'frf_nc':>9s} {'epmc_s':>9s} {'modal_s':>9s} {'MAC':>8s}")
+    lines = [f"{name}: baseline phase resonance by hb (N_h 15); mode = the nonlinear mode's damping "
+             f"(EPMC backbone) at the same drive amplitude", head]
+    for r in rows:
+        lines.append(f"{r.amplitude:9.3g} {r.omega:10.5g} {r.mode:9.5f} {r.epmc:9.5f} {r.modal:9.5f} "
+                     f"{r.frf:9.5f} {r.frf_nc:9.5f} {r.epmc_s:9.5f} {r.modal_s:9.5f} {r.mac:8.5f}")
+    worst = {k: max(abs(getattr(r, k) / r.mode - 1.0) for r in rows)
+             for k in ("epmc", "modal", "frf", "frf_nc", "epmc_s", "modal_s")} if rows else {}
+    lines.append("largest |identifier / mode - 1|: " + ", ".join(f"{k} {v:.2%}" for k, v in worst.items()))
+    lines.extend(f"not in the table: {f}" for f in failed)
+    return "\n".join(lines)
+
+
+def main() -> int:
+    for name in CASES:
+        print(format_table(name, *study(name)), end="\n\n", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
