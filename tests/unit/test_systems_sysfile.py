@@ -62,6 +62,43 @@ K = [[2.0, -1.0], [-1.0, 2.0]]
 type = "cubic"
 k_nl = 0.5
 """,
+    "chain3_joint": """
+[linear]
+generator = "chain"
+n = 3
+m = 1.0
+k = 1.0
+alpha = 0.0
+beta = 0.02
+[[elements]]
+type = "jenkins"
+dofs = [1, 2]
+k_T = 2.0
+mu = 0.1
+k_N = 1.0
+k_2 = 1.0
+preload = -0.5
+[excitation]
+drive_dof = 0
+amplitude_range = [0.01, 0.5]
+""",
+    "beam_cubic": """
+[linear]
+generator = "beam"
+length = 0.7
+width = 0.014
+height = 0.014
+E = 2.05e11
+rho = 7800.0
+elements = 20
+zeta = 0.01
+[[elements]]
+type = "cubic"
+dof = 38
+k_nl = -6e9
+[excitation]
+amplitude_range = [1e-4, 3e-3]
+""",
 }
 # Euler-Bernoulli cantilever, beta_j L (closed form)
 CANTILEVER_BETA_L = (1.8751040687, 4.6940911330, 7.8547574382)
@@ -80,7 +117,10 @@ def test_a_file_that_restates_a_preset_gives_bit_identical_hb_orbits(tmp_path, p
     assert np.array_equal(from_file.M, system.M) and np.array_equal(from_file.K, system.K)
     assert np.array_equal(from_file.C, system.C)
     assert from_file.elements == system.elements
-    X = {"duffing": 0.8, "contact": 1.5, "jenkins": 0.01, "duffing2dof": 0.3}[preset]
+    assert from_file.amplitude_range == system.amplitude_range
+    assert (from_file.drive_dof, from_file.response_dof) == (system.drive_dof, system.response_dof)
+    X = {"duffing": 0.8, "contact": 1.5, "jenkins": 0.01, "duffing2dof": 0.3, "chain3_joint": 0.3,
+         "beam_cubic": 0.001}[preset]
     a = hb.solve_point(from_file, amplitude=X)
     b = hb.solve_point(system, amplitude=X)
     assert a.omega == b.omega and a.force_amplitude == b.force_amplitude
