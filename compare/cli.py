@@ -237,6 +237,10 @@ def cmd_report(args) -> int:
     from .outputs import ReportDir
 
     say = lambda line: print(line, flush=True)  # noqa: E731
+    if args.system is not None:
+        return _system_report(args, say)
+    if args.set:
+        raise InputError("--set applies to nfa report --system only")
     with ReportDir(args.out) as target:  # checked and locked before the minutes of work
         from compare.crosscheck import FULL, QUICK
         from compare.report import build, write
@@ -246,6 +250,19 @@ def cmd_report(args) -> int:
     print(f"report in {out}/index.html and {out}/summary.md")
     print(report.summary_line())
     return 0 if report.ok else 1
+
+
+def _system_report(args, say) -> int:
+    from compare import system_report
+    from .outputs import ReportDir
+
+    system, _ = build_system(args)   # the file (or preset) is checked before the directory
+    with ReportDir(args.out) as target:
+        rep = system_report.build(system, points=4 if args.quick else system_report.POINTS, progress=say)
+        out = system_report.write(rep, target)
+    print(f"report in {out}/index.html and {out}/summary.md")
+    print(rep.summary_line())
+    return 0 if rep.ok else 1
 
 
 def cmd_crosscheck(args) -> int:
@@ -330,6 +347,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output directory: absent, empty, or an earlier report (replaced atomically; "
                         "default ./report)")
     p.add_argument("--quick", action="store_true", help="smaller grids")
+    p.add_argument("--system", metavar="FILE",
+                   help="the report of one structure instead (a system file or preset name): hb, its "
+                        "refinement and shooting on a grid of amplitudes, the identifiers against the "
+                        "nonlinear mode (compare/system_report.py)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="with --system: as for solve")
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("crosscheck", help="the cross-check table of one system and scenario")
