@@ -29,6 +29,7 @@ from .cli_common import (add_system_arguments, build_system, collected_warnings,
 from .outputs import check_output_file
 from .pll_cli import add_pll_parser
 from .solvers import REGISTRY
+from .study.cli import add_study_parser
 
 SOLVERS = tuple(REGISTRY)
 
@@ -315,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", choices=SCENARIOS, default="baseline")
     p.add_argument("--quick", action="store_true", help="smaller grids")
     p.set_defaults(func=cmd_crosscheck)
+
+    add_study_parser(sub)
     return parser
 
 

@@ -112,6 +112,8 @@ class ReportDir:
 
     """
 
+    command = "nfa report"  # who writes the directory, in the lock's message
+
     def __init__(self, out, option: str = "--out"):
         self.option = option
         if not str(out).strip():
@@ -161,7 +163,7 @@ class ReportDir:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 os.close(fd)
-                raise InputError(f"{self.option} {self.out}: another nfa report is writing it "
+                raise InputError(f"{self.option} {self.out}: another {self.command} is writing it "
                                  f"(lock {path}); wait for it or choose another directory") from None
             # the holder before us may have removed the file after we opened it: retry on the
             # file now at the path, else two runs would hold locks on different files

@@ -1,0 +1,153 @@
+"""The Dask driver of a study: a ``LocalCluster`` of worker processes or an existing scheduler,
+one task per parameter row, results streamed into the table as they complete.
+
+- Processes, not threads (``threads_per_worker=1``): the numba kernels hold the GIL. The local
+  cluster has one worker per available core unless ``workers`` is given.
+- Each worker compiles (or loads from numba's cache) the study's kernels once, in the worker
+  plugin :class:`WarmKernels`, before its first task: a task's wall time is its own.
+- A lost worker is Dask's to handle: its tasks are rescheduled on the others (a task whose
+  workers die ``distributed.scheduler.allowed-failures`` times becomes a row with status
+  ``error: KilledWorker``). A task that raised or did not converge is a row with its status; the
+  study goes on.
+- Rows already in the table (``skip``, the ``--resume`` set) are not submitted.
+"""
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import hashlib
+import logging
+import math
+import os
+import sys
+import time
+
+from distributed import Client, LocalCluster, as_completed, get_worker
+from distributed.diagnostics.plugin import WorkerPlugin
+from tqdm import tqdm
+
+from systems import InputError
+
+from .table import ResultTable
+from .tasks import OUTPUTS, run_task, warm
+
+
+def columns(study) -> list[str]:
+    """The table's columns: ``task``, the varied names (and ``draw``), the task kind's outputs,
+    ``seconds`` (the task's wall time), ``worker`` (its Dask worker) and ``run`` (which run of the
+    study, 1 and up with ``--resume``, computed it)."""
+    draw = ("draw",) if any(v.random for v in study.varied) else ()
+    return ["task", *study.names, *draw, *OUTPUTS[study.task], "seconds", "worker", "run"]
+
+
+class WarmKernels(WorkerPlugin):
+    """Worker plugin: compile the study's kernels once per worker (module docstring)."""
+
+    name = "nfa-warm-kernels"
+
+    def __init__(self, study):
+        self.study = study
+
+    async def setup(self, worker):
+        # in a thread: a compilation of tens of seconds must not stall the worker's event loop
+        await asyncio.get_running_loop().run_in_executor(None, warm, self.study)
+
+
+def execute(study, row: dict) -> tuple[list, float, str]:
+    """Run one task on a worker: ``(rows, wall time s, worker address)``."""
+    t0 = time.perf_counter()
+    rows = run_task(study, row)
+    seconds = time.perf_counter() - t0
+    try:
+        where = get_worker().address
+    except ValueError:  # not on a Dask worker
+        where = "local"
+    return rows, seconds, where
+
+
+def assemble(task: int, params: dict, rows: list, seconds: float, worker: str, run: int) -> list[dict]:
+    """A task's table rows: its id and inputs, then each output row, wall time, worker, run."""
+    return [{"task": task, **params, **r, "seconds": seconds, "worker": worker, "run": run} for r in rows]
+
+
+def run_serial(study, tasks=None, run: int = 1) -> list[dict]:
+    """The table rows of ``tasks`` (ids, default all) computed in this process, in order: the
+    reference the Dask run is checked against, and the plain loop of the benchmark."""
+    rows = study.rows()
+    out = []
+    for i in (range(len(rows)) if tasks is None else tasks):
+        out += assemble(i, rows[i], *execute(study, rows[i]), run)
+    return out
+
+
+@contextlib.contextmanager
+def connect(scheduler: str | None, workers: int | None):
+    """A Dask client: of the scheduler at ``scheduler``, or of a new ``LocalCluster`` of
+    ``workers`` processes (default: one per available core), closed at the end."""
+    if scheduler is not None:
+        if workers is not None:
+            raise InputError("--workers sizes the local cluster; with --scheduler the cluster's own workers run")
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, ValueError, TypeError) as exc:  # refused, timed out (OSError), bad address
+            raise InputError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers if workers is not None else len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+        else (os.cpu_count() or 1)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close(timeout=10)
+
+
+def _error_row(exc) -> dict:
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return {"converged": False, "status": f"error: {type(exc).__name__}" + (f": {text}" if text else "")}
+
+
+def stream(client, study, table: ResultTable, *, skip=frozenset(), run: int = 1, progress: bool = True,
+           on_result=None) -> dict:
+    """Submit every task of ``study`` not in ``skip`` to ``client`` and write each one's rows to
+    ``table`` as it completes. ``on_result(done, failed, total)`` is called after each task.
+    Returns ``{"submitted", "done", "failed"}`` (failed: tasks with a row not converged)."""
+    rows = study.rows()
+    todo = [i for i in range(len(rows)) if i not in skip]
+    client.register_plugin(WarmKernels(study))
+    token = hashlib.sha1(study.canonical().encode()).hexdigest()[:10]
+    keys = [f"nfa-study-{token}-r{run}-{i}" for i in todo]
+    futures = client.map(execute, [study] * len(todo), [rows[i] for i in todo], key=keys)
+    task_of = dict(zip(keys, todo))
+    done = failed = 0
+    bar = tqdm(total=len(rows), initial=len(rows) - len(todo), unit="task", file=sys.stderr,
+               disable=not progress, smoothing=0.05, dynamic_ncols=True)
+    try:
+        for fut in as_completed(futures):
+            i = task_of[fut.key]
+            if fut.status == "finished":
+                out, seconds, worker = fut.result()
+            else:  # the task could not run (its workers kept dying, it could not be unpickled)
+                out, seconds, worker = [_error_row(fut.exception())], math.nan, ""
+            table.write(assemble(i, rows[i], out, seconds, worker, run))
+            fut.release()
+            done += 1
+            failed += not all(r.get("converged") for r in out)
+            bar.update(1)
+            bar.set_postfix(failed=failed, refresh=False)
+            if on_result is not None:
+                on_result(done, failed, len(todo))
+    except BaseException:
+        client.cancel(futures)
+        raise
+    finally:
+        bar.close()
+    return {"submitted": len(todo), "done": done, "failed": failed}
