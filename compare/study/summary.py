@@ -11,10 +11,12 @@ continuation one of ``X1_BINS`` logarithmic bins of X1; a group is drawn at its 
   With a single level the x axis is the input itself.
 - Sensitivity (``sensitivity.png``, ``sensitivity.csv``): for each input and identifier, the
   share of the variance of zeta within a level that the input explains alone (the correlation
-  ratio ``eta^2 = sum_b n_b (mean_b - mean)^2 / sum (zeta - mean)^2`` over ``SENSITIVITY_BINS``
-  bins of the input; a first-order Sobol index for independent inputs, biased upward by about
-  ``(bins - 1) / rows``), averaged over the levels weighted by their rows; and the swing, the
-  range of the binned medians over the overall median. Ranked by eta^2 of EPMC.
+  ratio ``eta^2 = SS_between / SS_total`` over ``SENSITIVITY_BINS`` bins of the input, a
+  first-order Sobol index for independent inputs), adjusted for what ``k`` bins explain of pure
+  scatter (``epsilon^2 = (SS_between - (k - 1) SS_within / (n - k)) / SS_total``, 0 when not
+  above chance), averaged over the levels weighted by their rows; for the input that sets the
+  level, across the levels. And the swing: the range of the binned medians over the overall
+  median. Ranked by the EPMC share.
 """
 from __future__ import annotations
 
@@ -42,6 +44,13 @@ STYLE = ("body{font-family:sans-serif;max-width:1300px;margin:2em auto;padding:0
 
 def _float(s: str) -> float:
     return float(s) if s not in ("", None) else np.nan
+
+
+def _level_input(study) -> str | None:
+    """The varied name that sets a solve's level (amplitude, force or voltage), if any."""
+    if study.task != "solve":
+        return None
+    return next((k for k in ("amplitude", "force", "voltage") if k in study.names), None)
 
 
 def _level_key(study, rows) -> np.ndarray:
@@ -81,17 +90,22 @@ def _typed(column: list[str]) -> list:
 
 
 def _eta2(y: np.ndarray, groups: np.ndarray, bins: np.ndarray) -> float:
-    """Correlation ratio of ``y`` on ``bins`` within each of ``groups``, weighted by rows."""
+    """Share of the variance of ``y`` that ``bins`` explain, within each of ``groups``, weighted
+    by rows; adjusted for the number of bins (module docstring), 0 at or below chance."""
     num = den = 0.0
     for g in np.unique(groups):
         sel = groups == g
         yg, bg = y[sel], bins[sel]
+        n, k = len(yg), len(np.unique(bg))
         total = np.sum((yg - yg.mean()) ** 2)
-        if len(yg) < 2 or total == 0.0:
+        if n < 2 or total == 0.0:
             continue
         between = sum(np.sum(bg == b) * (yg[bg == b].mean() - yg.mean()) ** 2 for b in np.unique(bg))
-        num += len(yg) * between / total
-        den += len(yg)
+        within = total - between
+        # epsilon^2: the between-bin sum less what k bins would explain of pure scatter
+        adjusted = (between - (k - 1) * within / (n - k)) / total if n > k else between / total
+        num += n * max(adjusted, 0.0)
+        den += n
     return num / den if den else float("nan")
 
 
@@ -102,14 +116,17 @@ def _slug(name: str) -> str:
 def sensitivity(study, rows) -> list[dict]:
     """The sensitivity rows (module docstring), ranked."""
     groups = _level_key(study, rows)
+    level = _level_input(study)
     out = []
     for name in study.names:
         bins, _ = _bins(_typed([r[name] for r in rows]), SENSITIVITY_BINS)
-        rec = {"input": name}
+        g = np.zeros(len(rows)) if name == level else groups  # the level itself: across the levels
+        rec = {"input": name, "within": "across levels" if name == level or len(np.unique(groups)) == 1
+               else "within a level"}
         for col in IDENTIFIERS:
             y = np.array([_float(r[col]) for r in rows])
             ok = np.isfinite(y)
-            rec[f"eta2_{col}"] = _eta2(y[ok], groups[ok], bins[ok]) if ok.any() else float("nan")
+            rec[f"eta2_{col}"] = _eta2(y[ok], g[ok], bins[ok]) if ok.any() else float("nan")
         y = np.array([_float(r["zeta_epmc"]) for r in rows])
         meds = [np.median(y[bins == b]) for b in np.unique(bins)]
         rec["swing_zeta_epmc"] = float((max(meds) - min(meds)) / abs(np.median(y))) if len(meds) else float("nan")
@@ -120,9 +137,8 @@ def sensitivity(study, rows) -> list[dict]:
 def fig_zeta(study, rows, name):
     """zeta against X1 per value (or quartile) of input ``name``: median and 5-95 % band."""
     groups = _level_key(study, rows)
-    lines, labels = _bins(_typed([r[name] for r in rows]), MAX_LINES)
-    if len(labels) > MAX_LINES:
-        lines, labels = _bins(_typed([r[name] for r in rows]), GROUP_BINS)
+    values = _typed([r[name] for r in rows])
+    lines, labels = _bins(values, MAX_LINES if len(set(values)) <= MAX_LINES else GROUP_BINS)
     x1 = np.array([_float(r["X1"]) for r in rows])
     z = np.array([_float(r["zeta_epmc"]) for r in rows])
     fig = Figure(figsize=(6.4, 4.2))
@@ -168,12 +184,12 @@ def fig_zeta(study, rows, name):
 def fig_sensitivity(study, sens):
     fig = Figure(figsize=(6.4, 0.6 + 0.45 * max(len(sens), 2)))
     ax = fig.add_subplot()
-    names = [s["input"] for s in sens][::-1]
+    names = [s["input"] + ("" if s["within"] == "within a level" else f"\n({s['within']})") for s in sens][::-1]
     for k, (col, label) in enumerate(IDENTIFIERS.items()):
         vals = [s[f"eta2_{col}"] for s in sens][::-1]
         ax.barh(np.arange(len(names)) + (k - 1) * 0.27, vals, height=0.27, color=f"C{k}", label=label)
     ax.set_yticks(range(len(names)), names)
-    ax.set_xlabel("share of the variance of zeta within a level (eta^2)")
+    ax.set_xlabel("share of the variance of zeta the input explains (epsilon^2)")
     ax.set_xlim(0, 1)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="x")
@@ -224,8 +240,10 @@ def write_summary(out, study, columns) -> dict:
             f"</head><body><h1>NFA study: {html.escape(study.system)}, {html.escape(study.task)}</h1>"
             f"<p><b>{html.escape(line)}</b></p><p>Varied: {html.escape(', '.join(study.names) or 'nothing')}; "
             f"table <a href='{TABLE}'>{TABLE}</a>.</p><h2>Sensitivity</h2>"
-            + (_table(["input", *(f"eta^2 {v}" for v in IDENTIFIERS.values()), "swing of median zeta (EPMC)"],
-                      [[s["input"], *(f"{s[f'eta2_{c}']:.3f}" for c in IDENTIFIERS), f"{s['swing_zeta_epmc']:.3g}"]
+            + (_table(["input", "share of the variance", *(f"eta^2 {v}" for v in IDENTIFIERS.values()),
+                       "swing of median zeta (EPMC)"],
+                      [[s["input"], s["within"], *(f"{s[f'eta2_{c}']:.3f}" for c in IDENTIFIERS),
+                        f"{s['swing_zeta_epmc']:.3g}"]
                        for s in sens]) if sens else "<p>No converged rows with a damping to rank.</p>")
             + f"<h2>Figures</h2>{figs}<h2>Statuses</h2>"
             + _table(["status", "rows"], sorted(statuses.items(), key=lambda kv: -kv[1]))
