@@ -134,25 +134,34 @@ def sensitivity(study, rows) -> list[dict]:
     return sorted(out, key=lambda r: -np.nan_to_num(r["eta2_zeta_epmc"], nan=-1.0))
 
 
+def _by_level(x1, z, groups, sel):
+    """For the rows ``sel``: each level's median X1 and its zeta percentiles 5, 50, 95, in X1 order."""
+    keys = np.unique(groups[sel])
+    xm = np.array([np.median(x1[sel & (groups == g)]) for g in keys])
+    st = np.array([np.percentile(z[sel & (groups == g)], (5, 50, 95)) for g in keys])
+    order = np.argsort(xm)
+    return keys[order], xm[order], st[order]
+
+
 def fig_zeta(study, rows, name):
-    """zeta against X1 per value (or quartile) of input ``name``: median and 5-95 % band."""
+    """zeta against X1 per value (or quartile) of input ``name``: median and 5-95 % band; below,
+    the same relative to the median of every row at that level, as error bars."""
     groups = _level_key(study, rows)
     values = _typed([r[name] for r in rows])
     lines, labels = _bins(values, MAX_LINES if len(set(values)) <= MAX_LINES else GROUP_BINS)
     x1 = np.array([_float(r["X1"]) for r in rows])
     z = np.array([_float(r["zeta_epmc"]) for r in rows])
-    fig = Figure(figsize=(6.4, 4.2))
-    ax = fig.add_subplot()
     single = len(np.unique(groups)) == 1
+    fig = Figure(figsize=(6.4, 4.2 if single else 6.4))
     if single:  # one level: the input on the x axis
-        xs = _typed([r[name] for r in rows])
-        numeric = all(isinstance(v, float) for v in xs)
-        bins, blabels = _bins(xs, SENSITIVITY_BINS)
-        centers = [np.median(np.array(xs)[bins == b]) if numeric else b for b in range(len(blabels))]
+        ax = fig.add_subplot()
+        numeric = all(isinstance(v, float) for v in values)
+        bins, blabels = _bins(values, SENSITIVITY_BINS)
+        centers = [np.median(np.array(values)[bins == b]) if numeric else b for b in range(len(blabels))]
         stats = [np.percentile(z[bins == b], (5, 50, 95)) for b in range(len(blabels))]
         lo, med, hi = (np.array(s) for s in zip(*stats))
         if numeric:
-            ax.plot(xs, z, ".", color="0.7", ms=3, label="each task")
+            ax.plot(values, z, ".", color="0.7", ms=3, label="each task")
         ax.fill_between(centers, lo, hi, color="C0", alpha=0.25, label="5-95 %")
         ax.plot(centers, med, "o-", color="C0", lw=1.6, label="median")
         if not numeric:
@@ -160,16 +169,25 @@ def fig_zeta(study, rows, name):
         ax.set_xlabel(name)
         what = f"X1 = {np.median(x1):.4g} m"
     else:
+        ax, rel = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (3, 2)})
+        all_keys, _, all_st = _by_level(x1, z, groups, np.ones(len(z), bool))
+        median_of = dict(zip(all_keys, all_st[:, 1]))
+        log = np.nanmax(x1) > 10 * np.nanmin(x1)
         for b, label in enumerate(labels):
-            sel = lines == b
-            keys = np.unique(groups[sel])
-            xm = np.array([np.median(x1[sel & (groups == g)]) for g in keys])
-            st = np.array([np.percentile(z[sel & (groups == g)], (5, 50, 95)) for g in keys])
-            order = np.argsort(xm)
-            ax.fill_between(xm[order], st[order, 0], st[order, 2], color=f"C{b}", alpha=0.2)
-            ax.plot(xm[order], st[order, 1], "o-", color=f"C{b}", lw=1.6, ms=4, label=f"{name} {label}")
-        ax.set_xlabel("X1 [m]")
-        if np.nanmax(x1) > 10 * np.nanmin(x1):
+            keys, xm, st = _by_level(x1, z, groups, lines == b)
+            ax.fill_between(xm, st[:, 0], st[:, 2], color=f"C{b}", alpha=0.2)
+            ax.plot(xm, st[:, 1], "o-", color=f"C{b}", lw=1.6, ms=4, label=f"{name} {label}")
+            ref = np.array([median_of[k] for k in keys])
+            shift = 1.0 + 0.025 * (b - (len(labels) - 1) / 2)  # side by side, not on top of each other
+            xs = xm * shift if log else xm + (shift - 1.0) * (np.nanmax(x1) - np.nanmin(x1))
+            mid = 100 * (st[:, 1] / ref - 1)
+            rel.errorbar(xs, mid, yerr=[mid - 100 * (st[:, 0] / ref - 1), 100 * (st[:, 2] / ref - 1) - mid],
+                         fmt="o", color=f"C{b}", ms=4, capsize=3, lw=1.2)
+        rel.axhline(0.0, color="0.5", lw=0.8)
+        rel.set_ylabel("zeta / median at\nthe level - 1 [%]")
+        rel.set_xlabel("X1 [m]")
+        rel.grid(alpha=0.3)
+        if log:
             ax.set_xscale("log")
         what = "against amplitude"
     ax.set_ylabel("zeta (EPMC, Eq. 9)")
@@ -177,7 +195,9 @@ def fig_zeta(study, rows, name):
     ax.legend(fontsize=8)
     fig.tight_layout()
     caption = (f"{study.system}, task {study.task}: identified damping {what} for each {name}; line the "
-               f"median over the other inputs, band 5-95 % ({len(rows)} converged rows)")
+               f"median over the other inputs, band 5-95 % ({len(rows)} converged rows)"
+               + ("" if single else "; below, relative to the median of all rows at the same level, "
+                  "error bars 5-95 %"))
     return fig, caption
 
 
