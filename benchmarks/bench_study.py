@@ -19,11 +19,12 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import dask
 from distributed import Client, LocalCluster
 
-from compare.study.run import WarmKernels, columns, run_serial, stream
+from compare.study.run import WarmKernels, columns, run_serial, stream, worker_environ
 from compare.study.spec import parse, tomllib
-from compare.study.table import ResultTable
+from compare.study.table import ResultTable, read
 
 SIZES = {
     "N_h=15 (short)": ("harmonics = 15", 60),
@@ -36,34 +37,48 @@ def _study(harmonics: str, n: int):
                                f"[vary.mu]\nlinspace = [0.15, 0.25, {n}]\n"))
 
 
-def _dask_seconds(study, workers: int) -> float:
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+def _dask_seconds(study, workers: int) -> tuple[float, float]:
+    """Wall time of the study on ``workers`` worker processes, and the sum of its tasks' own
+    wall times (the ``seconds`` column, measured on the workers)."""
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                         silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         client.register_plugin(WarmKernels(study))  # compile before the clock
-        with tempfile.TemporaryDirectory() as tmp, ResultTable(Path(tmp) / "r.csv", columns(study)) as table:
-            t0 = time.perf_counter()
-            counts = stream(client, study, table, progress=False)
-            seconds = time.perf_counter() - t0
+        with tempfile.TemporaryDirectory() as tmp:
+            with ResultTable(Path(tmp) / "r.csv", columns(study)) as table:
+                t0 = time.perf_counter()
+                counts = stream(client, study, table, progress=False)
+                seconds = time.perf_counter() - t0
+            work = sum(float(r["seconds"]) for r in read(Path(tmp) / "r.csv"))
     assert counts["done"] == study.n_tasks and counts["failed"] == 0, counts
-    return seconds
+    return seconds, work
+
+
+def _loop_seconds(study) -> float:
+    t0 = time.perf_counter()
+    run_serial(study)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
     print(f"bench_study {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
-    print(f"{'task':16s} {'tasks':>5s} {'loop ms/task':>12s} {'1 worker':>10s} {'2 workers':>10s} "
-          f"{'overhead 1w':>11s} {'ms/task':>8s} {'speedup 2w':>10s}")
+    print(f"{'task':15s} {'tasks':>5s} {'loop ms':>8s} {'1w task/s':>9s} {'2w task/s':>9s} {'1w/loop':>8s} "
+          f"{'on worker':>9s} {'o ms/task':>9s} {'2w speedup':>10s}")
     for label, (harmonics, n) in SIZES.items():
         study = _study(harmonics, n)
         run_serial(study, [0])  # compile in this process too
-        t0 = time.perf_counter()
-        run_serial(study)
-        loop = time.perf_counter() - t0
-        one, two = _dask_seconds(study, 1), _dask_seconds(study, 2)
-        print(f"{label:16s} {n:5d} {1e3 * loop / n:12.1f} {n / one:8.1f}/s {n / two:8.1f}/s "
-              f"{100 * (one / loop - 1):10.1f}% {1e3 * (one - loop) / n:8.2f} {one / two:10.2f}")
-    print("overhead 1w: Dask with one worker against the plain loop; ms/task: the same per task "
-          "(the scheduler's cost, o in docs/studies.md); speedup 2w: 1 worker's time over 2 workers'")
+        before = _loop_seconds(study)
+        (one, work1), (two, _) = _dask_seconds(study, 1), _dask_seconds(study, 2)
+        loop = 0.5 * (before + _loop_seconds(study))  # the loop before and after: the load drifts
+        print(f"{label:15s} {n:5d} {1e3 * loop / n:8.1f} {n / one:9.1f} {n / two:9.1f} "
+              f"{100 * (one / loop - 1):+7.1f}% {1e3 * work1 / n:7.1f}ms {1e3 * (one - work1) / n:9.2f} "
+              f"{one / two:10.2f}")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+    print("loop ms: the plain loop in this process, per task; 1w/loop: Dask with one worker against "
+          "the loop; on worker: the task's own time on the worker; o ms/task: Dask's cost per task, "
+          "one worker's wall time less its tasks' own (scheduler, transfer, the table write); "
+          "2w speedup: one worker's wall time over two workers'")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import os
 import sys
 import time
 
+import dask
 from distributed import Client, LocalCluster, as_completed, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 from tqdm import tqdm
@@ -80,6 +81,17 @@ def run_serial(study, tasks=None, run: int = 1) -> list[dict]:
     return out
 
 
+def worker_environ() -> dict:
+    """The environment Dask's nannies set before starting a worker, less
+    ``MALLOC_TRIM_THRESHOLD_``: Dask's 64 kB there returns freed memory to the system at once,
+    and the solvers' many small numpy temporaries then cost page faults: hb solves ran 1.7-2.4x
+    slower on a worker than in a plain loop (``benchmarks/bench_study.py``), the same with it
+    unset. The one-thread settings of the numerical libraries stay."""
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return env
+
+
 @contextlib.contextmanager
 def connect(scheduler: str | None, workers: int | None):
     """A Dask client: of the scheduler at ``scheduler``, or of a new ``LocalCluster`` of
@@ -98,8 +110,9 @@ def connect(scheduler: str | None, workers: int | None):
         return
     n = workers if workers is not None else len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
         else (os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:

@@ -15,10 +15,11 @@ from pathlib import Path
 import pytest
 
 distributed = pytest.importorskip("distributed", reason="the studies extra is not installed")
+import dask  # noqa: E402
 from distributed import Client, LocalCluster  # noqa: E402
 
 from compare.cli import main  # noqa: E402
-from compare.study.run import columns, run_serial, stream  # noqa: E402
+from compare.study.run import columns, run_serial, stream, worker_environ  # noqa: E402
 from compare.study.spec import parse  # noqa: E402
 from compare.study.table import ResultTable, format_rows, read  # noqa: E402
 
@@ -57,8 +58,9 @@ linspace = [0.3, 0.5, {n}]
 
 
 def _cluster():
-    return LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                        silence_logs=logging.ERROR)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        return LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                            silence_logs=logging.ERROR)
 
 
 @pytest.fixture(scope="module")
