@@ -112,7 +112,7 @@ def connect(scheduler: str | None, workers: int | None):
         else (os.cpu_count() or 1)
     with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.ERROR, preload=["compare.study.local_worker"])
     try:
         client = Client(cluster)
         try:

@@ -96,20 +96,18 @@ def test_cluster_table_is_the_serial_table_bit_for_bit(client, tmp_path, text):
         assert all("Newton" in r["status"] for r in bad)
 
 
-def test_a_killed_worker_costs_nothing_but_time(tmp_path):
+def test_a_killed_worker_costs_nothing_but_time(client, tmp_path):
     study = parse(tomllib.loads(SLOW_PLL.format(n=10)))
     killed = {}
 
-    with _cluster() as cluster, Client(cluster) as c:
-        def kill_one(done, failed, total):
-            if done == 2 and not killed:
-                pids = c.run(os.getpid)
-                address, pid = sorted(pids.items())[0]
-                os.kill(pid, signal.SIGKILL)
-                killed.update(address=address, done=done, total=total)
+    def kill_one(done, failed, total):
+        if done == 2 and not killed:
+            address, pid = sorted(client.run(os.getpid).items())[0]
+            os.kill(pid, signal.SIGKILL)  # the nanny starts a new worker; the scheduler reschedules
+            killed.update(address=address, done=done, total=total)
 
-        with ResultTable(tmp_path / "results.csv", columns(study)) as table:
-            counts = stream(c, study, table, progress=False, on_result=kill_one)
+    with ResultTable(tmp_path / "results.csv", columns(study)) as table:
+        counts = stream(client, study, table, progress=False, on_result=kill_one)
     assert killed and killed["done"] < killed["total"]  # the kill landed in the middle
     rows = read(tmp_path / "results.csv")
     tasks = [int(r["task"]) for r in rows]
@@ -150,10 +148,10 @@ def test_resume_after_sigint_runs_only_the_missing_tasks(tmp_path):
     deadline = time.monotonic() + 300
     while len(_data_lines(out / "results.csv")) < 4 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C: to the whole process group, workers included
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    assert err.splitlines()[-1] == "nfa: interrupted"
+    assert err == "nfa: interrupted\n"  # one line: no worker's traceback
     for _ in range(100):  # the cluster's processes end with the run
         if not _session_alive(proc.pid):
             break
