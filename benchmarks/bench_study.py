@@ -37,19 +37,24 @@ def _study(harmonics: str, n: int):
                                f"[vary.mu]\nlinspace = [0.15, 0.25, {n}]\n"))
 
 
-def _dask_seconds(study, workers: int) -> tuple[float, float]:
-    """Wall time of the study on ``workers`` worker processes, and the sum of its tasks' own
-    wall times (the ``seconds`` column, measured on the workers)."""
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}), \
-            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                         silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
-        client.register_plugin(WarmKernels(study))  # compile before the clock
-        with tempfile.TemporaryDirectory() as tmp:
-            with ResultTable(Path(tmp) / "r.csv", columns(study)) as table:
-                t0 = time.perf_counter()
-                counts = stream(client, study, table, progress=False)
-                seconds = time.perf_counter() - t0
-            work = sum(float(r["seconds"]) for r in read(Path(tmp) / "r.csv"))
+ROUNDS = 3  # each figure is the fastest of this many rounds: the machine is shared
+
+
+def _cluster(workers: int):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                            silence_logs=logging.ERROR)
+
+
+def _dask_seconds(client, study) -> tuple[float, float]:
+    """Wall time of the study on ``client``'s workers, and the sum of its tasks' own wall times
+    (the ``seconds`` column, measured on the workers)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        with ResultTable(Path(tmp) / "r.csv", columns(study)) as table:
+            t0 = time.perf_counter()
+            counts = stream(client, study, table, progress=False, warm=False)
+            seconds = time.perf_counter() - t0
+        work = sum(float(r["seconds"]) for r in read(Path(tmp) / "r.csv"))
     assert counts["done"] == study.n_tasks and counts["failed"] == 0, counts
     return seconds, work
 
@@ -62,18 +67,24 @@ def _loop_seconds(study) -> float:
 
 def main() -> None:
     print(f"bench_study {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; fastest of {ROUNDS} rounds")
     print(f"{'task':15s} {'tasks':>5s} {'loop ms':>8s} {'1w task/s':>9s} {'2w task/s':>9s} {'1w/loop':>8s} "
           f"{'on worker':>9s} {'o ms/task':>9s} {'2w speedup':>10s}")
-    for label, (harmonics, n) in SIZES.items():
-        study = _study(harmonics, n)
-        run_serial(study, [0])  # compile in this process too
-        before = _loop_seconds(study)
-        (one, work1), (two, _) = _dask_seconds(study, 1), _dask_seconds(study, 2)
-        loop = 0.5 * (before + _loop_seconds(study))  # the loop before and after: the load drifts
-        print(f"{label:15s} {n:5d} {1e3 * loop / n:8.1f} {n / one:9.1f} {n / two:9.1f} "
-              f"{100 * (one / loop - 1):+7.1f}% {1e3 * work1 / n:7.1f}ms {1e3 * (one - work1) / n:9.2f} "
-              f"{one / two:10.2f}")
+    with _cluster(1) as c1, Client(c1) as one_worker, _cluster(2) as c2, Client(c2) as two_workers:
+        for label, (harmonics, n) in SIZES.items():
+            study = _study(harmonics, n)
+            run_serial(study, [0])  # compile in this process too
+            for client in (one_worker, two_workers):
+                client.register_plugin(WarmKernels(study))  # and on the workers, before the clock
+            loop, one, two = [], [], []
+            for _ in range(ROUNDS):  # interleaved: the load of the machine drifts
+                loop.append(_loop_seconds(study))
+                one.append(_dask_seconds(one_worker, study))
+                two.append(_dask_seconds(two_workers, study))
+            loop, (one, work1), two = min(loop), min(one), min(t for t, _ in two)
+            print(f"{label:15s} {n:5d} {1e3 * loop / n:8.1f} {n / one:9.1f} {n / two:9.1f} "
+                  f"{100 * (one / loop - 1):+7.1f}% {1e3 * work1 / n:7.1f}ms {1e3 * (one - work1) / n:9.2f} "
+                  f"{one / two:10.2f}")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     print("loop ms: the plain loop in this process, per task; 1w/loop: Dask with one worker against "
           "the loop; on worker: the task's own time on the worker; o ms/task: Dask's cost per task, "

@@ -51,6 +51,8 @@ def run_study_cli(args) -> int:
 
     if args.workers is not None:
         check_int("--workers", args.workers, 1, 1024)
+        if args.scheduler is not None:
+            raise InputError("--workers sizes the local cluster; with --scheduler the cluster's own workers run")
     study = load(args.file)
     out = args.out if args.out is not None else f"{Path(args.file).stem}-study"
     cols = columns(study)

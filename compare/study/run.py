@@ -51,7 +51,10 @@ class WarmKernels(WorkerPlugin):
 
     async def setup(self, worker):
         # in a thread: a compilation of tens of seconds must not stall the worker's event loop
-        await asyncio.get_running_loop().run_in_executor(None, warm, self.study)
+        try:
+            await asyncio.get_running_loop().run_in_executor(None, warm, self.study)
+        except Exception:  # noqa: BLE001 - a broken solver is each task's row to report, not a crash
+            pass
 
 
 def execute(study, row: dict) -> tuple[list, float, str]:
@@ -97,8 +100,6 @@ def connect(scheduler: str | None, workers: int | None):
     """A Dask client: of the scheduler at ``scheduler``, or of a new ``LocalCluster`` of
     ``workers`` processes (default: one per available core), closed at the end."""
     if scheduler is not None:
-        if workers is not None:
-            raise InputError("--workers sizes the local cluster; with --scheduler the cluster's own workers run")
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, ValueError, TypeError) as exc:  # refused, timed out (OSError), bad address
@@ -129,13 +130,15 @@ def _error_row(exc) -> dict:
 
 
 def stream(client, study, table: ResultTable, *, skip=frozenset(), run: int = 1, progress: bool = True,
-           on_result=None) -> dict:
+           on_result=None, warm: bool = True) -> dict:
     """Submit every task of ``study`` not in ``skip`` to ``client`` and write each one's rows to
-    ``table`` as it completes. ``on_result(done, failed, total)`` is called after each task.
+    ``table`` as it completes. ``on_result(done, failed, total)`` is called after each task;
+    ``warm``: register :class:`WarmKernels` first (False: the caller did).
     Returns ``{"submitted", "done", "failed"}`` (failed: tasks with a row not converged)."""
     rows = study.rows()
     todo = [i for i in range(len(rows)) if i not in skip]
-    client.register_plugin(WarmKernels(study))
+    if warm:
+        client.register_plugin(WarmKernels(study))
     token = hashlib.sha1(study.canonical().encode()).hexdigest()[:10]
     keys = [f"nfa-study-{token}-r{run}-{i}" for i in todo]
     futures = client.map(execute, [study] * len(todo), [rows[i] for i in todo], key=keys)

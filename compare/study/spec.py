@@ -8,6 +8,9 @@ drawn once from ``numpy.random.default_rng(seed)``, in the file's order of the r
 and crossed with the grid (the same draws at every grid point, so that a grid input's effect is
 not mixed with sampling noise). Row ``i`` of the list is task ``i``.
 
+The system is a preset or a system file (``docs/systems.md``), found relative to the study
+file and read by each task (with ``--scheduler``, the workers must see it at the same path).
+
 Every mistake is an ``InputError`` naming the file, the table and the key: an unknown name, an
 empty or reversed range, a negative standard deviation, a value its parameter refuses in any
 row (every row's system, shaker and levels are built here, in Python, before any task runs).
@@ -30,6 +33,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 from systems import PRESETS, SHAKER_PRESETS, InputError
 from systems.limits import MAX_GRID_POINTS, check_count
 from systems.shaker import ShakerParams
+from systems.sysfile import is_system_file
 
 TASKS = ("solve", "backbone", "pll", "crosscheck")
 MAX_TASKS = 1_000_000  # rows of one study (its parameter rows alone take ~100 bytes each)
@@ -158,7 +162,8 @@ def _number(where: str, value, kind=float):
 
 def _kind(study_system: str, task: str, name: str, where: str):
     """The type of varied or fixed name ``name``: a system or shaker parameter (float) or an
-    option of the task; ``InputError`` for any other name."""
+    option of the task; ``InputError`` for any other name (a system file's dotted keys are
+    checked when the rows are built, by :func:`systems.sysfile.load_system`)."""
     if name.startswith("shaker."):
         if task == "crosscheck":
             raise InputError(f"{where}: crosscheck runs the presets as published, without a shaker "
@@ -167,13 +172,15 @@ def _kind(study_system: str, task: str, name: str, where: str):
             raise InputError(f"{where}: unknown shaker parameter {name[len('shaker.'):]!r}; known: "
                              f"{', '.join(sorted(_SHAKER_FIELDS))}")
         return float
+    if name in OPTIONS[task]:
+        return OPTIONS[task][name]
+    if is_system_file(study_system):
+        return float
     if name in PRESETS[study_system].defaults:
         if task == "crosscheck":
             raise InputError(f"{where}: crosscheck runs the presets as published "
                              f"(compare.crosscheck); it cannot vary the system parameter {name!r}")
         return float
-    if name in OPTIONS[task]:
-        return OPTIONS[task][name]
     raise InputError(f"{where}: unknown name {name!r}: not a parameter of {study_system!r} "
                      f"({', '.join(PRESETS[study_system].defaults)}), not shaker.NAME, and not an "
                      f"option of task {task!r} ({', '.join(OPTIONS[task])})")
@@ -249,7 +256,7 @@ def _varied(name: str, table, kind, where: str) -> Varied:
     return Varied(name=name, dist=key, params=(a, b))
 
 
-def _options(task: str, system: str, raw, where: str) -> dict:
+def _options(task: str, raw, where: str) -> dict:
     if not isinstance(raw, dict):
         raise InputError(f"{where} must be a table, got {raw!r}")
     out = {}
@@ -275,17 +282,24 @@ def _options(task: str, system: str, raw, where: str) -> dict:
     return out
 
 
-def parse(doc: dict, where: str = "study") -> Study:
-    """A :class:`Study` from the parsed TOML ``doc`` (``where`` names the file in errors)."""
+def parse(doc: dict, where: str = "study", base: Path = Path(".")) -> Study:
+    """A :class:`Study` from the parsed TOML ``doc`` (``where`` names the file in errors; a
+    system file is found relative to ``base``, the study file's directory)."""
     extra = sorted(set(doc) - _TOP)
     if extra:
         raise InputError(f"{where}: unknown key {extra[0]!r}; known: {', '.join(sorted(_TOP))}")
     system, task = doc.get("system"), doc.get("task")
-    if not isinstance(system, str) or system not in PRESETS:
-        raise InputError(f"{where}: system must be one of {', '.join(PRESETS)}, got {system!r}")
+    if isinstance(system, str) and is_system_file(system):
+        path = (base / system).resolve()
+        if not path.is_file():
+            raise InputError(f"{where}: system file {system!r} not found (relative to {base.resolve()})")
+        system = str(path)
+    elif not isinstance(system, str) or system not in PRESETS:
+        raise InputError(f"{where}: system must be one of {', '.join(PRESETS)} or a system file "
+                         f"(docs/systems.md), got {system!r}")
     if task not in TASKS:
         raise InputError(f"{where}: task must be one of {', '.join(TASKS)}, got {task!r}")
-    options = _options(task, system, doc.get("options", {}), f"{where}: [options]")
+    options = _options(task, doc.get("options", {}), f"{where}: [options]")
     fixed_raw = doc.get("set", {})
     if not isinstance(fixed_raw, dict):
         raise InputError(f"{where}: [set] must be a table, got {fixed_raw!r}")
@@ -341,7 +355,7 @@ def load(path) -> Study:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"study file {path}: not valid TOML: {exc}") from None
-    study = parse(doc, where=p.name)
+    study = parse(doc, where=p.name, base=p.parent)
     for i, row in enumerate(study.rows()):
         try:
             prepare(study, row)

@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -20,7 +19,7 @@ from distributed import Client, LocalCluster  # noqa: E402
 
 from compare.cli import main  # noqa: E402
 from compare.study.run import columns, run_serial, stream, worker_environ  # noqa: E402
-from compare.study.spec import parse  # noqa: E402
+from compare.study.spec import parse, tomllib  # noqa: E402
 from compare.study.table import ResultTable, format_rows, read  # noqa: E402
 
 SMALLEST = (Path(__file__).parents[2] / "examples" / "studies" / "smallest.toml").read_text()
@@ -94,6 +93,20 @@ def test_cluster_table_is_the_serial_table_bit_for_bit(client, tmp_path, text):
         bad = [r for r in got if r["converged"] == "False"]
         assert len(bad) == 3 and all(r["amplitude"] == "2.0" and r["omega"] == "" for r in bad)
         assert all("Newton" in r["status"] for r in bad)
+
+
+def test_a_study_on_an_existing_scheduler_uses_its_workers(client, tmp_path, capsys):
+    f = tmp_path / "solves.toml"
+    f.write_text(SOLVES)
+    out = tmp_path / "out"
+    assert main(["study", str(f), "--scheduler", client.scheduler.address, "--out", str(out), "--quiet"]) == 1
+    assert "3 of 6 rows converged" in capsys.readouterr().out  # X1 = 2 m: past the fold
+    rows = read(out / "results.csv")
+    workers = set(client.scheduler_info()["workers"])
+    assert {r["worker"] for r in rows} <= workers
+    study = parse(tomllib.loads(SOLVES))
+    assert _sorted(rows) == _table(run_serial(study), columns(study))
+    assert json.loads((out / "study.json").read_text())["runs"][0]["scheduler"] == client.scheduler.address
 
 
 def test_a_killed_worker_costs_nothing_but_time(client, tmp_path):

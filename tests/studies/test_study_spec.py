@@ -1,14 +1,13 @@
 """The study file (issue 16, item 1): rows as documented, and every mistake one line, exit 2,
 before anything runs."""
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from compare.cli import main
-from compare.study.spec import load, parse
+from compare.study.spec import load, parse, tomllib
 from systems import InputError
 
 # the issue's smallest study file, as written
@@ -145,6 +144,10 @@ def test_out_rules_before_any_work(tmp_path, capsys):
     assert "no study to resume" in capsys.readouterr().err
     assert main(["study", str(f), "--workers", "0", "--out", str(tmp_path / "new")]) == 2
     assert "--workers must be in [1, 1024], got 0" in capsys.readouterr().err
+    assert main(["study", str(f), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1",
+                 "--out", str(tmp_path / "new")]) == 2
+    assert "with --scheduler the cluster's own workers run" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()
 
 
 def test_load_checks_every_row(tmp_path):
@@ -153,4 +156,41 @@ def test_load_checks_every_row(tmp_path):
     assert load(f).n_tasks == 9
     f.write_text(SMALLEST.replace("[0.15, 0.2, 0.25]", "[0.15, 0.2, -0.25]"))
     with pytest.raises(InputError, match=r"task 6 \(mu = -0.25, c_1 = 0.005\)"):
+        load(f)
+
+
+MY_DUFFING = """name = "my_duffing"
+[linear]
+M = [[1.0]]
+C = [[0.05]]
+K = [[1.0]]
+[[elements]]
+type = "cubic"
+dof = 0
+k_nl = 0.5
+[excitation]
+drive_dof = 0
+response_dof = 0
+"""
+
+
+def test_a_system_file_beside_the_study_with_its_dotted_keys_varied(tmp_path):
+    from compare.study.run import run_serial
+
+    (tmp_path / "structures").mkdir()
+    (tmp_path / "structures" / "my_duffing.toml").write_text(MY_DUFFING)
+    f = tmp_path / "s.toml"
+    f.write_text('system = "structures/my_duffing.toml"\ntask = "solve"\n[options]\namplitude = 0.5\n'
+                 'harmonics = 7\n[vary.elements.0.k_nl]\nvalues = [0.4, 0.5]\n')
+    study = load(f)
+    assert study.names == ("elements.0.k_nl",)
+    rows = run_serial(study)
+    preset = run_serial(parse(tomllib.loads('system = "duffing"\ntask = "solve"\n[options]\namplitude = 0.5\n'
+                                            'harmonics = 7\n[vary.k_nl]\nvalues = [0.4, 0.5]\n')))
+    assert [r["omega"] for r in rows] == [r["omega"] for r in preset]  # the file is the preset
+    f.write_text(f.read_text().replace("elements.0.k_nl", "elements.0.k_nll"))
+    with pytest.raises(InputError, match="the file has no key 'elements.0.k_nll'"):
+        load(f)
+    f.write_text('system = "nope.toml"\ntask = "solve"\n')
+    with pytest.raises(InputError, match="system file 'nope.toml' not found"):
         load(f)
