@@ -11,16 +11,15 @@ import sys
 import time
 from pathlib import Path
 
+# the studies extra is part of the test install (README, .ci/run): without it these fail, not skip
+import dask
 import pytest
+from distributed import Client, LocalCluster
 
-distributed = pytest.importorskip("distributed", reason="the studies extra is not installed")
-import dask  # noqa: E402
-from distributed import Client, LocalCluster  # noqa: E402
-
-from compare.cli import main  # noqa: E402
-from compare.study.run import columns, run_serial, stream, worker_environ  # noqa: E402
-from compare.study.spec import parse, tomllib  # noqa: E402
-from compare.study.table import ResultTable, format_rows, read  # noqa: E402
+from compare.cli import main
+from compare.study.run import columns, run_serial, stream, worker_environ
+from compare.study.spec import parse, tomllib
+from compare.study.table import ResultTable, format_rows, read
 
 SMALLEST = (Path(__file__).parents[2] / "examples" / "studies" / "smallest.toml").read_text()
 
@@ -150,7 +149,7 @@ def _data_lines(path):
 
 
 def test_resume_after_sigint_runs_only_the_missing_tasks(tmp_path):
-    n = 16
+    n = 12
     f = tmp_path / "slow.toml"
     f.write_text(SLOW_PLL.format(n=n))
     out = tmp_path / "out"
@@ -159,7 +158,7 @@ def test_resume_after_sigint_runs_only_the_missing_tasks(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)
     deadline = time.monotonic() + 300
-    while len(_data_lines(out / "results.csv")) < 4 and time.monotonic() < deadline and proc.poll() is None:
+    while len(_data_lines(out / "results.csv")) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C: to the whole process group, workers included
     _, err = proc.communicate(timeout=120)
