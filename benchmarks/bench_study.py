@@ -52,7 +52,7 @@ def _dask_seconds(client, study) -> tuple[float, float]:
     with tempfile.TemporaryDirectory() as tmp:
         with ResultTable(Path(tmp) / "r.csv", columns(study)) as table:
             t0 = time.perf_counter()
-            counts = stream(client, study, table, progress=False, warm=False)
+            counts = stream(client, study, table, progress=False, warm_up=False)
             seconds = time.perf_counter() - t0
         work = sum(float(r["seconds"]) for r in read(Path(tmp) / "r.csv"))
     assert counts["done"] == study.n_tasks and counts["failed"] == 0, counts

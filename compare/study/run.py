@@ -86,10 +86,9 @@ def run_serial(study, tasks=None, run: int = 1) -> list[dict]:
 
 def worker_environ() -> dict:
     """The environment Dask's nannies set before starting a worker, less
-    ``MALLOC_TRIM_THRESHOLD_``: Dask's 64 kB there returns freed memory to the system at once,
-    and the solvers' many small numpy temporaries then cost page faults: hb solves ran 1.7-2.4x
-    slower on a worker than in a plain loop (``benchmarks/bench_study.py``), the same with it
-    unset. The one-thread settings of the numerical libraries stay."""
+    ``MALLOC_TRIM_THRESHOLD_`` (Dask's 64 kB): hb solves (Jenkins, N_h = 63) ran 1.5-2.3x
+    slower with it, in a plain process as on a worker (docs/studies.md).
+    The one-thread settings of the numerical libraries stay."""
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
     env.pop("MALLOC_TRIM_THRESHOLD_", None)
     return env
@@ -130,14 +129,14 @@ def _error_row(exc) -> dict:
 
 
 def stream(client, study, table: ResultTable, *, skip=frozenset(), run: int = 1, progress: bool = True,
-           on_result=None, warm: bool = True) -> dict:
+           on_result=None, warm_up: bool = True) -> dict:
     """Submit every task of ``study`` not in ``skip`` to ``client`` and write each one's rows to
     ``table`` as it completes. ``on_result(done, failed, total)`` is called after each task;
-    ``warm``: register :class:`WarmKernels` first (False: the caller did).
+    ``warm_up``: register :class:`WarmKernels` first (False: the caller did).
     Returns ``{"submitted", "done", "failed"}`` (failed: tasks with a row not converged)."""
     rows = study.rows()
     todo = [i for i in range(len(rows)) if i not in skip]
-    if warm:
+    if warm_up:
         client.register_plugin(WarmKernels(study))
     token = hashlib.sha1(study.canonical().encode()).hexdigest()[:10]
     keys = [f"nfa-study-{token}-r{run}-{i}" for i in todo]
