@@ -12,8 +12,9 @@ The system is a preset or a system file (``docs/systems.md``), found relative to
 file and read by each task (with ``--scheduler``, the workers must see it at the same path).
 
 Every mistake is an ``InputError`` naming the file, the table and the key: an unknown name, an
-empty or reversed range, a negative standard deviation, a value its parameter refuses in any
-row (every row's system, shaker and levels are built here, in Python, before any task runs).
+empty or reversed range, a negative standard deviation, a value its parameter refuses (the
+first row, and each varied name at each grid value and at its extreme draws, are built here in
+Python before any task runs: :func:`_probes`).
 """
 from __future__ import annotations
 
@@ -340,8 +341,8 @@ def parse(doc: dict, where: str = "study", base: Path = Path(".")) -> Study:
 
 
 def load(path) -> Study:
-    """Read, parse and check the study file ``path``: every row is built (system, shaker,
-    levels) so that a bad value fails here, before anything runs."""
+    """Read, parse and check the study file ``path``: the rows of :func:`_probes` are built
+    (system, shaker, levels) so that a bad value fails here, before anything runs."""
     from .tasks import prepare
 
     p = Path(path)
@@ -356,10 +357,26 @@ def load(path) -> Study:
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"study file {path}: not valid TOML: {exc}") from None
     study = parse(doc, where=p.name, base=p.parent)
-    for i, row in enumerate(study.rows()):
+    rows = study.rows()
+    for name, value in _probes(study, rows):
         try:
-            prepare(study, row)
+            prepare(study, {**rows[0], **({} if name is None else {name: value})})
         except InputError as exc:
-            shown = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in row.items())
+            i = 0 if name is None else next(i for i, r in enumerate(rows) if r[name] == value)
+            shown = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in rows[i].items())
             raise InputError(f"{p.name}: task {i} ({shown or 'no varied names'}): {exc}") from None
     return study
+
+
+def _probes(study, rows):
+    """The rows :func:`load` builds: the first, then each varied name at each of its grid values
+    and at its smallest and largest draw, the others as in the first row. A parameter's checks
+    are ranges (positive, a magnitude bound), so its extremes stand for every value between; a
+    million tasks are checked in a second, not an hour."""
+    yield None, None
+    for v in study.varied:
+        if v.random:
+            drawn = [r[v.name] for r in rows]
+            yield from ((v.name, x) for x in (min(drawn), max(drawn)))
+        else:
+            yield from ((v.name, x) for x in v.values)

@@ -3,8 +3,8 @@
 A row's system and shaker are built the way ``nfa ... --set NAME=VALUE`` builds them
 (:func:`compare.cli_common.build_system`), so an unknown name or a refused value fails with the
 same message; the solves call the same library functions as ``nfa solve``, ``nfa backbone``,
-``nfa pll`` and ``nfa crosscheck``. :func:`prepare` does everything but the solve and runs in
-Python on every row before the study starts (:func:`compare.study.spec.load`).
+``nfa pll`` and ``nfa crosscheck``. :func:`prepare` does everything but the solve; it also runs
+in Python on the probe rows before the study starts (:func:`compare.study.spec.load`).
 
 Each task returns its output rows: one for ``solve`` and ``crosscheck``, one per point of the
 backbone (the point that stopped it included) and per PLL level. A solution that did not
