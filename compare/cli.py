@@ -22,7 +22,7 @@ import numpy as np
 from systems import PRESETS, SHAKER_PRESETS, InputError
 from systems.errors import check_int
 from systems.limits import check_harmonics, check_level, record_bytes
-from systems.scenarios import SCENARIOS, amplitude_range
+from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range
 
 from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json, parse_range,
                          solution_record, warning_note)
@@ -52,6 +52,13 @@ def _note_warnings(rec: dict, caught) -> None:
         rec["warnings"] = note
 
 
+def _supported(args) -> None:
+    """The solver runs the scenario (the registry's entry), else one line."""
+    if not REGISTRY[args.solver].supports(args.scenario):
+        have = ", ".join(REGISTRY[args.solver].levels)
+        raise InputError(f"--solver {args.solver} does not run --scenario {args.scenario} (it runs {have})")
+
+
 def _level(args) -> dict:
     given = {k: getattr(args, k) for k in ("amplitude", "force", "voltage") if getattr(args, k) is not None}
     if len(given) != 1:
@@ -60,6 +67,8 @@ def _level(args) -> dict:
     given[key] = check_level(f"--{key}", value)
     if key == "voltage" and args.scenario != "ec":
         raise InputError("--voltage is the level of the ec scenario only (use --scenario ec)")
+    if args.scenario == "epmc" and key != "amplitude":
+        raise InputError("--scenario epmc is autonomous (no force): give --amplitude")
     return given
 
 
@@ -109,12 +118,6 @@ def cmd_analytic(args) -> int:
     return 0
 
 
-def _why(settings) -> str:
-    """The reason an hb point failed its a-posteriori check (``settings["time_check"]``), or ""."""
-    why = settings.get("time_check", "")
-    return "" if why == "passed" or why.startswith("not run") else why
-
-
 def _approximation(system, X: float, approximation: str) -> dict:
     """The ``nfa analytic`` values of ``approximation`` (a key of APPROXIMATIONS) at X1 = ``X``."""
     from compare import analytic
@@ -132,17 +135,27 @@ def _approximation(system, X: float, approximation: str) -> dict:
                 valid=bool(fo.valid[0]), mean=float(fo.mean[0]))
 
 
-def _print_solution(rec):
+def _num(v, spec=".3g") -> str:
+    return "n/a" if v is None or not np.isfinite(v) else format(v, spec)
+
+
+def _print_solution(rec, why=""):
+    """The human output of ``nfa solve``; ``why``: the failed solve's reason beyond its status."""
     z = rec["zeta"]
     head = f"{rec['system']} [{rec['solver']}, {rec['scenario']}, N_h={rec['harmonics']}]"
     if not rec["converged"]:   # the verdict first; the numbers are the last iterate, not an answer
-        why = _why(rec["settings"])
         print(f"{head}: NOT CONVERGED: {rec['status']}" + (f": {why}" if why else ""))
-        print(f"  last iterate (not an answer): X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} "
-              f"rad/s  F1 = {rec['force_amplitude']:.10g} N  residual {rec['residual']:.3g}")
+        if rec["omega"] is None or not np.isfinite(rec["omega"]):
+            print("  no last iterate: the solver ended without an orbit")
+        else:
+            print(f"  last iterate (not an answer): X1 = {_num(rec['amplitude'], '.10g')} m  omega = "
+                  f"{rec['omega']:.12g} rad/s  F1 = {_num(rec['force_amplitude'], '.10g')} N  "
+                  f"residual {_num(rec['residual'])}")
         return
     print(f"{head}: X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} rad/s  "
           f"F1 = {rec['force_amplitude']:.10g} N")
+    if "zeta_epmc_mode" in rec:
+        print(f"  zeta: EPMC mode {rec['zeta_epmc_mode']:.10g}  (xi = {rec['xi']:.10g} 1/s)")
     if z:
         print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
@@ -150,6 +163,7 @@ def _print_solution(rec):
 
 
 def cmd_solve(args) -> int:
+    _supported(args)
     system, shaker = build_system(args)
     level = _level(args)
     harmonics = _harmonics(args)
@@ -158,7 +172,7 @@ def cmd_solve(args) -> int:
         sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
         rec = solution_record(sol, system)
     _note_warnings(rec, caught)
-    print(dump_json(rec)) if args.json else _print_solution(rec)
+    print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
     return 0 if sol.converged else 1
 
 
@@ -176,10 +190,12 @@ def _backbone(args, system, shaker, harmonics, grid):
     for i, X in enumerate(grid):
         sol = solver.solve_point(system, amplitude=float(X), scenario=args.scenario,
                                  harmonics=harmonics, shaker=shaker, guess=guess)
-        if progress:
-            progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: omega = {sol.omega:.8g} rad/s, {sol.status.value}")
+        why = "" if sol.converged else sol.reason
+        if progress:  # a failed point: its verdict and reason, not its last iterate's numbers
+            progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: "
+                     + (f"omega = {sol.omega:.8g} rad/s, {sol.status.value}" if sol.converged else
+                        f"NOT CONVERGED: {sol.status.value}" + (f": {why}" if why else "")))
         if not sol.converged:
-            why = _why(sol.settings)
             return Branch(solutions=tuple(sols), stop=sol.status,
                           message=f"point solve failed at X1 = {X:g} m" + (f": {why}" if why else ""))
         sols.append(sol)
@@ -191,6 +207,7 @@ def cmd_backbone(args) -> int:
     if not REGISTRY[args.solver].continuation and args.amplitudes is None:  # the PLL
         raise InputError("--solver pll has no continuation: give --amplitudes START:STOP:COUNT "
                          "(one PLL test per amplitude), or run a stepped test with nfa pll")
+    _supported(args)
     system, shaker = build_system(args)
     harmonics = _harmonics(args)
     grid = (None if args.amplitudes is None
@@ -209,7 +226,7 @@ def cmd_backbone(args) -> int:
         print(f"{'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>12s} "
               f"{'zeta modal':>12s} {'zeta FRF':>12s}  status")
         for r in recs:
-            z = r["zeta"]
+            z = r["zeta"] or {"epmc": r.get("zeta_epmc_mode", float("nan"))}
             print(f"{r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):12.6g} {z.get('modal', float('nan')):12.6g} "
                   f"{z.get('frf', float('nan')):12.6g}  {r['status']}")
@@ -241,10 +258,15 @@ def cmd_crosscheck(args) -> int:
     plan = QUICK if args.quick else FULL
     rate = study(args.system, plan.convergence_harmonics).algebraic_rate
     cs = run_caseset(args.system, args.scenario, plan, rate=rate)
-    print(f"{'kind':22s} {'quantity':34s} {'max diff':>10s} {'tol':>10s} {'points':>6s}  result")
+    # the largest difference with the tolerance at that same point; the worst margin and its X1
+    print(f"{'kind':22s} {'quantity':34s} {'max diff':>10s} {'tol there':>10s} {'at X1 [m]':>10s} "
+          f"{'worst margin':>12s} {'at X1 [m]':>10s} {'points':>6s}  result")
     for c in cs.checks:
-        print(f"{c.kind:22s} {c.quantity:34s} {c.value:10.3g} {c.tolerance:10.3g} {c.n_points:6d}  "
-              f"{'pass' if c.passed else 'FAIL'}")
+        print(f"{c.kind:22s} {c.quantity:34s} {c.value:10.3g} {c.value_tolerance:10.3g} {c.value_amplitude:10.4g} "
+              f"{c.margin:12.3g} {c.worst_amplitude:10.4g} {c.n_points:6d}  {'pass' if c.passed else 'FAIL'}")
+    for e in cs.estimates:
+        print(f"hb truncation error ({e.quantity}, not a check): hb - shooting {e.measured:.3g} at X1 = "
+              f"{e.amplitude:.4g} m, hb's own estimate there {e.estimate:.3g}")
     for note in cs.notes:
         print(f"note: {note}")
     bad = sum(not c.passed for c in cs.checks)
@@ -270,7 +292,7 @@ def _common(p, solver: bool):
     p.add_argument("--json", action="store_true", help="machine-readable output")
     if solver:
         p.add_argument("--solver", choices=SOLVERS, default="hb")
-        p.add_argument("--scenario", choices=SCENARIOS, default="baseline")
+        p.add_argument("--scenario", choices=ALL_SCENARIOS, default="baseline")
         p.add_argument("--harmonics", type=int, default=15, help="harmonics N_h (default 15, as in the paper)")
         p.add_argument("--shaker", choices=sorted(SHAKER_PRESETS), help="shaker preset for --scenario ec")
 

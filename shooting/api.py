@@ -16,12 +16,14 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_nonnegative, check_positive
 from systems.limits import check_harmonics, check_level
+from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .continuation import ArcStep, arc
 from .ec_api import continuation_ec, solve_point_ec
+from .epmc_api import check_inputs as check_epmc_inputs, continuation_epmc, solve_point_epmc
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
 from .model import StructureModel, model_of
@@ -48,6 +50,10 @@ class ShootingOptions:
     arc_max_step : steps of the baseline / MPPR continuation in ``(ln X, ln omega, ln(F_1 + floor))``
     (``shooting.continuation.arc``).  max_turn : largest turn of its secant per step (rad).
     max_points : branch cap.
+    reduce : integrate a Craig-Bampton model of the structure (``systems.reduction``: the
+    interface DOFs plus fixed-interface modes) instead of every DOF (baseline and MPPR); None:
+    when at least ``REDUCE_MIN`` DOFs would go.  modes : fixed-interface modes kept; None: every
+    one below ``band`` times the highest harmonic of the linear first mode, ``band N omega_1``.
     """
 
     rtol: float = 1e-12
@@ -64,6 +70,9 @@ class ShootingOptions:
     arc_max_step: float = 0.1
     max_turn: float = 0.3
     max_points: int = 2000
+    reduce: bool | None = None
+    modes: int | None = None
+    band: float = 6.0
 
     def __post_init__(self):
         self.integrator  # validates rtol, atol, tableau
@@ -84,6 +93,9 @@ class ShootingOptions:
         if not 0.0 < self.max_turn < np.pi / 2:
             raise InputError(f"max_turn must be in (0, pi/2) rad, got {self.max_turn!r}")
         check_int("max_points", self.max_points, 2)
+        if self.modes is not None:
+            check_int("modes", self.modes, 0)
+        check_positive("band", self.band)
 
     @cached_property
     def integrator(self) -> IntegratorOptions:
@@ -91,6 +103,8 @@ class ShootingOptions:
 
 
 _DEFAULT_OPTIONS = ShootingOptions()
+# Reduce by default when at least this many DOFs leave the integrated model (ShootingOptions.reduce)
+REDUCE_MIN = 4
 
 
 def _check_common(system, scenario, harmonics, resonant, shaker, voltage, options):
@@ -104,11 +118,15 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
         raise InputError(f"scenario 'ec' holds the fundamental only in phase resonance; resonant "
                          f"must be None or (1,), got {resonant!r}")
     harmonics = check_harmonics("harmonics", harmonics)
-    if resonant is None:
-        resonant = resonant_set(system, scenario, harmonics)
-    resonant = tuple(sorted({check_int("resonant harmonic", h, 1, harmonics) for h in resonant}))
-    if resonant[0] != 1:
-        raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
+    if scenario == "epmc":  # autonomous: no force, no resonant set (shooting.epmc_api)
+        check_epmc_inputs(resonant, shaker, voltage)
+        resonant = ()
+    else:
+        if resonant is None:
+            resonant = resonant_set(system, scenario, harmonics)
+        resonant = tuple(sorted({check_int("resonant harmonic", h, 1, harmonics) for h in resonant}))
+        if resonant[0] != 1:
+            raise InputError(f"resonant must contain the fundamental 1, got {resonant}")
     if options is None:
         options = _DEFAULT_OPTIONS
     if not isinstance(options, ShootingOptions):
@@ -151,6 +169,43 @@ def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant)
                       omega=sol.omega, forces=forces)
 
 
+def _reduction(system, harmonics: int, options: ShootingOptions) -> Reduction | None:
+    """The Craig-Bampton model to integrate (``ShootingOptions.reduce``), or None."""
+    removable = system.n_dof - system.interface_dofs.size
+    if not removable or options.reduce is False or (options.reduce is None and removable < REDUCE_MIN):
+        return None
+    if options.modes is not None:
+        return craig_bampton(system, modes=min(options.modes, removable))
+    omega_1 = float(system.linear_modes().omega[0])
+    return craig_bampton(system, cutoff=options.band * harmonics * omega_1)
+
+
+def _project(red: Reduction, sol: PeriodicSolution) -> PeriodicSolution:
+    """A record of the full system as a guess for the reduced one."""
+    if not isinstance(sol, PeriodicSolution):
+        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
+    if sol.n_dof != red.full.n_dof:
+        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {red.full.n_dof}")
+    s, d = red.system, red.system.drive_dof
+    f_cos = np.zeros((sol.x_cos.shape[0], s.n_dof))
+    f_sin = np.zeros_like(f_cos)
+    f_cos[:, d], f_sin[:, d] = sol.f_cos[:, red.full.drive_dof], sol.f_sin[:, red.full.drive_dof]
+    return replace(sol, x_cos=red.project(sol.x_cos), x_sin=red.project(sol.x_sin), f_cos=f_cos,
+                   f_sin=f_sin, drive_dof=d, response_dof=s.response_dof)
+
+
+def _expand(red: Reduction, sol: PeriodicSolution, options: ShootingOptions) -> PeriodicSolution:
+    """A record of the reduced model as one of the full system (``x = T u``)."""
+    full, d = red.full, red.system.drive_dof
+    f_cos = np.zeros((sol.x_cos.shape[0], full.n_dof))
+    f_sin = np.zeros_like(f_cos)
+    f_cos[:, full.drive_dof], f_sin[:, full.drive_dof] = sol.f_cos[:, d], sol.f_sin[:, d]
+    settings = dict(sol.settings, reduce=options.reduce, reduction=red.settings())
+    return replace(sol, system=full.name, x_cos=red.expand(sol.x_cos), x_sin=red.expand(sol.x_sin),
+                   f_cos=f_cos, f_sin=f_sin, drive_dof=full.drive_dof, response_dof=full.response_dof,
+                   settings=settings)
+
+
 def _newton(model, resonant, guess, options, harmonics, *, amplitude=None,
             fixed_omega=False) -> NewtonResult:
     return phase_resonance(model, resonant, guess, amplitude=amplitude,
@@ -166,7 +221,9 @@ def _settings_of(options: ShootingOptions) -> dict:
     return asdict(options)
 
 
-def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -> PeriodicSolution:
+def _record(system, scenario, resonant, harmonics, options, res: NewtonResult, message: str = "") -> PeriodicSolution:
+    """The solution record of ``res``; ``message`` (why a solve failed, beyond its status) goes
+    into ``settings["message"]``."""
     n, d = system.n_dof, system.drive_dof
     per = res.period
     x_cos = per.x_cos[:harmonics + 1] if per is not None else np.full((harmonics + 1, n), np.nan)
@@ -182,6 +239,8 @@ def _record(system, scenario, resonant, harmonics, options, res: NewtonResult) -
                     newton_iterations=res.iterations,
                     steps=st.steps if st else 0, rejected_steps=st.rejected if st else 0,
                     events=st.events if st else 0, rhs_evaluations=st.fev if st else 0)
+    if message:
+        settings["message"] = message
     return PeriodicSolution(system=system.name, solver="shooting", scenario=scenario,
                             omega=res.point.omega, x_cos=x_cos, x_sin=x_sin, f_cos=f_cos,
                             f_sin=np.zeros_like(f_cos), drive_dof=d,
@@ -243,9 +302,20 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
                              f"amplitude={amplitude!r}, force={force!r}, voltage={voltage!r}")
         return solve_point_ec(system, amplitude=amplitude, force=force, voltage=voltage,
                               harmonics=harmonics, shaker=shaker, guess=guess, options=options)
+    if scenario == "epmc":
+        check_epmc_inputs(None, None, None, force)
+        return solve_point_epmc(system, amplitude=check_level("amplitude", amplitude), harmonics=harmonics,
+                                guess=guess, options=options, settings=dict(_settings_of(options)))
     if (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
+    red = _reduction(system, harmonics, options)
+    if red is not None:
+        sol = solve_point(red.system, amplitude=amplitude, force=force, scenario=scenario,
+                          harmonics=harmonics, resonant=resonant,
+                          guess=None if guess is None else _project(red, guess),
+                          options=replace(options, reduce=False))
+        return _expand(red, sol, options)
     model = model_of(system)
     if amplitude is not None:
         amplitude = check_level("amplitude", amplitude)
@@ -266,9 +336,11 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
             return _record(system, scenario, resonant, harmonics, options, res)
         out, first = _march_to(system, model, resonant, options, harmonics, x_lo, amplitude)
         res = first if out is None else out.results[-1]
+        why = "" if out is not None else f"no converged start orbit at X1 = {x_lo:.6g} m"
         if out is not None and out.stop is not Status.TARGET_REACHED:
             res = replace(res, status=out.stop)
-        return _record(system, scenario, resonant, harmonics, options, res)
+            why = f"the continuation from X1 = {x_lo:.6g} m toward {amplitude:.6g} m stopped: {out.message}"
+        return _record(system, scenario, resonant, harmonics, options, res, message=why)
     lin = _linear_guess(system, model, resonant, force=force)
     res = _newton(model, resonant, lin, options, harmonics)
     if res.status is Status.CONVERGED:
@@ -280,7 +352,10 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
         last = first if out is None else out.results[-1]
         failed = replace(last, status=Status.BOUNDARY if out else first.status,
                          residual=float("nan"), period=None, reduced_monodromy=None)
-        return _record(system, scenario, resonant, harmonics, options, failed)
+        why = (f"no converged start orbit at X1 = {x_lo:.6g} m" if out is None else
+               f"the continuation in amplitude ended below F1 = {force:.6g} N "
+               f"(largest F1 {max(r.point.forces[0] for r in out.results):.6g} N): {out.message}")
+        return _record(system, scenario, resonant, harmonics, options, failed, message=why)
     a, b = out.results[-2].point, out.results[-1].point
     s = (force - a.forces[0]) / (b.forces[0] - a.forces[0])
     z = a.vector() + s * (b.vector() - a.vector()) if a.vector().size == b.vector().size else b.vector()
@@ -320,6 +395,18 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
             raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
+    if scenario == "epmc":
+        return continuation_epmc(system, harmonics=harmonics, x0=x0, x1=x1, guess=guess, options=options,
+                                 settings=dict(_settings_of(options)), progress=progress,
+                                 max_points=max_points)
+    red = _reduction(system, harmonics, options)
+    if red is not None:
+        br = continuation(red.system, scenario=scenario, harmonics=harmonics, resonant=resonant,
+                          start_amplitude=x0, stop_amplitude=x1, max_points=max_points,
+                          options=replace(options, reduce=False), progress=progress,
+                          guess=None if guess is None else _project(red, guess))
+        return Branch(solutions=tuple(_expand(red, s, options) for s in br.solutions),
+                      stop=br.stop, message=br.message)
     model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
