@@ -13,6 +13,7 @@ import faulthandler
 import io
 import os
 import signal
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -31,6 +32,9 @@ BAD_FILES = ["/nonexistent/x.csv", "x.txt", "afile/x.csv", "mydir", "figs.png", 
 CHEAP_RANGES = ["0.01:0.02:2", "0.05:0.1:2"]
 PARAMS = ["m", "c", "k", "k_nl", "k_p", "x_g", "c_1", "k_1", "k_2", "k_N", "k_T", "mu", "preload", "zz", "",
           "shaker.R", "shaker.G", "shaker.L", "shaker.zz"]
+
+
+SMALLEST_STUDY = Path(__file__).resolve().parents[2] / "examples" / "studies" / "smallest.toml"
 
 
 def _pick(items):
@@ -84,6 +88,12 @@ SLOTS = {
                    (_opt("--scenario", ["baseline", "mppr"]), _opt("--scenario", ["xx"]), False),
                    ([["--quick"]], [], True)],
     "report": [(REFUSED_OUT, REFUSED_OUT, True), ([["--quick"]], [], False)],
+    # a valid study starts a cluster: every --out here is refused (tests/studies run studies)
+    "study": [([[str(SMALLEST_STUDY)]], [["nosuch.toml"], ["afile"], ["mydir"], [""], ["figs.png"]], True),
+              (REFUSED_OUT, REFUSED_OUT, True),
+              ([["--workers", "2"]], _opt("--workers", ["0", "-1", "x", "2000", "1.5", ""]), False),
+              ([["--scheduler", "tcp://127.0.0.1:1"]], [["--scheduler"]], False),
+              ([["--resume"]], [], False), ([["--quiet"]], [], False)],
 }
 
 
@@ -169,7 +179,8 @@ def run_case(argv, sandbox):
 # examples per subcommand: sized for about a minute on two cores (a valid PLL case is seconds)
 CASES = {"solve": (command("solve"), 30), "backbone": (command("backbone"), 20), "pll": (command("pll"), 10),
          "analytic": (command("analytic"), 60), "crosscheck": (command("crosscheck"), 8),
-         "report": (command("report"), 16), "systems": (st.just(["systems"]), 1), "junk": (JUNK, 60)}
+         "report": (command("report"), 16), "study": (command("study"), 16), "systems": (st.just(["systems"]), 1),
+         "junk": (JUNK, 60)}
 
 
 @pytest.mark.parametrize("name", CASES)
