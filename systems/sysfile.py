@@ -334,8 +334,11 @@ def load_system(path, **overrides: float) -> System:
     (``{"elements.0.k_nl": 0.3}``) before the system is built."""
     try:
         import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        raise InputError("system files need Python >= 3.11 (tomllib)") from None
+    except ModuleNotFoundError:  # Python 3.10: the same parser as the package tomli
+        try:
+            import tomli as tomllib
+        except ModuleNotFoundError:
+            raise InputError("system files need Python >= 3.11 (tomllib) or the tomli package") from None
     p = Path(path)
     if not p.is_file():
         raise InputError(f"system file {str(p)!r} not found")
