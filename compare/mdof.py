@@ -22,8 +22,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-import hb
 from compare.identifiers import identify, zeta_epmc, zeta_frf, zeta_modal
+from compare.solvers import load
 from systems import PeriodicSolution, System, make_system
 
 # preset -> (amplitudes of the drive DOF (m), non-collocated output DOF, sensor DOFs)
@@ -69,6 +69,7 @@ def study(name: str, system: System | None = None) -> tuple[list[Row], list[str]
     modes = system.linear_modes()
     phi1 = modes.phi[:, 0]
     phi_s = modes.phi[list(sensors), :MODES]
+    hb = load("hb")
     rows, failed = [], []
     guess = guess_m = None
     for X in amplitudes:

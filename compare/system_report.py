@@ -24,10 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-import hb
-import shooting
 from compare.identifiers import identify
-from shooting import ShootingOptions
+from compare.solvers import load
 from systems import System
 from systems.scenarios import amplitude_range
 
@@ -75,13 +73,15 @@ def _mac(a, b) -> float:
     return float(abs(a @ b) ** 2 / ((a @ a) * (b @ b)))
 
 
-def _reduced_twice(sol) -> ShootingOptions | None:
+def _reduced_twice(shooting, sol):
+    """Shooting's options with twice the kept modes (plus one) of a reduced record, or None."""
     red = sol.settings.get("reduction")
-    return None if not red else ShootingOptions(modes=2 * red["modes"] + 1)
+    return None if not red else shooting.ShootingOptions(modes=2 * red["modes"] + 1)
 
 
 def build(system: System, *, points: int = POINTS, progress=None) -> SystemReport:
     say = progress or (lambda line: None)
+    hb, shooting = load("hb"), load("shooting")
     lo, hi = amplitude_range(system)
     phi1 = system.linear_modes().phi[:, 0]
     rep = SystemReport(system=system)
@@ -105,7 +105,7 @@ def build(system: System, *, points: int = POINTS, progress=None) -> SystemRepor
             say(rep.failed[-1])
             continue
         prev = sols
-        twice = _reduced_twice(sols["sh"])
+        twice = _reduced_twice(shooting, sols["sh"])
         est_sh = 0.0
         if twice is not None:
             rep.reduction = sols["sh"].settings["reduction"]

@@ -59,7 +59,7 @@ def test_compare_imports_have_no_cycle():
 
 def test_only_the_registry_names_the_solver_modules():
     pll_module = REGISTRY["pll"].module
-    for path in PACKAGE.glob("*.py"):
+    for path in PACKAGE.rglob("*.py"):   # compare/study too
         if path.stem == "solvers":
             continue
         text = path.read_text()
