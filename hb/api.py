@@ -37,7 +37,7 @@ from systems.solution import Branch, PeriodicSolution, Status
 from .basis import HBBasis, default_samples
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
-from .newton import newton
+from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
 from .epmc import EPMCProblem, check_resonant
@@ -152,20 +152,8 @@ class _Problem:
 
     def solve(self, z0, index: int, value: float):
         """Newton on ``[R(z); z[index] - value] = 0``."""
-        row = np.zeros(self.res.n_unknowns)
-        row[index] = 1.0
-
-        def fun(z):
-            R, J = self.res(z)
-            return np.append(R, z[index] - value), np.vstack([J, row])
-
-        z0 = np.array(z0, dtype=float)
-        z0[index] = value
-        o = self.options
-        s = self.z_scale(z0)
-        rs = np.append(self.r_scale(z0), s[index])
-        return newton(fun, z0, z_scale=s, r_scale=rs, tol=o.tol, step_tol=o.step_tol,
-                      max_iter=o.max_iterations)
+        return solve_at(self.res, z0, index, value, z_scale=self.z_scale, r_scale=self.r_scale,
+                        options=self.options)
 
     # --- the a-posteriori check and records ----------------------------------------------------
     def sample_check(self, z) -> float:

@@ -49,7 +49,7 @@ from systems.solution import PeriodicSolution, Status
 
 from .basis import HBBasis, default_samples
 from .firstorder import first_order
-from .newton import newton
+from .newton import solve_at
 from .residual import PhaseResonanceResidual
 from .timecheck import TimeCheck, check as check_orbit, record_entries
 
@@ -211,20 +211,8 @@ class EPMCProblem:
 
     def solve(self, z0, index: int, value: float):
         """Newton on ``[R(z); z[index] - value] = 0``."""
-        row = np.zeros(self.res.n_unknowns)
-        row[index] = 1.0
-
-        def fun(z):
-            R, J = self.res(z)
-            return np.append(R, z[index] - value), np.vstack([J, row])
-
-        z0 = np.array(z0, dtype=float)
-        z0[index] = value
-        o = self.options
-        s = self.z_scale(z0)
-        rs = np.append(self.r_scale(z0), s[index])
-        return newton(fun, z0, z_scale=s, r_scale=rs, tol=o.tol, step_tol=o.step_tol,
-                      max_iter=o.max_iterations)
+        return solve_at(self.res, z0, index, value, z_scale=self.z_scale, r_scale=self.r_scale,
+                        options=self.options)
 
     # --- the a-posteriori check and records ----------------------------------------------------
     def sample_check(self, z) -> float:

@@ -47,3 +47,23 @@ def newton(fun, z0, *, z_scale, r_scale, tol: float, step_tol: float, max_iter: 
         z = z + dz
         step = float(np.max(np.abs(dz / z_scale)))
     return NewtonResult(z=z, status=Status.MAX_ITERATIONS, iterations=max_iter, residual=res, jacobian=J)
+
+
+def solve_at(res, z0, index: int, value: float, *, z_scale, r_scale, options) -> NewtonResult:
+    """Newton on ``[R(z); z[index] - value] = 0``: residual ``res`` (``z -> (R, dR/dz)``, one
+    unknown more than equations) with the unknown ``index`` held at ``value``. ``z_scale(z)``,
+    ``r_scale(z)`` give the scales at the start; ``options`` has ``tol``, ``step_tol`` and
+    ``max_iterations`` (``hb.HBOptions``)."""
+    row = np.zeros(res.n_unknowns)
+    row[index] = 1.0
+
+    def fun(z):
+        R, J = res(z)
+        return np.append(R, z[index] - value), np.vstack([J, row])
+
+    z0 = np.array(z0, dtype=float)
+    z0[index] = value
+    s = z_scale(z0)
+    rs = np.append(r_scale(z0), s[index])
+    return newton(fun, z0, z_scale=s, r_scale=rs, tol=options.tol, step_tol=options.step_tol,
+                  max_iter=options.max_iterations)

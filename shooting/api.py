@@ -26,7 +26,7 @@ from .ec_api import continuation_ec, solve_point_ec
 from .epmc_api import check_inputs as check_epmc_inputs, continuation_epmc, solve_point_epmc
 from .floquet import is_stable, multipliers
 from .integrator import IntegratorOptions
-from .model import StructureModel, model_of
+from .model import StructureModel, check_guess, model_of
 from .solve import NewtonResult, OrbitGuess, phase_resonance
 
 
@@ -157,12 +157,7 @@ def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, fo
 
 
 def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant):
-    if not isinstance(sol, PeriodicSolution):
-        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
-    if sol.n_dof != model.n_dof:
-        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {model.n_dof}")
-    if not (sol.omega > 0.0 and np.isfinite(sol.omega)):
-        raise InputError(f"guess omega must be positive and finite (rad/s), got {sol.omega!r}")
+    check_guess(sol, model)
     d = model.drive_dof
     forces = np.array([sol.f_cos[h, d] if h <= sol.harmonics else 0.0 for h in resonant])
     return OrbitGuess(y0=model.state_from_harmonics(sol.omega, sol.x_cos, sol.x_sin),

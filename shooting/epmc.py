@@ -43,7 +43,7 @@ from systems.errors import InputError
 from systems.solution import PeriodicSolution, Status
 
 from .integrator import IntegratorOptions
-from .model import StructureModel
+from .model import StructureModel, check_guess
 from .period import prepared_map
 from .periodicity import defect, size_floor, structure_scales, tolerance
 
@@ -214,12 +214,7 @@ def linear_start(system, model: StructureModel, amplitude: float, mode: int = 0)
 def start_from(sol: PeriodicSolution, model: StructureModel) -> EPMCPoint:
     """An EPMC start from any record: its orbit, and its ``xi`` (an EPMC record's
     ``settings["xi"]``, else that of its fundamental drive-point power)."""
-    if not isinstance(sol, PeriodicSolution):
-        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
-    if sol.n_dof != model.n_dof:
-        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {model.n_dof}")
-    if not (sol.omega > 0.0 and np.isfinite(sol.omega)):
-        raise InputError(f"guess omega must be positive and finite (rad/s), got {sol.omega!r}")
+    check_guess(sol, model)
     xi = sol.settings.get("xi") if sol.scenario == "epmc" else None
     if xi is None:
         d = sol.drive_dof

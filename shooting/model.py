@@ -19,6 +19,7 @@ import numpy as np
 from systems.errors import InputError, check_int, check_positive
 from systems.fourier import to_samples
 from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.solution import PeriodicSolution
 
 from . import _layout as L
 
@@ -246,6 +247,16 @@ class StructureModel:
             if self.etype[e] == L.JENKINS and self._slaved(e, modes0, modes_end):
                 E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]] - (E[self.edof2[e]] if self.edof2[e] >= 0 else 0.0)
         return E
+
+
+def check_guess(sol, model: StructureModel) -> None:
+    """A guess is a finite PeriodicSolution of the model's DOFs (``InputError`` otherwise)."""
+    if not isinstance(sol, PeriodicSolution):
+        raise InputError(f"guess must be a PeriodicSolution, got {type(sol).__name__}")
+    if sol.n_dof != model.n_dof:
+        raise InputError(f"guess has {sol.n_dof} DOFs, the system has {model.n_dof}")
+    if not (sol.omega > 0.0 and np.isfinite(sol.omega)):
+        raise InputError(f"guess omega must be positive and finite (rad/s), got {sol.omega!r}")
 
 
 _MODELS: dict = {}
