@@ -33,6 +33,9 @@ CASES = {
     "beam_cubic": (np.array([2e-4, 1e-3, 2e-3, 3e-3]), 18, (38, 18, 8)),
 }
 MODES = 2
+# the shaker in the loop (hb's EC problem has no condensation: the beam's coupled balance and its
+# stiff time check would take minutes a point)
+EC_CASES = ("duffing2dof", "chain3_joint")
 
 
 @dataclass(frozen=True)
@@ -61,9 +64,9 @@ def _sensor_view(sol: PeriodicSolution, sensors) -> PeriodicSolution:
                    response_dof=idx.index(sol.drive_dof))
 
 
-def study(name: str, system: System | None = None) -> tuple[list[Row], list[str]]:
-    """The rows of preset ``name`` and a line per amplitude that did not converge (``system``:
-    overrides the preset)."""
+def study(name: str, system: System | None = None, scenario: str = "baseline") -> tuple[list[Row], list[str]]:
+    """The rows of preset ``name`` in ``scenario`` (``baseline`` or ``ec``: the default shaker)
+    and a line per amplitude that did not converge (``system``: overrides the preset)."""
     amplitudes, nc, sensors = CASES[name]
     system = make_system(name) if system is None else system
     modes = system.linear_modes()
@@ -74,10 +77,10 @@ def study(name: str, system: System | None = None) -> tuple[list[Row], list[str]
     guess = guess_m = None
     for X in amplitudes:
         sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, guess=g)
-                     for sc, g in (("baseline", guess), ("epmc", guess_m)))
+                     for sc, g in ((scenario, guess), ("epmc", guess_m)))
         if not (sol.converged and mode.converged):   # a step too far for the neighbour's guess
             sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc)
-                         for sc in ("baseline", "epmc"))
+                         for sc in (scenario, "epmc"))
         if not (sol.converged and mode.converged):
             bad = sol if not sol.converged else mode
             failed.append(f"X1 = {X:g} m: the {bad.scenario} orbit did not converge ({bad.status.value})")
@@ -93,10 +96,11 @@ def study(name: str, system: System | None = None) -> tuple[list[Row], list[str]
     return rows, failed
 
 
-def format_table(name: str, rows: list[Row], failed=()) -> str:
+def format_table(name: str, rows: list[Row], failed=(), scenario: str = "baseline") -> str:
     head = (f"{'X1 m':>9s} {'omega':>10s} {'mode':>9s} {'epmc':>9s} {'modal':>9s} {'frf':>9s} "
             f"{'frf_nc':>9s} {'epmc_s':>9s} {'modal_s':>9s} {'MAC':>8s}")
-    lines = [f"{name}: baseline phase resonance by hb (N_h 15); mode = the nonlinear mode's damping "
+    what = "baseline phase resonance" if scenario == "baseline" else "the shaker in the loop (EC, sandia_50lbf)"
+    lines = [f"{name}: {what} by hb (N_h 15); mode = the nonlinear mode's damping "
              f"(EPMC backbone) at the same drive amplitude", head]
     for r in rows:
         lines.append(f"{r.amplitude:9.3g} {r.omega:10.5g} {r.mode:9.5f} {r.epmc:9.5f} {r.modal:9.5f} "
@@ -111,6 +115,8 @@ def format_table(name: str, rows: list[Row], failed=()) -> str:
 def main() -> int:
     for name in CASES:
         print(format_table(name, *study(name)), end="\n\n", flush=True)
+    for name in EC_CASES:
+        print(format_table(name, *study(name, scenario="ec"), scenario="ec"), end="\n\n", flush=True)
     return 0
 
 
