@@ -19,7 +19,8 @@ def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonic
             solvers=None, progress=None) -> tuple[CaseResult, CaseResult]:
     """The PLL at ``levels`` force levels (those of hb at evenly spread grid points) and
     shooting at the force each PLL level settled to. Returns ``(pll, reference)``; the PLL's
-    time histories are in ``pll.extra["history"]``."""
+    time histories are in ``pll.extra["history"]``, each level's ``(level N, status name,
+    t_start s, t_end s, message)`` in ``pll.extra["levels"]``."""
     t0 = time.perf_counter()
     base = dict(system=system_name, scenario=scenario)
     system = make_system(system_name)
@@ -27,8 +28,11 @@ def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonic
     run = load("pll", solvers).run_experiment(system, forces, mode="force")
     pts = tuple(Point(amplitude=lv.solution.amplitude if lv.solution is not None else float("nan"), match=0,
                       solution=lv.solution, message=lv.message or lv.status.value) for lv in run.levels)
+    # the levels' time spans and outcomes, so the time-history figure can say where a level
+    # jumped or lost the resonance
+    spans = tuple((lv.level, lv.status.name, lv.t_start, lv.t_end, lv.message) for lv in run.levels)
     pll = CaseResult(**base, solver="pll", available=True, points=pts, seconds=time.perf_counter() - t0,
-                     extra={"history": run.history})
+                     extra={"history": run.history, "levels": spans, "settings": run.settings})
     shoot = load("shooting", solvers)
     ref_pts = []
     for p in pll.points:

@@ -2,7 +2,10 @@
 on top, and three new ones (solver disagreement, convergence in N_h, a PLL time history).
 
 Conventions: hb is a line (its continuation curve, or its grid points), shooting open circles,
-the PLL squares; one color per scenario in the scenario comparisons (Figs. 11-14). Figures are
+the PLL squares; one color per scenario in the scenario comparisons (Figs. 11-14). A curve
+against amplitude is drawn branch by branch (:mod:`compare.branches`): where it turns back in
+X1 each branch is its own labelled line, never one line zigzagging between the orbits of one
+amplitude. Every title names the system, the scenario and the solver settings. Figures are
 built on ``matplotlib.figure.Figure`` directly (no pyplot state), so the Agg canvas is used
 whatever the backend setting. Each function returns ``(figure, caption)``.
 """
@@ -14,7 +17,7 @@ from matplotlib.figure import Figure
 from systems import make_system
 
 from . import analytic
-from .metrics import point_metrics
+from .branches import all_amplitudes, hb_branches, segment_of
 
 SOLVER_STYLE = {
     "hb": dict(color="C0", lw=1.6),
@@ -29,13 +32,58 @@ LOG_X = {"duffing": False, "contact": True, "jenkins": True}  # the paper's Figs
 
 
 def _curve(cs):
-    """Metrics along hb's curve (continuation points, else grid points), in branch order."""
-    if cs is None or not cs.hb.available:
-        return []
-    system = make_system(cs.system)
-    if cs.hb.branch is not None and len(cs.hb.branch) > 1:
-        return [point_metrics(s, system) for s in cs.hb.branch if s.converged]
-    return cs.metrics_of("hb")
+    """Metrics along hb's continuation curve (else its grid points), in curve order: for the
+    figures against frequency, where the curve is drawn as one line."""
+    segs = [g for g in hb_branches(cs) if "past the curve" not in g.label]
+    rows = [r for g in segs for r in (g.rows if g is segs[0] else g.rows[1:])]
+    return rows
+
+
+# Branch colors of a single-system figure: the default cycle without shooting's orange (C1) and
+# the analytic lines' red (C3) and black.
+BRANCH_COLORS = ("C0", "C2", "C4", "C5", "C6", "C8", "C9", "C7")
+DASHES = ("-", "--", "-.", ":")
+
+
+def _branch_styles(n: int, color=None):
+    """``n`` line styles for the branches of one curve: with ``color`` (a scenario's), that color
+    fading a little along the curve; else one color of BRANCH_COLORS per branch. The dash
+    pattern cycles too, so neighbouring branches differ in both."""
+    from matplotlib.colors import to_rgb
+
+    if color is None:
+        return [dict(color=BRANCH_COLORS[i % len(BRANCH_COLORS)], ls=DASHES[i % 4]) for i in range(n)]
+    base = np.array(to_rgb(color))
+    return [dict(color=tuple(base + (1.0 - base) * t), ls=DASHES[i % 4])
+            for i, t in enumerate(np.linspace(0.0, 0.45, n) if n > 1 else [0.0])]
+
+
+def _draw_branches(ax, segs, xkey, ykey, *, color=None, prefix="hb", lw=1.6, ykey_fn=None):
+    """Each branch of ``segs`` as its own labelled line (one label when there is one branch)."""
+    for seg, st in zip(segs, _branch_styles(len(segs), color)):
+        y = ykey_fn(seg) if ykey_fn else seg.arr(ykey)
+        label = f"{prefix} {seg.label}" if seg.label else prefix
+        ax.plot(seg.arr(xkey), y, lw=lw, label=label, **st)
+
+
+def _settings(cs) -> str:
+    """The solver settings of a case, for a title: hb's N_h and AFT samples, shooting's scheme."""
+    parts = []
+    hb = next((p.solution for p in cs.hb.points if p.ok), None) if cs is not None and cs.hb.available else None
+    if hb is not None:
+        parts.append(f"hb N_h = {hb.settings.get('harmonics')}, {hb.settings.get('n_samples')} AFT samples")
+    sh = (next((p.solution for p in cs.shooting.points if p.ok), None)
+          if cs is not None and cs.shooting is not None and cs.shooting.available else None)
+    if sh is not None:
+        parts.append(f"shooting {sh.settings.get('tableau')} rtol {sh.settings.get('rtol'):g}")
+    return "; ".join(parts)
+
+
+def _full_range(cs, n=200):
+    """A geometric grid over every amplitude the case computed (for the analytic lines)."""
+    X = all_amplitudes(cs)
+    X = X[np.isfinite(X) & (X > 0)]
+    return np.geomspace(X.min(), X.max(), n) if X.size else X
 
 
 def _arr(rows, key):
@@ -61,7 +109,7 @@ HARMONIC_FLOOR = 1e-8
 def fig_harmonics(results, system_name, number):
     """Figs. 2, 3, 5: displacement harmonic magnitudes against frequency (baseline)."""
     cs = results.get((system_name, "baseline"))
-    fig = Figure(figsize=(7, 4.5))
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.add_subplot()
     rows = _curve(cs)
     if rows:
@@ -86,9 +134,11 @@ def fig_harmonics(results, system_name, number):
         _missing(ax, _why(cs))
     ax.set_xlabel("fundamental frequency $\\omega$ [rad/s]")
     ax.set_ylabel("$|X_n|$ [m]")
-    ax.set_title(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, displacement harmonics (hb lines, shooting o)")
+    ax.set_title(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline: displacement harmonics\n"
+                 f"hb continuation (lines; {_settings(cs)}), shooting (o)", fontsize=9)
     ax.grid(alpha=0.3)
-    return fig, f"Fig. {number}. Magnitudes of the displacement harmonics against the fundamental frequency, {SYSTEM_LABEL[system_name]}, baseline."
+    return fig, (f"Fig. {number}. Magnitudes of the displacement harmonics against the fundamental frequency, "
+                 f"{SYSTEM_LABEL[system_name]}, baseline: hb's continuation curve (lines), shooting (circles).")
 
 
 def _harmonic_colors(n: int):
@@ -98,47 +148,64 @@ def _harmonic_colors(n: int):
     return [colormaps["viridis"](x) for x in np.linspace(0.0, 0.9, max(n, 1))][:n]
 
 
+IDENTIFIER_STYLE = (("zeta_epmc", "-", "EPMC (Eq. 9)"), ("zeta_modal", "--", "modal power (Eq. 25)"),
+                    ("zeta_frf", ":", "FRF (Eq. 28)"))
+
+
 def fig_identifiers(results):
-    """Fig. 6: damping ratios from EPMC, modal power and FRF against amplitude."""
-    fig = Figure(figsize=(12, 4))
+    """Fig. 6: damping ratios from EPMC, modal power and FRF against amplitude, along hb's
+    curve branch by branch (one color per branch, one dash pattern per identifier)."""
+    fig = Figure(figsize=(13, 4.6), layout="constrained")
     axes = fig.subplots(1, 3)
+    settings = ""
     for ax, name in zip(axes, SYSTEM_LABEL):
         cs = results.get((name, "baseline"))
-        rows = cs.metrics_of("hb") if cs else []
-        if rows:
-            X = _arr(rows, "amplitude")
-            for key, ls, lab in (("zeta_epmc", "-", "EPMC (Eq. 9)"), ("zeta_modal", "--", "modal power (Eq. 25)"),
-                                 ("zeta_frf", ":", "FRF (Eq. 28)")):
-                ax.plot(X, _arr(rows, key), ls=ls, lw=1.8, label=lab)
+        segs = hb_branches(cs)
+        settings = settings or _settings(cs)
+        if segs:
+            colors = [st["color"] for st in _branch_styles(len(segs))]
+            for seg, c in zip(segs, colors):
+                for key, ls, _ in IDENTIFIER_STYLE:
+                    ax.plot(seg.arr("X1"), seg.arr(key), ls=ls, lw=1.6, color=c)
+                if seg.label:
+                    ax.plot([], [], color=c, lw=3, label=f"hb {seg.label}")
+            for key, ls, lab in IDENTIFIER_STYLE:
+                ax.plot([], [], ls=ls, color="k", lw=1.4, label=lab)
             sh = cs.metrics_of("shooting")
             if sh:
-                ax.plot(_arr(sh, "amplitude"), _arr(sh, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting (EPMC)")
+                ax.plot(_arr(sh, "X1"), _arr(sh, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting (EPMC)")
             lin = make_system(name).linear_modes().zeta[0]
             ax.axhline(lin, color="0.5", lw=0.8, label="linear")
-            ax.legend(fontsize=7)
+            if len(segs) > 1:  # a long legend: below the panel, off the curves
+                ax.legend(fontsize=6.5, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+            else:
+                ax.legend(fontsize=6.5)
         else:
             _missing(ax, _why(cs))
         if LOG_X[name]:
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel("damping ratio $\\zeta$ [-]")
-        ax.set_title(SYSTEM_LABEL[name])
+        ax.set_title(SYSTEM_LABEL[name], fontsize=10)
         ax.grid(alpha=0.3)
-    fig.suptitle("Fig. 6: damping ratios from the three identifiers (baseline)")
-    fig.tight_layout()
-    return fig, "Fig. 6. Amplitude-dependent damping ratios from the three identifiers (they coincide for these SDOF systems)."
+    fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline ({settings})", fontsize=11)
+    return fig, ("Fig. 6. Amplitude-dependent damping ratios from the three identifiers along hb's curve "
+                 "(they coincide for these SDOF systems). The Jenkins curve turns back in X1 five times: each "
+                 "branch between two turning points is its own color, numbered from the stuck state; the "
+                 "damping ratios up to ~9 belong to the winding orbits at X1 = 0.01-0.04 m.")
 
 
 def fig_first_order(results, system_name, number):
     """Figs. 7-9: hb against the first-order approximation (and, beyond the paper, the
-    second order for Duffing and the first order with the mean for the contact gap)."""
+    second order for Duffing and the first order with the mean for the contact gap), the
+    analytic lines over every amplitude the case computed."""
     cs = results.get((system_name, "baseline"))
-    fig = Figure(figsize=(11, 4))
+    fig = Figure(figsize=(12, 4.6), layout="constrained")
     axes = fig.subplots(1, 2)
-    rows = _curve(cs)
+    segs = hb_branches(cs)
     system = make_system(system_name)
-    if rows:
-        X = _arr(rows, "X1")
+    if segs:
+        X = _full_range(cs)
         fo = analytic.first_order(system, X)
         extra = None
         if system_name == "duffing":
@@ -149,7 +216,7 @@ def fig_first_order(results, system_name, number):
             extra = ("first order with the mean", fm.omega, fm.zeta)
         for ax, key, fkey, lab in ((axes[0], "omega", "omega", "$\\omega$ [rad/s]"),
                                    (axes[1], "zeta_epmc", "zeta", "$\\zeta$ [-]")):
-            ax.plot(X, _arr(rows, key), **SOLVER_STYLE["hb"], label="hb (N_h = 15)")
+            _draw_branches(ax, segs, "X1", key, prefix="hb")
             ax.plot(X, getattr(fo, fkey), "k--", lw=1.2, label="first order (paper Sec. 5)")
             if extra is not None:
                 ax.plot(X, extra[1] if key == "omega" else extra[2], "C3-.", lw=1.2, label=extra[0])
@@ -157,7 +224,9 @@ def fig_first_order(results, system_name, number):
             if sh:
                 ax.plot(_arr(sh, "X1"), _arr(sh, key), **SOLVER_STYLE["shooting"], label="shooting")
             ax.set_ylabel(lab)
-            ax.legend(fontsize=8)
+        # one legend for both panels, below them: the branches' legend is long
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", fontsize=7,
+                   ncol=min(5, len(axes[0].lines)))
     else:
         for ax in axes:
             _missing(ax, _why(cs))
@@ -166,28 +235,30 @@ def fig_first_order(results, system_name, number):
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.grid(alpha=0.3)
-    axes[0].set_title("resonant frequency")
-    axes[1].set_title("damping ratio (EPMC)")
-    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, hb against the analytic approximations")
-    fig.tight_layout()
-    return fig, f"Fig. {number}. hb and shooting against the first-order approximation, {SYSTEM_LABEL[system_name]}."
+    axes[0].set_title("resonant frequency", fontsize=10)
+    axes[1].set_title("damping ratio (EPMC)", fontsize=10)
+    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline: hb against the analytic approximations "
+                 f"({_settings(cs)})", fontsize=11)
+    return fig, (f"Fig. {number}. hb and shooting against the first-order approximation, {SYSTEM_LABEL[system_name]}, "
+                 "baseline; hb's curve drawn branch by branch, the analytic lines over the whole computed range.")
 
 
 def fig_scenarios(results, system_name, number):
     """Figs. 12-14 (Fig. 11's force harmonics and phases for Duffing in fig_forces): damping
-    ratio, fundamental force and frequency for baseline, MPPR and EC."""
-    fig = Figure(figsize=(13, 4))
+    ratio, fundamental force and frequency for baseline, MPPR and EC, hb branch by branch."""
+    fig = Figure(figsize=(14, 4.8), layout="constrained")
     axes = fig.subplots(1, 3)
-    absent = []
+    absent, settings = [], ""
     for scenario, color in SCENARIO_COLOR.items():
         cs = results.get((system_name, scenario))
-        rows = _curve(cs)
-        if not rows:
+        segs = hb_branches(cs)
+        if not segs:
             absent.append(f"{SCENARIO_LABEL[scenario]}: {_why(cs).splitlines()[-1]}")
             continue
+        settings = settings or _settings(cs)
         sh = cs.metrics_of("shooting")
         for ax, key in zip(axes, ("zeta_epmc", "F1", "omega")):
-            ax.plot(_arr(rows, "X1"), _arr(rows, key), color=color, lw=1.6, label=f"{SCENARIO_LABEL[scenario]} (hb)")
+            _draw_branches(ax, segs, "X1", key, color=color, prefix=f"{SCENARIO_LABEL[scenario]} (hb)")
             if sh:
                 ax.plot(_arr(sh, "X1"), _arr(sh, key), ls="none", marker="o", mfc="none", color=color, ms=6,
                         label=f"{SCENARIO_LABEL[scenario]} (shooting)")
@@ -197,20 +268,21 @@ def fig_scenarios(results, system_name, number):
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel(lab)
-        ax.set_title(title)
+        ax.set_title(title, fontsize=10)
         ax.grid(alpha=0.3)
-        if ax.lines:
-            ax.legend(fontsize=7)
+    if axes[0].lines:
+        axes[0].legend(fontsize=6.5, ncol=1 + (len(axes[0].lines) > 10))
     if absent:
         axes[0].text(0.02, 0.02, "\n".join(absent), transform=axes[0].transAxes, fontsize=7, va="bottom")
-    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline / MPPR / EC")
-    fig.tight_layout()
-    return fig, f"Fig. {number}. Damping ratio, fundamental force and frequency for the three scenarios, {SYSTEM_LABEL[system_name]}."
+    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline / MPPR / EC ({settings})", fontsize=11)
+    return fig, (f"Fig. {number}. Damping ratio, fundamental force and frequency for the three scenarios, "
+                 f"{SYSTEM_LABEL[system_name]}; hb lines branch by branch (shades of the scenario's color), "
+                 "shooting circles.")
 
 
 def fig_forces(results):
     """Fig. 11: Duffing displacement and force harmonics per scenario, EC relative phases."""
-    fig = Figure(figsize=(13, 7.5))
+    fig = Figure(figsize=(13, 7.5), layout="constrained")
     axes = fig.subplots(2, 3).ravel()
     panels = [("baseline", "ratios", "(a) displacement, baseline"), ("ec", "ratios", "(b) displacement, EC"),
               ("baseline", "force_ratios", "(c) force, baseline"), ("mppr", "force_ratios", "(d) force, MPPR"),
@@ -236,30 +308,37 @@ def fig_forces(results):
         ax.set_ylabel({"ratios": "$|X_n|$ [m]", "force_ratios": "$|F_n|$ [N]",
                        "force_phase": "lag of $X_n$ behind $F_n$ [deg]"}[key])
         ax.legend(fontsize=6, ncol=2)
-    fig.suptitle("Fig. 11: Duffing oscillator, harmonics of displacement and force per scenario (hb)")
-    fig.tight_layout()
+    fig.suptitle("Fig. 11: Duffing oscillator, harmonics of displacement and force per scenario "
+                 f"(hb continuation, {_settings(results.get(('duffing', 'baseline')))})", fontsize=11)
     return fig, "Fig. 11. Duffing oscillator: displacement and force harmonics for baseline, MPPR and EC, and the EC displacement-force phases."
 
 
 def fig_normalized(results):
     """Fig. 15: MPPR displacement harmonics normalized by the fundamental, against amplitude."""
-    fig = Figure(figsize=(13, 4))
+    fig = Figure(figsize=(13, 4.6), layout="constrained")
     axes = fig.subplots(1, 3)
+    settings = ""
     for ax, name in zip(axes, SYSTEM_LABEL):
         cs = results.get((name, "mppr"))
-        rows = _curve(cs)
-        if rows:
-            X = _arr(rows, "X1")
-            data = np.array([r["ratios"] for r in rows])
+        segs = hb_branches(cs)
+        if segs:
+            settings = settings or _settings(cs)
             step = 2 if make_system(name).odd else 1
-            for n in range(0 if step == 1 else 3, min(data.shape[1], 12), step):
-                if n == 1:
-                    continue
-                ax.semilogy(X, np.maximum(data[:, n], 1e-16), lw=1.2, label="mean" if n == 0 else f"n = {n}")
+            orders = [n for n in range(0 if step == 1 else 3, min(len(segs[0].rows[0]["ratios"]), 12), step) if n != 1]
+            colors = dict(zip(orders, _harmonic_colors(len(orders))))
+            for i, seg in enumerate(segs):
+                data = np.array([r["ratios"] for r in seg.rows])
+                for n in orders:
+                    ax.semilogy(seg.arr("X1"), np.maximum(data[:, n], 1e-16), lw=1.2, color=colors[n],
+                                ls=["-", "--", "-.", ":"][i % 4],
+                                label=("mean" if n == 0 else f"n = {n}") if i == 0 else None)
+            if len(segs) > 1:
+                for i, seg in enumerate(segs):
+                    ax.plot([], [], color="k", ls=["-", "--", "-.", ":"][i % 4], label=f"hb {seg.label}")
             sh = cs.metrics_of("shooting")
             if sh:
                 ax.semilogy(_arr(sh, "X1"), [r["ratios"][3] for r in sh], **SOLVER_STYLE["shooting"], label="n = 3, shooting")
-            ax.legend(fontsize=7, ncol=2)
+            ax.legend(fontsize=6.5, ncol=2)
             ax.set_ylim(1e-8, 2)
         else:
             _missing(ax, _why(cs))
@@ -267,16 +346,17 @@ def fig_normalized(results):
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel("$|X_n| / |X_1|$ [-]")
-        ax.set_title(f"{SYSTEM_LABEL[name]} (MPPR)")
+        ax.set_title(f"{SYSTEM_LABEL[name]} (MPPR)", fontsize=10)
         ax.grid(alpha=0.3)
-    fig.suptitle("Fig. 15: displacement harmonics normalized by the fundamental (MPPR)")
-    fig.tight_layout()
-    return fig, "Fig. 15. Higher displacement harmonics normalized by the fundamental, MPPR."
+    fig.suptitle(f"Fig. 15: displacement harmonics normalized by the fundamental, MPPR (hb lines, {settings})",
+                 fontsize=11)
+    return fig, "Fig. 15. Higher displacement harmonics normalized by the fundamental, MPPR; hb lines, shooting circles (n = 3)."
 
 
 def fig_disagreement(results):
-    """New: hb-against-shooting relative difference in omega and zeta against amplitude."""
-    fig = Figure(figsize=(12, 4))
+    """New: hb-against-shooting relative difference in omega and zeta against amplitude, one
+    line per system, scenario and branch of hb's curve (the matched points of one branch)."""
+    fig = Figure(figsize=(13, 5), layout="constrained")
     axes = fig.subplots(1, 2)
     for (name, scenario), cs in results.items():
         hb = {(round(r["amplitude"], 12), r["match"]): r for r in cs.metrics_of("hb")}
@@ -284,39 +364,52 @@ def fig_disagreement(results):
                  if (k := (round(r["amplitude"], 12), r["match"])) in hb]
         if not pairs:
             continue
-        X = [s["X1"] for _, s in pairs]
-        style = dict(marker="o", ls="-" if scenario == "baseline" else "--", color={"duffing": "C0", "contact": "C1", "jenkins": "C2"}[name])
-        for ax, key in zip(axes, ("omega", "zeta_epmc")):
-            d = [max(abs(h[key] - s[key]) / abs(s[key]), 1e-17) for h, s in pairs]
-            ax.loglog(X, d, **style, label=f"{name}/{SCENARIO_LABEL[scenario]}")
+        segs = hb_branches(cs)
+        groups = {}
+        for h, s in pairs:
+            groups.setdefault(segment_of(segs, h["X1"], h["omega"]), []).append((h, s))
+        color = {"duffing": "C0", "contact": "C1", "jenkins": "C2"}[name]
+        for g, (seg_index, members) in enumerate(sorted(groups.items())):
+            members.sort(key=lambda hs: hs[1]["X1"])
+            X = [s["X1"] for _, s in members]
+            label = f"{name}/{SCENARIO_LABEL[scenario]}"
+            if len(groups) > 1 and segs[seg_index].label:
+                label += f" {segs[seg_index].label.split(' (')[0]}"
+            style = dict(marker="os^vD<>"[g % 7], ls="-" if scenario == "baseline" else "--", color=color,
+                         mfc="none" if scenario == "ec" else color, ms=5)
+            for ax, key in zip(axes, ("omega", "zeta_epmc")):
+                d = [max(abs(h[key] - s[key]) / abs(s[key]), 1e-17) for h, s in members]
+                ax.loglog(X, d, **style, label=label)
     for ax, q in zip(axes, ("$\\omega$", "$\\zeta$")):
         ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="solver floor 1e-8")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel(f"|hb - shooting| / |shooting| in {q}")
         ax.grid(alpha=0.3, which="both")
-        if ax.lines:
-            ax.legend(fontsize=7)
-        else:
+        if not ax.lines:
             _missing(ax, "shooting not available")
-    fig.suptitle("Solver disagreement against amplitude (hb N_h = 15 against shooting)")
-    fig.tight_layout()
-    return fig, "New. Relative difference between hb (N_h = 15) and shooting against amplitude."
+    if axes[1].lines:
+        axes[1].legend(fontsize=6.5, ncol=2, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.suptitle("Solver disagreement against amplitude, every system and scenario "
+                 "(hb N_h = 15 against shooting DOP853 rtol 1e-12; solid baseline, dashed MPPR and EC)", fontsize=11)
+    return fig, ("New. Relative difference between hb (N_h = 15) and shooting against amplitude; one line per "
+                 "system, scenario and branch of hb's curve.")
 
 
 def fig_convergence(convergence):
     """New: hb error against N_h (log-log), with the fitted rates."""
-    fig = Figure(figsize=(7, 4.5))
+    fig = Figure(figsize=(7.5, 4.8), layout="constrained")
     ax = fig.add_subplot()
     for i, (name, c) in enumerate(convergence.items()):
         if np.all(~np.isfinite(c.error)):
             continue
         unit = "/harmonic" if c.model == "exponential" else ""
         ax.loglog(c.harmonics, np.maximum(c.error, 1e-17), "o-", color=f"C{i}",
-                  label=f"{name} at X1 = {c.amplitude:g} m: {c.model}, rate {c.rate:.2f}{unit}")
+                  label=f"{name}, baseline, X1 = {c.amplitude:g} m: {c.model}, rate {c.rate:.2f}{unit}")
     ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="solver floor 1e-8")
     ax.set_xlabel("number of harmonics $N_h$")
     ax.set_ylabel("|omega_hb - omega_ref| / omega_ref")
-    ax.set_title("Convergence of hb in $N_h$ (reference: shooting)")
+    ax.set_title("Convergence of hb in $N_h$, baseline (each N_h started from hb at N_h = 15;\n"
+                 "reference: shooting DOP853 rtol 1e-12 at the same X1)", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     if len(ax.lines) > 1:
         ax.legend(fontsize=7)
@@ -325,24 +418,80 @@ def fig_convergence(convergence):
     return fig, "New. hb-against-shooting difference in omega against the number of harmonics, with the measured rates."
 
 
-def fig_pll_history(history):
-    """New: a PLL time history (frequency and phase error against time)."""
-    fig = Figure(figsize=(10, 4.5))
-    axes = fig.subplots(2, 1, sharex=True)
-    if history is None:
-        for ax in axes:
-            _missing(ax, "PLL time history not available")
+_OUTCOME = {"CONVERGED": "settled", "JUMPED": "jumped to another orbit"}
+
+
+def _level_outcome(status: str, message: str) -> str:
+    if "lost the resonance" in message:
+        return "LOST THE RESONANCE"
+    return _OUTCOME.get(status, status.lower().replace("_", " "))
+
+
+def fig_pll_history(results):
+    """New: the simulated PLL tests of the baseline cases, one row per system: the loop's
+    frequency and phase error against time, each level's span shaded and labelled with its
+    outcome (settled, jumped, lost the resonance), and the damping ratio of each settled level
+    against shooting solved at the PLL's force and hb's curve."""
+    runs = [(name, cs) for name in SYSTEM_LABEL
+            if (cs := results.get((name, "baseline"))) is not None and cs.pll is not None
+            and cs.pll.available and "history" in cs.pll.extra]
+    fig = Figure(figsize=(14, 3.3 * max(len(runs), 1)), layout="constrained")
+    if not runs:
+        _missing(fig.add_subplot(), "PLL time history not available")
+        return fig, "New. PLL time histories: not available."
+    axes = fig.subplots(len(runs), 3, squeeze=False, width_ratios=[1.3, 1.3, 1])
+    for row, (name, cs) in zip(axes, runs):
+        h = cs.pll.extra["history"]
+        t = np.asarray(h["t"])
+        row[0].plot(t, h["omega"], color="C2", lw=0.9)
+        row[0].set_ylabel("$\\Omega$ [rad/s]")
+        row[1].semilogy(t, np.maximum(np.abs(np.asarray(h["eps"])), 1e-12), color="C2", lw=0.7)
+        row[1].set_ylabel("|phase error| [rad]")
+        for i, (level, status, ta, tb, msg) in enumerate(cs.pll.extra.get("levels", ())):
+            outcome = _level_outcome(status, msg)
+            bad = outcome not in ("settled",)
+            for ax in row[:2]:
+                ax.axvspan(ta, tb, color="C3" if bad else "0.85", alpha=0.25 if bad else 0.35, lw=0)
+            row[0].text(0.5 * (ta + tb), 0.97, f"level {i + 1}\n{outcome}", transform=row[0].get_xaxis_transform(),
+                        ha="center", va="top", fontsize=6.5, color="C3" if bad else "k",
+                        fontweight="bold" if bad else "normal")
+        for ax in row[:2]:
+            ax.set_xlabel("time [s]")
+            ax.grid(alpha=0.3)
+        row[0].set_title(f"{SYSTEM_LABEL[name]}, baseline, force-stepped PLL: frequency", fontsize=9)
+        row[1].set_title(f"{SYSTEM_LABEL[name]}: phase error (locked below ~1e-6 rad)", fontsize=9)
+        _pll_damping(row[2], cs)
+    pll_set = next((s for *_, s in [(None, cs.pll.extra.get("settings"))] if s), None)
+    detail = (f" ({pll_set['pll']['detector']} detector, {pll_set['pll']['steps_per_period']} steps/period, "
+              f"{pll_set['pll']['tableau']})") if pll_set else ""
+    fig.suptitle(f"Simulated stepped PLL tests, baseline{detail}: red levels did not settle on the followed orbit",
+                 fontsize=11)
+    return fig, ("New. The simulated PLL tests of the baseline cases: the loop's frequency and phase error over "
+                 "time with each level's outcome marked (red: jumped or lost the resonance), and the damping "
+                 "ratio of the settled levels against shooting at the PLL's force and hb's curve.")
+
+
+def _pll_damping(ax, cs):
+    """Damping ratio (EPMC) of the PLL's settled levels against shooting at the same force and
+    hb's curve, against amplitude."""
+    segs = hb_branches(cs)
+    if segs:
+        _draw_branches(ax, segs, "X1", "zeta_epmc", color="C0", prefix="hb", lw=1.2)
+    ref = cs.metrics_of("pll_ref")
+    if ref:
+        ax.plot(_arr(ref, "X1"), _arr(ref, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting at the PLL's force")
+    pll = cs.metrics_of("pll")
+    if pll:
+        ax.plot(_arr(pll, "X1"), _arr(pll, "zeta_epmc"), **SOLVER_STYLE["pll"], label="PLL (settled)")
     else:
-        t = np.asarray(history["t"])
-        axes[0].plot(t, history["omega"], color="C2")
-        axes[0].set_ylabel("$\\Omega$ [rad/s]")
-        axes[1].plot(t, np.degrees(history["eps"]), color="C2")
-        axes[1].set_ylabel("phase error [deg]")
-    axes[1].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    axes[0].set_title("Simulated PLL test: frequency and phase error over time")
-    return fig, "New. A PLL time history: the loop's frequency and phase error while it steps through the levels."
+        _missing(ax, "no PLL level settled")
+    if LOG_X[cs.system]:
+        ax.set_xscale("log")
+    ax.set_xlabel("$X_1$ [m]")
+    ax.set_ylabel("$\\zeta$ (EPMC) [-]")
+    ax.set_title("damping ratio of the settled levels", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6)
 
 
 def fig_curve_organization(curves, results=None):
@@ -350,14 +499,16 @@ def fig_curve_organization(curves, results=None):
     hb's branches (from the stuck state; the large-slip branch from the first-order guess),
     shooting's arc continuation on top, turning points in X1, the junction of the branches and
     the PLL's settled points."""
-    fig = Figure(figsize=(10, 6))
+    fig = Figure(figsize=(10, 6), layout="constrained")
     ax = fig.subplots()
     if curves is None or not curves.hb:
         _missing(ax, "no curves computed")
         return fig, "New. Organization of the Jenkins phase-resonance curve: not available."
     style = {"stuck": "-", "large_down": "--", "large_up": "--"}
     label = {"stuck": "from the stuck state", "large_down": "large-slip branch", "large_up": None}
+    nh = "?"
     for name, b in curves.hb.items():
+        nh = b[0].harmonics if len(b) else nh
         lab = label[name] and f"hb N_h = {b[0].harmonics if len(b) else '?'} {label[name]}"
         ax.plot(b.omega, b.amplitude, ls=style[name], color="C0", lw=1.4, label=lab)
     first = True
@@ -388,7 +539,10 @@ def fig_curve_organization(curves, results=None):
     ax.set_ylabel("$X_1$ [m]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, loc="upper right")
-    ax.set_title("Jenkins oscillator, baseline: organization of the phase-resonance curve")
+    sh = next((b[0] for b in curves.shooting.values() if len(b)), None)
+    sset = f"; shooting {sh.settings.get('tableau')} rtol {sh.settings.get('rtol'):g}" if sh is not None else ""
+    ax.set_title(f"Jenkins oscillator, baseline: organization of the phase-resonance curve\n"
+                 f"(hb N_h = {nh}{sset})", fontsize=10)
     j = ("the branches join at X1 = {:.4g} m, omega = {:.4g} rad/s".format(*curves.junction[:2])
          if curves.junction is not None else "no junction of the branches found")
     return fig, (f"New. The Jenkins baseline phase-resonance curve: hb's branch from the stuck state and "

@@ -167,15 +167,8 @@ FIGURES = [
     ("fig15_normalized_harmonics", lambda r: plots.fig_normalized(r.results)),
     ("new_solver_disagreement", lambda r: plots.fig_disagreement(r.results)),
     ("new_convergence", lambda r: plots.fig_convergence(r.convergence)),
-    ("new_pll_time_history", lambda r: plots.fig_pll_history(_pll_history(r))),
+    ("new_pll_time_history", lambda r: plots.fig_pll_history(r.results)),
 ]
-
-
-def _pll_history(report):
-    for cs in report.results.values():
-        if cs.pll is not None and cs.pll.available and "history" in cs.pll.extra:
-            return cs.pll.extra["history"]
-    return None
 
 
 def _fmt(v, spec=".2e"):

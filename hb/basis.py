@@ -18,6 +18,7 @@ do not alias onto ``0..N`` when ``S >= 4N + 1`` (NLvib ``HB_residual.m``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -31,6 +32,24 @@ def default_samples(harmonics: int, smooth: bool) -> int:
     S = 1024 it is ~1e-5 relative in the force and ~1e-6 in omega (contact, Jenkins)."""
     need = 4 * harmonics + 1 if smooth else 64 * (harmonics + 1)
     return int(2 ** int(np.ceil(np.log2(need))))
+
+
+@lru_cache(maxsize=16)
+def _tables(harmonics: int, n_samples: int, odd_only: bool):
+    """``(orders, E, index)`` of a basis, computed once per size: a continuation builds the same
+    basis at every point, and ``E`` (the samples of every basis function, read-only) costs
+    ~10 ms at N = 63, S = 16384. ``index[n]`` is the position of ``c_n`` (``n >= 1``)."""
+    step = 2 if odd_only else 1
+    orders = np.arange(1, harmonics + 1, step)
+    orders.setflags(write=False)
+    theta = 2.0 * np.pi * np.arange(n_samples) / n_samples
+    cols = [] if odd_only else [np.ones_like(theta)]
+    for n in orders:
+        cols += [np.cos(n * theta), np.sin(n * theta)]
+    E = np.column_stack(cols)
+    E.setflags(write=False)
+    index = {int(n): int(not odd_only) + 2 * k for k, n in enumerate(orders)}
+    return orders, E, index
 
 
 @dataclass(frozen=True)
@@ -47,21 +66,16 @@ class HBBasis:
     odd_only: bool
     orders: np.ndarray = field(init=False, repr=False)
     E: np.ndarray = field(init=False, repr=False)
+    _index: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         check_int("n_dof", self.n_dof, 1)
         check_int("harmonics", self.harmonics, 1)
         check_int("n_samples", self.n_samples, 2 * self.harmonics + 1)
-        step = 2 if self.odd_only else 1
-        orders = np.arange(1, self.harmonics + 1, step)
+        orders, E, index = _tables(self.harmonics, self.n_samples, self.odd_only)
         object.__setattr__(self, "orders", orders)
-        theta = 2.0 * np.pi * np.arange(self.n_samples) / self.n_samples
-        cols = [] if self.odd_only else [np.ones_like(theta)]
-        for n in orders:
-            cols += [np.cos(n * theta), np.sin(n * theta)]
-        E = np.column_stack(cols)
-        E.setflags(write=False)
         object.__setattr__(self, "E", E)
+        object.__setattr__(self, "_index", index)
 
     @property
     def dc(self) -> bool:
@@ -82,10 +96,9 @@ class HBBasis:
             if not self.dc:
                 raise InputError("harmonic 0 (the mean) is not in an odd-only basis")
             return 0
-        hits = np.flatnonzero(self.orders == n)
-        if hits.size == 0:
+        if n not in self._index:
             raise InputError(f"harmonic {n} is not in the basis (orders {self.orders.tolist()})")
-        return int(self.dc) + 2 * int(hits[0])
+        return self._index[n]
 
     def sin_index(self, n: int) -> int:
         """Position of ``s_n`` (``n >= 1``)."""
