@@ -1,19 +1,27 @@
 """Figures of a simulated PLL run (``shooting.experiment.PLLRun``): the stepped backbone over a
-reference curve, and the time histories of Omega, phase error, amplitude and force."""
+reference curve, the damping ratio of the settled levels, and the time histories of Omega,
+phase error, amplitude and force."""
 from __future__ import annotations
 
 from matplotlib.figure import Figure
 
+from systems import make_system
+
+from .metrics import point_metrics
+
 
 def pll_figure(run, reference=None) -> Figure:
-    """Backbone (X1 against omega; settled points, jumps marked) over ``reference`` (a Branch,
-    e.g. shooting or hb continuation), and the four time histories of ``run.history``."""
-    fig = Figure(figsize=(11, 7), constrained_layout=True)
+    """Backbone (X1 against omega; settled points, jumps marked) and damping ratio (EPMC, Eq. 9,
+    against X1) over ``reference`` (a Branch, e.g. shooting or hb continuation), and the four
+    time histories of ``run.history``. A level that lost the resonance is named in the title."""
+    fig = Figure(figsize=(11, 8), constrained_layout=True)
     gs = fig.add_gridspec(4, 2)
-    ax = fig.add_subplot(gs[:, 0])
+    ax = fig.add_subplot(gs[:2, 0])
+    damp = fig.add_subplot(gs[2:, 0])
+    ref_label = None
     if reference is not None and len(reference):
-        ax.plot(reference.omega, reference.amplitude, "-", color="0.6",
-                label=f"{reference[0].solver} continuation")
+        ref_label = f"{reference[0].solver} continuation"
+        ax.plot(reference.omega, reference.amplitude, "-", color="0.6", label=ref_label)
     ok = [s for s in run.branch if s.status.value == "converged"]
     jumped = [s for s in run.branch if s.status.name == "JUMPED"]
     ax.plot([s.omega for s in ok], [s.amplitude for s in ok], "o", label="PLL (settled)")
@@ -21,9 +29,12 @@ def pll_figure(run, reference=None) -> Figure:
         ax.plot([s.omega for s in jumped], [s.amplitude for s in jumped], "x", ms=9, label="PLL (jumped)")
     ax.set_xlabel("$\\omega$ [rad/s]")
     ax.set_ylabel("$X_1$ [m]")
-    ax.set_title(f"{run.system}: stepped PLL ({run.mode} mode)")
+    lost = [i + 1 for i, lv in enumerate(getattr(run, "levels", ())) if "lost the resonance" in (lv.message or "")]
+    note = f"; level {', '.join(map(str, lost))} LOST THE RESONANCE" if lost else ""
+    ax.set_title(f"{run.system}: stepped PLL ({run.mode} mode){note}", color="C3" if lost else "k")
     ax.grid(alpha=0.3)
     ax.legend()
+    _damping(damp, run, reference, ok, jumped, ref_label)
     h = run.history
     # with the shaker the level history is the DAQ voltage amplitude (shooting.pll_ec)
     level = "V, V" if _has_shaker(run) else "F, N"
@@ -38,6 +49,25 @@ def pll_figure(run, reference=None) -> Figure:
         a.grid(alpha=0.3)
     a.set_xlabel("t, s")
     return fig
+
+
+def _damping(ax, run, reference, ok, jumped, ref_label):
+    """The damping ratio (EPMC) of the settled (and jumped-to) levels against X1, over the
+    reference curve's."""
+    system = make_system(run.system)
+    if ref_label is not None:
+        ax.plot(reference.amplitude, [point_metrics(s, system)["zeta_epmc"] for s in reference], "-",
+                color="0.6", label=ref_label)
+    for sols, style, label in ((ok, "o", "PLL (settled)"), (jumped, "x", "PLL (jumped)")):
+        if sols:
+            ax.plot([s.amplitude for s in sols], [point_metrics(s, system)["zeta_epmc"] for s in sols], style,
+                    ms=9 if style == "x" else 6, label=label)
+    ax.set_xlabel("$X_1$ [m]")
+    ax.set_ylabel("$\\zeta$ (EPMC, Eq. 9) [-]")
+    ax.set_title("damping ratio at the settled levels")
+    ax.grid(alpha=0.3)
+    if ax.lines:
+        ax.legend()
 
 
 def _has_shaker(run) -> bool:

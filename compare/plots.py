@@ -66,17 +66,29 @@ def _draw_branches(ax, segs, xkey, ykey, *, color=None, prefix="hb", lw=1.6, yke
         ax.plot(seg.arr(xkey), y, lw=lw, label=label, **st)
 
 
-def _settings(cs) -> str:
-    """The solver settings of a case, for a title: hb's N_h and AFT samples, shooting's scheme."""
+def _settings(cs, shooting=True) -> str:
+    """The solver settings of a case, for a title: hb's N_h and AFT samples, shooting's scheme
+    (with ``shooting``)."""
     parts = []
     hb = next((p.solution for p in cs.hb.points if p.ok), None) if cs is not None and cs.hb.available else None
     if hb is not None:
         parts.append(f"hb N_h = {hb.settings.get('harmonics')}, {hb.settings.get('n_samples')} AFT samples")
     sh = (next((p.solution for p in cs.shooting.points if p.ok), None)
           if cs is not None and cs.shooting is not None and cs.shooting.available else None)
-    if sh is not None:
+    if sh is not None and shooting:
         parts.append(f"shooting {sh.settings.get('tableau')} rtol {sh.settings.get('rtol'):g}")
     return "; ".join(parts)
+
+
+def _shaker(results, system_name) -> str:
+    """`` (shaker NAME)`` of the system's EC case, from its records ("" when it did not run)."""
+    cs = results.get((system_name, "ec"))
+    sol = next((p.solution for p in cs.hb.points if p.ok), None) if cs is not None and cs.hb.available else None
+    name = (sol.settings.get("shaker") or {}).get("name") if sol is not None else None
+    return f" (shaker {name})" if name else ""
+
+
+SHOOTING_SETTINGS = "shooting DOP853 rtol 1e-12"  # the registry's default (shooting.api)
 
 
 def _full_range(cs, n=200):
@@ -155,40 +167,38 @@ IDENTIFIER_STYLE = (("zeta_epmc", "-", "EPMC (Eq. 9)"), ("zeta_modal", "--", "mo
 def fig_identifiers(results):
     """Fig. 6: damping ratios from EPMC, modal power and FRF against amplitude, along hb's
     curve branch by branch (one color per branch, one dash pattern per identifier)."""
-    fig = Figure(figsize=(13, 4.6), layout="constrained")
+    fig = Figure(figsize=(13, 4.8), layout="constrained")
     axes = fig.subplots(1, 3)
-    settings = ""
+    shared = {}
     for ax, name in zip(axes, SYSTEM_LABEL):
         cs = results.get((name, "baseline"))
         segs = hb_branches(cs)
-        settings = settings or _settings(cs)
         if segs:
-            colors = [st["color"] for st in _branch_styles(len(segs))]
-            for seg, c in zip(segs, colors):
+            styles = _branch_styles(len(segs))
+            for seg, st in zip(segs, styles):
                 for key, ls, _ in IDENTIFIER_STYLE:
-                    ax.plot(seg.arr("X1"), seg.arr(key), ls=ls, lw=1.6, color=c)
-                if seg.label:
-                    ax.plot([], [], color=c, lw=3, label=f"hb {seg.label}")
-            for key, ls, lab in IDENTIFIER_STYLE:
-                ax.plot([], [], ls=ls, color="k", lw=1.4, label=lab)
+                    ax.plot(seg.arr("X1"), seg.arr(key), ls=ls, lw=1.6, color=st["color"])
             sh = cs.metrics_of("shooting")
             if sh:
-                ax.plot(_arr(sh, "X1"), _arr(sh, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting (EPMC)")
+                shared["shooting (EPMC)"] = ax.plot(_arr(sh, "X1"), _arr(sh, "zeta_epmc"), **SOLVER_STYLE["shooting"])[0]
             lin = make_system(name).linear_modes().zeta[0]
-            ax.axhline(lin, color="0.5", lw=0.8, label="linear")
-            if len(segs) > 1:  # a long legend: below the panel, off the curves
-                ax.legend(fontsize=6.5, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
-            else:
-                ax.legend(fontsize=6.5)
+            shared["linear"] = ax.axhline(lin, color="0.5", lw=0.8)
+            if len(segs) > 1:  # the branches' colors, in the panel's empty upper right
+                ax.legend([ax.plot([], [], color=st["color"], lw=3)[0] for st in styles],
+                          [f"hb {seg.label}" for seg in segs], fontsize=6.5, loc="upper right")
         else:
             _missing(ax, _why(cs))
         if LOG_X[name]:
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel("damping ratio $\\zeta$ [-]")
-        ax.set_title(SYSTEM_LABEL[name], fontsize=10)
+        ax.set_title(f"{SYSTEM_LABEL[name]} ({_settings(cs, shooting=False)})", fontsize=9)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline ({settings})", fontsize=11)
+    handles = [axes[0].plot([], [], ls=ls, color="k", lw=1.4)[0] for _, ls, _ in IDENTIFIER_STYLE]
+    fig.legend(handles + list(shared.values()), [lab for *_, lab in IDENTIFIER_STYLE] + list(shared),
+               loc="outside lower center", ncol=5, fontsize=8)
+    fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline (hb lines, {SHOOTING_SETTINGS} circles)",
+                 fontsize=11)
     return fig, ("Fig. 6. Amplitude-dependent damping ratios from the three identifiers along hb's curve "
                  "(they coincide for these SDOF systems). The Jenkins curve turns back in X1 five times: each "
                  "branch between two turning points is its own color, numbered from the stuck state; the "
@@ -270,11 +280,13 @@ def fig_scenarios(results, system_name, number):
         ax.set_ylabel(lab)
         ax.set_title(title, fontsize=10)
         ax.grid(alpha=0.3)
-    if axes[0].lines:
-        axes[0].legend(fontsize=6.5, ncol=1 + (len(axes[0].lines) > 10))
+    if axes[0].lines:  # one legend for the three panels, below them, off the curves
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", fontsize=7,
+                   ncol=min(6, len(axes[0].lines)))
     if absent:
         axes[0].text(0.02, 0.02, "\n".join(absent), transform=axes[0].transAxes, fontsize=7, va="bottom")
-    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline / MPPR / EC ({settings})", fontsize=11)
+    fig.suptitle(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline / MPPR / EC{_shaker(results, system_name)}; "
+                 f"{settings}", fontsize=11)
     return fig, (f"Fig. {number}. Damping ratio, fundamental force and frequency for the three scenarios, "
                  f"{SYSTEM_LABEL[system_name]}; hb lines branch by branch (shades of the scenario's color), "
                  "shooting circles.")
@@ -317,14 +329,14 @@ def fig_normalized(results):
     """Fig. 15: MPPR displacement harmonics normalized by the fundamental, against amplitude."""
     fig = Figure(figsize=(13, 4.6), layout="constrained")
     axes = fig.subplots(1, 3)
-    settings = ""
     for ax, name in zip(axes, SYSTEM_LABEL):
         cs = results.get((name, "mppr"))
         segs = hb_branches(cs)
         if segs:
-            settings = settings or _settings(cs)
             step = 2 if make_system(name).odd else 1
-            orders = [n for n in range(0 if step == 1 else 3, min(len(segs[0].rows[0]["ratios"]), 12), step) if n != 1]
+            top = np.nanmax([r["ratios"] for g in segs for r in g.rows], axis=0)
+            # orders that stay below the axis floor (the contact gap's even harmonics under MPPR) are left out
+            orders = [n for n in range(0 if step == 1 else 3, min(len(top), 12), step) if n != 1 and top[n] > 1e-8]
             colors = dict(zip(orders, _harmonic_colors(len(orders))))
             for i, seg in enumerate(segs):
                 data = np.array([r["ratios"] for r in seg.rows])
@@ -346,10 +358,10 @@ def fig_normalized(results):
             ax.set_xscale("log")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel("$|X_n| / |X_1|$ [-]")
-        ax.set_title(f"{SYSTEM_LABEL[name]} (MPPR)", fontsize=10)
+        ax.set_title(f"{SYSTEM_LABEL[name]}, MPPR ({_settings(cs, shooting=False)})", fontsize=9)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 15: displacement harmonics normalized by the fundamental, MPPR (hb lines, {settings})",
-                 fontsize=11)
+    fig.suptitle(f"Fig. 15: displacement harmonics normalized by the fundamental, MPPR (hb lines, "
+                 f"{SHOOTING_SETTINGS} circles)", fontsize=11)
     return fig, "Fig. 15. Higher displacement harmonics normalized by the fundamental, MPPR; hb lines, shooting circles (n = 3)."
 
 
@@ -449,23 +461,26 @@ def fig_pll_history(results):
         row[1].set_ylabel("|phase error| [rad]")
         for i, (level, status, ta, tb, msg) in enumerate(cs.pll.extra.get("levels", ())):
             outcome = _level_outcome(status, msg)
-            bad = outcome not in ("settled",)
+            bad = outcome != "settled"
             for ax in row[:2]:
-                ax.axvspan(ta, tb, color="C3" if bad else "0.85", alpha=0.25 if bad else 0.35, lw=0)
-            row[0].text(0.5 * (ta + tb), 0.97, f"level {i + 1}\n{outcome}", transform=row[0].get_xaxis_transform(),
-                        ha="center", va="top", fontsize=6.5, color="C3" if bad else "k",
+                ax.axvline(ta, color="0.4", lw=0.7, ls="--")
+                if bad:
+                    ax.axvspan(ta, tb, color="C3", alpha=0.22, lw=0)
+            # staggered heights: short levels sit side by side
+            row[0].text(ta, 0.97 - 0.13 * (i % 2), f" level {i + 1}: {outcome}", transform=row[0].get_xaxis_transform(),
+                        ha="left", va="top", fontsize=6.5, color="C3" if bad else "k",
                         fontweight="bold" if bad else "normal")
         for ax in row[:2]:
             ax.set_xlabel("time [s]")
             ax.grid(alpha=0.3)
         row[0].set_title(f"{SYSTEM_LABEL[name]}, baseline, force-stepped PLL: frequency", fontsize=9)
-        row[1].set_title(f"{SYSTEM_LABEL[name]}: phase error (locked below ~1e-6 rad)", fontsize=9)
+        row[1].set_title(f"{SYSTEM_LABEL[name]}: phase error of the fundamental", fontsize=9)
         _pll_damping(row[2], cs)
-    pll_set = next((s for *_, s in [(None, cs.pll.extra.get("settings"))] if s), None)
+    pll_set = runs[0][1].pll.extra.get("settings")
     detail = (f" ({pll_set['pll']['detector']} detector, {pll_set['pll']['steps_per_period']} steps/period, "
               f"{pll_set['pll']['tableau']})") if pll_set else ""
-    fig.suptitle(f"Simulated stepped PLL tests, baseline{detail}: red levels did not settle on the followed orbit",
-                 fontsize=11)
+    fig.suptitle(f"Simulated stepped PLL tests, baseline{detail}; dashed lines: a new level starts; "
+                 "red: the level did not settle on the followed orbit", fontsize=11)
     return fig, ("New. The simulated PLL tests of the baseline cases: the loop's frequency and phase error over "
                  "time with each level's outcome marked (red: jumped or lost the resonance), and the damping "
                  "ratio of the settled levels against shooting at the PLL's force and hb's curve.")
@@ -474,9 +489,9 @@ def fig_pll_history(results):
 def _pll_damping(ax, cs):
     """Damping ratio (EPMC) of the PLL's settled levels against shooting at the same force and
     hb's curve, against amplitude."""
-    segs = hb_branches(cs)
-    if segs:
-        _draw_branches(ax, segs, "X1", "zeta_epmc", color="C0", prefix="hb", lw=1.2)
+    for i, seg in enumerate(hb_branches(cs)):  # hb's curve branch by branch, one legend entry
+        ax.plot(seg.arr("X1"), seg.arr("zeta_epmc"), color="C0", lw=1.2, ls=DASHES[i % 4],
+                label="hb curve (N_h = 15), branch by branch" if i == 0 else None)
     ref = cs.metrics_of("pll_ref")
     if ref:
         ax.plot(_arr(ref, "X1"), _arr(ref, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting at the PLL's force")
@@ -491,7 +506,7 @@ def _pll_damping(ax, cs):
     ax.set_ylabel("$\\zeta$ (EPMC) [-]")
     ax.set_title("damping ratio of the settled levels", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=6, loc="best")
 
 
 def fig_curve_organization(curves, results=None):
