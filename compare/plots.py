@@ -133,6 +133,13 @@ def fig_harmonics(results, system_name, number):
         for n in shown:
             ax.semilogy(w, np.where(ratios[:, n] > floor, ratios[:, n], np.nan), lw=1.3, color=colors[n],
                         label=("mean $|X_0|$" if n == 0 else f"n = {n}"))
+        past = [g for g in hb_branches(cs) if "past the curve" in g.label]
+        for g in past:  # the grid beyond the continuation's end: its own dotted line
+            data = np.array([r["ratios"] * r["X1"] for r in g.rows])
+            for n in shown:
+                ax.semilogy(g.arr("omega"), np.where(data[:, n] > floor, data[:, n], np.nan), ls=":", marker=".",
+                            ms=4, lw=1.0, color=colors[n])
+            ax.plot([], [], "k:", marker=".", label="hb grid points past\nthe curve's end")
         sh = cs.metrics_of("shooting")
         if sh:
             ws = _arr(sh, "omega")
@@ -147,7 +154,7 @@ def fig_harmonics(results, system_name, number):
     ax.set_xlabel("fundamental frequency $\\omega$ [rad/s]")
     ax.set_ylabel("$|X_n|$ [m]")
     ax.set_title(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline: displacement harmonics\n"
-                 f"hb continuation (lines; {_settings(cs)}), shooting (o)", fontsize=9)
+                 f"hb continuation lines ({_settings(cs, shooting=False)}), {SHOOTING_SETTINGS} circles", fontsize=9)
     ax.grid(alpha=0.3)
     return fig, (f"Fig. {number}. Magnitudes of the displacement harmonics against the fundamental frequency, "
                  f"{SYSTEM_LABEL[system_name]}, baseline: hb's continuation curve (lines), shooting (circles).")
@@ -313,8 +320,9 @@ def fig_forces(results):
         data = np.array([r[key] for r in rows])
         for n in range(1, min(data.shape[1], 16), 2):
             y = data[:, n] if key == "force_phase" else data[:, n] * scale
-            if key == "force_phase":
-                ax.plot(w, np.degrees(y), lw=1.2, label=f"n = {n}")
+            if key == "force_phase":  # NaN where the force harmonic is zero: no line, no legend entry
+                if np.isfinite(y).any():
+                    ax.plot(w, np.degrees(y), lw=1.2, label=f"n = {n}")
             elif np.nanmax(y) > 1e-10 * np.nanmax(scale):
                 ax.semilogy(w, y, lw=1.2, label=f"n = {n}")
         ax.set_ylabel({"ratios": "$|X_n|$ [m]", "force_ratios": "$|F_n|$ [N]",
@@ -550,6 +558,11 @@ def fig_curve_organization(curves, results=None):
             ax.plot(_arr(rows, "omega"), _arr(rows, "X1"), **SOLVER_STYLE["pll"], label="PLL (settled)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    from matplotlib.ticker import FuncFormatter
+
+    plain = FuncFormatter(lambda v, _: f"{v:g}")  # 0.6, 2, 3 rather than 6x10^-1, 2x10^0
+    ax.xaxis.set_major_formatter(plain)
+    ax.xaxis.set_minor_formatter(plain)
     ax.set_xlabel("$\\omega$ [rad/s]")
     ax.set_ylabel("$X_1$ [m]")
     ax.grid(alpha=0.3, which="both")
