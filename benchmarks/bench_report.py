@@ -88,13 +88,17 @@ def main(argv=None) -> None:
     ap.add_argument("--quick", action="store_true", help="time `nfa report --quick`")
     ap.add_argument("--fresh-venv", action="store_true",
                     help="run each cold report from a newly created and installed virtual environment")
+    ap.add_argument("--nfa", type=Path, default=Path(sys.executable).parent / "nfa",
+                    help="the nfa executable to time (default: the one beside this interpreter), e.g. "
+                         "another checkout's, for a before/after comparison")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error(f"--runs must be >= 1, got {args.runs}")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load0 = os.getloadavg()
     cmd = "nfa report" + (" --quick" if args.quick else "")
-    print(f"bench_report: `{cmd}`, {stamp}, commit {_commit()}")
+    print(f"bench_report: `{cmd}` ({args.nfa if not args.fresh_venv else 'fresh venv'}), {stamp}, "
+          f"commit {_commit()}")
     print(f"machine: {os.cpu_count()} cores (nproc), {_cpu_model()}, Python {platform.python_version()}")
     print(f"cold: empty numba cache (NUMBA_CACHE_DIR), fresh process"
           + (", fresh venv" if args.fresh_venv else ", the running interpreter's environment"))
@@ -102,7 +106,7 @@ def main(argv=None) -> None:
     for i in range(args.runs):
         with tempfile.TemporaryDirectory(prefix="nfa-bench-") as tmp:
             tmp = Path(tmp)
-            nfa = _fresh_venv(tmp / "venv") if args.fresh_venv else Path(sys.executable).parent / "nfa"
+            nfa = _fresh_venv(tmp / "venv") if args.fresh_venv else args.nfa
             cache = tmp / "numba-cache"
             cache.mkdir()
             cold.append(run_report(nfa, cache, args.quick))

@@ -422,10 +422,14 @@ def fig_convergence(convergence):
     for i, (name, c) in enumerate(convergence.items()):
         if np.all(~np.isfinite(c.error)):
             continue
-        unit = "/harmonic" if c.model == "exponential" else ""
+        law = f"exp(-{c.rate:.2f} N_h)" if c.model == "exponential" else f"N_h^-{c.rate:.2f}"
         ax.loglog(c.harmonics, np.maximum(c.error, 1e-17), "o-", color=f"C{i}",
-                  label=f"{name}, baseline, X1 = {c.amplitude:g} m: {c.model}, rate {c.rate:.2f}{unit}")
-    ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="solver floor 1e-8")
+                  label=f"{name}, baseline, X1 = {c.amplitude:g} m: {c.model}, ~ {law}")
+    ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="tolerance floor 1e-8 of the cross-checks")
+    ns = sorted({int(n) for c in convergence.values() for n in c.harmonics})
+    if ns:  # the N_h studied, as plain numbers
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.xaxis.set_minor_formatter("")
     ax.set_xlabel("number of harmonics $N_h$")
     ax.set_ylabel("|omega_hb - omega_ref| / omega_ref")
     ax.set_title("Convergence of hb in $N_h$, baseline (each N_h started from hb at N_h = 15;\n"
