@@ -20,7 +20,7 @@ def pll_figure(run, reference=None) -> Figure:
     damp = fig.add_subplot(gs[2:, 0])
     ref_label = None
     if reference is not None and len(reference):
-        ref_label = f"{reference[0].solver} continuation"
+        ref_label = f"{reference[0].solver} continuation (N_h = {reference[0].harmonics})"
         ax.plot(reference.omega, reference.amplitude, "-", color="0.6", label=ref_label)
     ok = [s for s in run.branch if s.status.value == "converged"]
     jumped = [s for s in run.branch if s.status.name == "JUMPED"]
@@ -29,9 +29,13 @@ def pll_figure(run, reference=None) -> Figure:
         ax.plot([s.omega for s in jumped], [s.amplitude for s in jumped], "x", ms=9, label="PLL (jumped)")
     ax.set_xlabel("$\\omega$ [rad/s]")
     ax.set_ylabel("$X_1$ [m]")
-    lost = [i + 1 for i, lv in enumerate(getattr(run, "levels", ())) if "lost the resonance" in (lv.message or "")]
+    lost = [i + 1 for i, lv in enumerate(run.levels) if "lost the resonance" in (lv.message or "")]
     note = f"; level {', '.join(map(str, lost))} LOST THE RESONANCE" if lost else ""
-    ax.set_title(f"{run.system}: stepped PLL ({run.mode} mode){note}", color="C3" if lost else "k")
+    loop = run.settings.get("pll", {})
+    scenario = "shaker in the loop (EC)" if _has_shaker(run) else "ideal exciter"
+    detail = (f", {loop['detector']} detector, {loop['steps_per_period']} steps/period" if loop else "")
+    ax.set_title(f"{run.system}, {scenario}: stepped PLL ({run.mode} mode{detail}){note}",
+                 color="C3" if lost else "k", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend()
     _damping(damp, run, reference, ok, jumped, ref_label)

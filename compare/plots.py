@@ -206,10 +206,13 @@ def fig_identifiers(results):
                loc="outside lower center", ncol=5, fontsize=8)
     fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline (hb lines, {SHOOTING_SETTINGS} circles)",
                  fontsize=11)
+    folds = {name: sum("past the curve" not in g.label for g in hb_branches(results.get((name, "baseline")))) - 1
+             for name in SYSTEM_LABEL}
+    turns = "; ".join(f"the {SYSTEM_LABEL[n]} curve turns back in X1 {k} times" for n, k in folds.items() if k > 0)
     return fig, ("Fig. 6. Amplitude-dependent damping ratios from the three identifiers along hb's curve "
-                 "(they coincide for these SDOF systems). The Jenkins curve turns back in X1 five times: each "
-                 "branch between two turning points is its own color, numbered from the stuck state; the "
-                 "damping ratios up to ~9 belong to the winding orbits at X1 = 0.01-0.04 m.")
+                 "(they coincide for these SDOF systems). Each branch between two turning points of the curve "
+                 "in X1 is its own color, numbered from the small-amplitude start"
+                 + (f" ({turns})" if turns else "") + "; hb's grid points past the curve's end are one more branch.")
 
 
 def fig_first_order(results, system_name, number):

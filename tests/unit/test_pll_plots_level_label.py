@@ -23,7 +23,7 @@ def _run(mode, scenario=None):
     t = np.linspace(0.0, 1.0, 5)
     hist = {k: t.copy() for k in ("t", "omega", "eps", "amplitude", "force")}
     sols = () if scenario is None else (_orbit(scenario),)
-    return SimpleNamespace(system="duffing", mode=mode, history=hist,
+    return SimpleNamespace(system="duffing", mode=mode, history=hist, levels=(), settings={},
                            branch=sols if sols else Branch(solutions=(), stop=Status.TARGET_REACHED))
 
 
