@@ -53,6 +53,11 @@ def split_at_folds(rows, key="X1") -> list[list]:
 _CACHE: dict = {}  # id(case) -> (case, segments): every figure reads the same cases
 
 
+def forget() -> None:
+    """Drop the cached branches (the report calls this when its figures are written)."""
+    _CACHE.clear()
+
+
 def hb_branches(cs) -> list[Segment]:
     """hb's curve of the case ``cs`` (a ``compare.crosscheck.CaseSet``) as branches: its
     continuation cut at the folds in X1, then the converged grid points beyond the

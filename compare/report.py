@@ -29,7 +29,7 @@ import numpy as np
 
 from systems.scenarios import SCENARIOS
 
-from . import plots
+from . import branches, plots
 from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, evaluate, run_caseset
@@ -328,6 +328,7 @@ def _render_figures(report: Report, directory: Path) -> list[tuple[str, str]]:
             return [f.result() for f in futures]
     finally:
         _RENDERING = None
+        branches.forget()
 
 
 def write(report: Report, out, *, progress=None) -> Path:
