@@ -121,7 +121,7 @@ HARMONIC_FLOOR = 1e-8
 def fig_harmonics(results, system_name, number):
     """Figs. 2, 3, 5: displacement harmonic magnitudes against frequency (baseline)."""
     cs = results.get((system_name, "baseline"))
-    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    fig = Figure(figsize=(8.5, 4.5), layout="constrained")
     ax = fig.add_subplot()
     rows = _curve(cs)
     if rows:
@@ -148,7 +148,7 @@ def fig_harmonics(results, system_name, number):
                             color=colors[n], ms=5)
             ax.plot([], [], "ko", mfc="none", label="shooting")
         ax.set_ylim(bottom=floor)
-        ax.legend(fontsize=7, ncol=2)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))  # off the curves
     else:
         _missing(ax, _why(cs))
     ax.set_xlabel("fundamental frequency $\\omega$ [rad/s]")
