@@ -58,12 +58,11 @@ def _branch_styles(n: int, color=None):
             for i, t in enumerate(np.linspace(0.0, 0.45, n) if n > 1 else [0.0])]
 
 
-def _draw_branches(ax, segs, xkey, ykey, *, color=None, prefix="hb", lw=1.6, ykey_fn=None):
+def _draw_branches(ax, segs, xkey, ykey, *, color=None, prefix="hb", lw=1.6):
     """Each branch of ``segs`` as its own labelled line (one label when there is one branch)."""
     for seg, st in zip(segs, _branch_styles(len(segs), color)):
-        y = ykey_fn(seg) if ykey_fn else seg.arr(ykey)
         label = f"{prefix} {seg.label}" if seg.label else prefix
-        ax.plot(seg.arr(xkey), y, lw=lw, label=label, **st)
+        ax.plot(seg.arr(xkey), seg.arr(ykey), lw=lw, label=label, **st)
 
 
 def _settings(cs, shooting=True) -> str:
@@ -73,11 +72,29 @@ def _settings(cs, shooting=True) -> str:
     hb = next((p.solution for p in cs.hb.points if p.ok), None) if cs is not None and cs.hb.available else None
     if hb is not None:
         parts.append(f"hb N_h = {hb.settings.get('harmonics')}, {hb.settings.get('n_samples')} AFT samples")
-    sh = (next((p.solution for p in cs.shooting.points if p.ok), None)
-          if cs is not None and cs.shooting is not None and cs.shooting.available else None)
-    if sh is not None and shooting:
-        parts.append(f"shooting {sh.settings.get('tableau')} rtol {sh.settings.get('rtol'):g}")
+    if shooting:
+        parts.append(_shooting_label(cs))
     return "; ".join(parts)
+
+
+def _hb_harmonics(*cases) -> str:
+    """hb's N_h from the first converged hb record of ``cases`` ("?" when none)."""
+    for cs in cases:
+        if cs is not None and cs.hb.available:
+            sol = next((p.solution for p in cs.hb.points if p.ok), None)
+            if sol is not None:
+                return str(sol.settings.get("harmonics"))
+    return "?"
+
+
+def _shooting_label(*cases) -> str:
+    """``shooting SCHEME rtol R`` from the first converged shooting record of ``cases``."""
+    for cs in cases:
+        if cs is not None and cs.shooting is not None and cs.shooting.available:
+            sol = next((p.solution for p in cs.shooting.points if p.ok), None)
+            if sol is not None:
+                return f"shooting {sol.settings.get('tableau')} rtol {sol.settings.get('rtol'):g}"
+    return "shooting"
 
 
 def _shaker(results, system_name) -> str:
@@ -86,9 +103,6 @@ def _shaker(results, system_name) -> str:
     sol = next((p.solution for p in cs.hb.points if p.ok), None) if cs is not None and cs.hb.available else None
     name = (sol.settings.get("shaker") or {}).get("name") if sol is not None else None
     return f" (shaker {name})" if name else ""
-
-
-SHOOTING_SETTINGS = "shooting DOP853 rtol 1e-12"  # the registry's default (shooting.api)
 
 
 def _full_range(cs, n=200):
@@ -154,7 +168,7 @@ def fig_harmonics(results, system_name, number):
     ax.set_xlabel("fundamental frequency $\\omega$ [rad/s]")
     ax.set_ylabel("$|X_n|$ [m]")
     ax.set_title(f"Fig. {number}: {SYSTEM_LABEL[system_name]}, baseline: displacement harmonics\n"
-                 f"hb continuation lines ({_settings(cs, shooting=False)}), {SHOOTING_SETTINGS} circles", fontsize=9)
+                 f"hb continuation lines ({_settings(cs, shooting=False)}), {_shooting_label(cs)} circles", fontsize=9)
     ax.grid(alpha=0.3)
     return fig, (f"Fig. {number}. Magnitudes of the displacement harmonics against the fundamental frequency, "
                  f"{SYSTEM_LABEL[system_name]}, baseline: hb's continuation curve (lines), shooting (circles).")
@@ -204,7 +218,8 @@ def fig_identifiers(results):
     handles = [axes[0].plot([], [], ls=ls, color="k", lw=1.4)[0] for _, ls, _ in IDENTIFIER_STYLE]
     fig.legend(handles + list(shared.values()), [lab for *_, lab in IDENTIFIER_STYLE] + list(shared),
                loc="outside lower center", ncol=5, fontsize=8)
-    fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline (hb lines, {SHOOTING_SETTINGS} circles)",
+    shoot = _shooting_label(*(results.get((n, "baseline")) for n in SYSTEM_LABEL))
+    fig.suptitle(f"Fig. 6: damping ratios from the three identifiers, baseline (hb lines, {shoot} circles)",
                  fontsize=11)
     folds = {name: sum("past the curve" not in g.label for g in hb_branches(results.get((name, "baseline")))) - 1
              for name in SYSTEM_LABEL}
@@ -372,7 +387,7 @@ def fig_normalized(results):
         ax.set_title(f"{SYSTEM_LABEL[name]}, MPPR ({_settings(cs, shooting=False)})", fontsize=9)
         ax.grid(alpha=0.3)
     fig.suptitle(f"Fig. 15: displacement harmonics normalized by the fundamental, MPPR (hb lines, "
-                 f"{SHOOTING_SETTINGS} circles)", fontsize=11)
+                 f"{_shooting_label(*(results.get((n, 'mppr')) for n in SYSTEM_LABEL))} circles)", fontsize=11)
     return fig, "Fig. 15. Higher displacement harmonics normalized by the fundamental, MPPR; hb lines, shooting circles (n = 3)."
 
 
@@ -404,7 +419,7 @@ def fig_disagreement(results):
                 d = [max(abs(h[key] - s[key]) / abs(s[key]), 1e-17) for h, s in members]
                 ax.loglog(X, d, **style, label=label)
     for ax, q in zip(axes, ("$\\omega$", "$\\zeta$")):
-        ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="solver floor 1e-8")
+        ax.axhline(1e-8, color="0.4", lw=0.8, ls=":", label="tolerance floor 1e-8 of the cross-checks")
         ax.set_xlabel("fundamental amplitude $X_1$ [m]")
         ax.set_ylabel(f"|hb - shooting| / |shooting| in {q}")
         ax.grid(alpha=0.3, which="both")
@@ -413,7 +428,9 @@ def fig_disagreement(results):
     if axes[1].lines:
         axes[1].legend(fontsize=6.5, ncol=2, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.suptitle("Solver disagreement against amplitude, every system and scenario "
-                 "(hb N_h = 15 against shooting DOP853 rtol 1e-12; solid baseline, dashed MPPR and EC)", fontsize=11)
+                 f"(hb N_h = {_hb_harmonics(*results.values())} against {_shooting_label(*results.values())}; "
+                 "solid baseline, dashed MPPR and EC)",
+                 fontsize=11)
     return fig, ("New. Relative difference between hb (N_h = 15) and shooting against amplitude; one line per "
                  "system, scenario and branch of hb's curve.")
 
@@ -436,7 +453,7 @@ def fig_convergence(convergence):
     ax.set_xlabel("number of harmonics $N_h$")
     ax.set_ylabel("|omega_hb - omega_ref| / omega_ref")
     ax.set_title("Convergence of hb in $N_h$, baseline (each N_h started from hb at N_h = 15;\n"
-                 "reference: shooting DOP853 rtol 1e-12 at the same X1)", fontsize=9)
+                 "reference: shooting at the same X1, the cases' settings)", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     if len(ax.lines) > 1:
         ax.legend(fontsize=7)
@@ -506,7 +523,7 @@ def _pll_damping(ax, cs):
     hb's curve, against amplitude."""
     for i, seg in enumerate(hb_branches(cs)):  # hb's curve branch by branch, one legend entry
         ax.plot(seg.arr("X1"), seg.arr("zeta_epmc"), color="C0", lw=1.2, ls=DASHES[i % 4],
-                label="hb curve (N_h = 15), branch by branch" if i == 0 else None)
+                label=f"hb curve (N_h = {_hb_harmonics(cs)}), branch by branch" if i == 0 else None)
     ref = cs.metrics_of("pll_ref")
     if ref:
         ax.plot(_arr(ref, "X1"), _arr(ref, "zeta_epmc"), **SOLVER_STYLE["shooting"], label="shooting at the PLL's force")
