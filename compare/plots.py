@@ -252,9 +252,10 @@ def fig_first_order(results, system_name, number):
         for ax, key, fkey, lab in ((axes[0], "omega", "omega", "$\\omega$ [rad/s]"),
                                    (axes[1], "zeta_epmc", "zeta", "$\\zeta$ [-]")):
             _draw_branches(ax, segs, "X1", key, prefix="hb")
-            ax.plot(X, getattr(fo, fkey), "k--", lw=1.2, label="first order (paper Sec. 5)")
+            # the analytic lines under hb's: where they agree, hb's branches stay visible
+            ax.plot(X, getattr(fo, fkey), "k--", lw=1.2, label="first order (paper Sec. 5)", zorder=1.5)
             if extra is not None:
-                ax.plot(X, extra[1] if key == "omega" else extra[2], "C3-.", lw=1.2, label=extra[0])
+                ax.plot(X, extra[1] if key == "omega" else extra[2], "C3-.", lw=1.2, label=extra[0], zorder=1.5)
             sh = cs.metrics_of("shooting")
             if sh:
                 ax.plot(_arr(sh, "X1"), _arr(sh, key), **SOLVER_STYLE["shooting"], label="shooting")
