@@ -30,7 +30,7 @@ import numpy as np
 
 from systems.scenarios import SCENARIOS
 
-from . import findings_doc, plots
+from . import branches, findings_doc, plots
 from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, evaluate, run_caseset
@@ -170,7 +170,7 @@ FIGURES = [
     ("fig15_normalized_harmonics", lambda r: plots.fig_normalized(r.results)),
     ("new_solver_disagreement", lambda r: plots.fig_disagreement(r.results)),
     ("new_convergence", lambda r: plots.fig_convergence(r.convergence)),
-    ("new_pll_time_history", lambda r: plots.fig_pll_history(_pll_history(r))),
+    ("new_pll_time_history", lambda r: plots.fig_pll_history(r.results)),
 ]
 
 
@@ -373,6 +373,7 @@ def _render_figures(report: Report, directory: Path) -> list[tuple[str, str]]:
             return [f.result() for f in futures]
     finally:
         _RENDERING = None
+        branches.forget()
 
 
 def write(report: Report, out, *, progress=None) -> Path:
