@@ -346,7 +346,8 @@ def test_a_modal_model_is_the_structure_it_was_measured_on(tmp_path):
 def test_uff_55_round_trip(tmp_path):
     """Write the chain's modes as UFF dataset 55 with pyuff (frequency in Hz, shapes in z scaled
     to a modal mass of 2), read the system back: the same matrices as the inline modal model."""
-    pyuff = pytest.importorskip("pyuff")
+    import pyuff   # the uff extra: the README's test command installs it
+
     M, K, omega, zeta, phi = _chain_modes()
     uff = pyuff.UFF(str(tmp_path / "modes.uff"))
     for j in range(3):
