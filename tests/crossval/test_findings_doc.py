@@ -2,13 +2,15 @@
 the quick report writes the same structure with its own numbers; the full report (slow) the
 same text."""
 import re
+from pathlib import Path
 
 import pytest
 
 from compare import findings_doc
 from compare.crosscheck import FULL
 
-DOC = findings_doc.DOC.read_text()
+# the repository's page (the tests run from a checkout; the package may be installed elsewhere)
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "findings.md").read_text()
 
 
 def _shape(block: str) -> list[str]:
