@@ -1,6 +1,11 @@
 """The Dask driver of a study: a ``LocalCluster`` of worker processes or an existing scheduler,
 one task per parameter row, results streamed into the table as they complete.
 
+- Tasks travel in batches of up to ``MAX_BATCH`` consecutive rows, as long as every worker still
+  gets ``BATCHES_PER_WORKER`` batches: Dask costs 3-7 ms per submitted item on this 2-core
+  machine (benchmarks/bench_study.py), 5-13 % of a 50 ms task alone; a batch pays it once. A
+  batch's rows are written when it completes, so a crash loses the batches in flight.
+
 - Processes, not threads (``threads_per_worker=1``): the numba kernels hold the GIL. The local
   cluster has one worker per available core unless ``workers`` is given.
 - Each worker compiles (or loads from numba's cache) the study's kernels once, in the worker
@@ -55,6 +60,21 @@ class WarmKernels(WorkerPlugin):
             await asyncio.get_running_loop().run_in_executor(None, warm, self.study)
         except Exception:  # noqa: BLE001 - a broken solver is each task's row to report, not a crash
             pass
+
+
+MAX_BATCH = 8
+BATCHES_PER_WORKER = 8
+
+
+def batch_size(n_tasks: int, n_workers: int) -> int:
+    """Rows per submitted batch: at most ``MAX_BATCH``, and at least ``BATCHES_PER_WORKER``
+    batches per worker (1 for small studies)."""
+    return max(1, min(MAX_BATCH, n_tasks // (BATCHES_PER_WORKER * max(1, n_workers))))
+
+
+def execute_batch(study, rows: list) -> list:
+    """:func:`execute` of each row of a batch, in order."""
+    return [execute(study, row) for row in rows]
 
 
 def execute(study, row: dict) -> tuple[list, float, str]:
@@ -139,27 +159,31 @@ def stream(client, study, table: ResultTable, *, skip=frozenset(), run: int = 1,
     if warm_up:
         client.register_plugin(WarmKernels(study))
     token = hashlib.sha1(study.canonical().encode()).hexdigest()[:10]
-    keys = [f"nfa-study-{token}-r{run}-{i}" for i in todo]
-    futures = client.map(execute, [study] * len(todo), [rows[i] for i in todo], key=keys)
-    task_of = dict(zip(keys, todo))
+    k = batch_size(len(todo), len(client.scheduler_info().get("workers", {})))
+    batches = [todo[i:i + k] for i in range(0, len(todo), k)]
+    keys = [f"nfa-study-{token}-r{run}-{b[0]}-{len(b)}" for b in batches]
+    futures = client.map(execute_batch, [study] * len(batches), [[rows[i] for i in b] for b in batches],
+                         key=keys)
+    tasks_of = dict(zip(keys, batches))
     done = failed = 0
     bar = tqdm(total=len(rows), initial=len(rows) - len(todo), unit="task", file=sys.stderr,
                disable=not progress, smoothing=0.05, dynamic_ncols=True)
     try:
         for fut in as_completed(futures):
-            i = task_of[fut.key]
+            batch = tasks_of[fut.key]
             if fut.status == "finished":
-                out, seconds, worker = fut.result()
-            else:  # the task could not run (its workers kept dying, it could not be unpickled)
-                out, seconds, worker = [_error_row(fut.exception())], math.nan, ""
-            table.write(assemble(i, rows[i], out, seconds, worker, run))
+                results = fut.result()
+            else:  # the batch could not run (its workers kept dying, it could not be unpickled)
+                results = [([_error_row(fut.exception())], math.nan, "")] * len(batch)
+            for i, (out, seconds, worker) in zip(batch, results):
+                table.write(assemble(i, rows[i], out, seconds, worker, run))
+                done += 1
+                failed += not all(r.get("converged") for r in out)
+                bar.update(1)
+                bar.set_postfix(failed=failed, refresh=False)
+                if on_result is not None:
+                    on_result(done, failed, len(todo))
             fut.release()
-            done += 1
-            failed += not all(r.get("converged") for r in out)
-            bar.update(1)
-            bar.set_postfix(failed=failed, refresh=False)
-            if on_result is not None:
-                on_result(done, failed, len(todo))
     except BaseException:
         client.cancel(futures)
         raise

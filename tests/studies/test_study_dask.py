@@ -78,7 +78,27 @@ def _sorted(rows):
                   key=lambda r: (int(r["task"]), int(r.get("point") or 0)))
 
 
-@pytest.mark.parametrize("text", [SOLVES, NOISY_PLL], ids=["hb-solves", "noisy-pll"])
+# 40 hb solves on 2 workers: batches of 2 rows (batch_size), the path a large study takes
+BATCHED = """system = "duffing"
+task = "solve"
+[options]
+solver = "hb"
+harmonics = 5
+amplitude = 0.5
+[vary.k_nl]
+linspace = [0.3, 0.6, 40]
+"""
+
+
+def test_batch_size_keeps_every_worker_busy():
+    from compare.study.run import BATCHES_PER_WORKER, MAX_BATCH, batch_size
+
+    assert batch_size(9, 2) == 1 and batch_size(40, 2) == 2 and batch_size(10 ** 6, 4) == MAX_BATCH
+    for n, w in ((100, 1), (1000, 3), (17, 2)):
+        assert n // batch_size(n, w) >= min(n, BATCHES_PER_WORKER * w) or batch_size(n, w) == 1
+
+
+@pytest.mark.parametrize("text", [SOLVES, NOISY_PLL, BATCHED], ids=["hb-solves", "noisy-pll", "batched"])
 def test_cluster_table_is_the_serial_table_bit_for_bit(client, tmp_path, text):
     study = parse(tomllib.loads(text))
     cols = columns(study)
@@ -87,7 +107,9 @@ def test_cluster_table_is_the_serial_table_bit_for_bit(client, tmp_path, text):
     got = _sorted(read(tmp_path / "results.csv"))
     assert got == _table(run_serial(study), cols)
     assert counts["submitted"] == counts["done"] == study.n_tasks
-    if study.task == "solve":  # X1 = 2 m is past the softening Duffing's fold: a row, not a gap
+    if text is BATCHED:
+        assert counts["failed"] == 0 and len({r["worker"] for r in read(tmp_path / "results.csv")}) == 2
+    if text is SOLVES:  # X1 = 2 m is past the softening Duffing's fold: a row, not a gap
         assert counts["failed"] == 3
         bad = [r for r in got if r["converged"] == "False"]
         assert len(bad) == 3 and all(r["amplitude"] == "2.0" and r["omega"] == "" for r in bad)
