@@ -29,12 +29,12 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_positive
 from systems.limits import check_harmonics, check_hb_size, check_level, check_samples
-from systems.oscillators import CubicSpring, System
+from systems.oscillators import System
 from systems.shaker import ShakerParams, make_shaker
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.solution import Branch, PeriodicSolution, Status
 
-from .basis import HBBasis, default_samples
+from .basis import HBBasis, problem_basis
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .newton import solve_at
@@ -89,12 +89,8 @@ class _Problem:
 
     def __init__(self, system, scenario, harmonics, resonant, options):
         self.system, self.scenario, self.options = system, scenario, options
-        odd = system.odd if options.odd_only is None else bool(options.odd_only)
-        smooth = all(isinstance(e, CubicSpring) for e in system.elements)
-        S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
-        if S < 2 * harmonics + 1:
-            raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
-        self.basis = HBBasis(system.n_dof, harmonics, S, odd)
+        self.basis = problem_basis(system, harmonics, options)
+        odd, S = self.basis.odd_only, self.basis.n_samples
         if resonant is None:
             resonant = resonant_set(system, scenario, harmonics)
         resonant = tuple(sorted(int(n) for n in resonant))
@@ -107,8 +103,6 @@ class _Problem:
         condense = removable >= CONDENSE_MIN if options.condense is None else bool(options.condense)
         self.res = (CondensedResidual if condense and removable else PhaseResonanceResidual)(
             system, self.basis, resonant)
-        if options.mode >= system.n_dof:
-            raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
         self.check = PhaseResonanceResidual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
         K0 = system.small_amplitude_stiffness()
         self.k_abs, self.m_abs = float(np.abs(K0).max()), float(np.abs(system.M).max())
@@ -217,14 +211,7 @@ def _ec_problem(system, harmonics, resonant, shaker, options) -> ECProblem:
     shaker = make_shaker() if shaker is None else shaker
     if not isinstance(shaker, ShakerParams):
         raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
-    odd = system.odd if options.odd_only is None else bool(options.odd_only)
-    smooth = all(isinstance(e, CubicSpring) for e in system.elements)
-    S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
-    if S < 2 * harmonics + 1:
-        raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
-    if options.mode >= system.n_dof:
-        raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
-    return ECProblem(system, "ec", HBBasis(system.n_dof, harmonics, S, odd), shaker, options)
+    return ECProblem(system, "ec", problem_basis(system, harmonics, options), shaker, options)
 
 
 def _force_guess_amplitude(system: System, force: float, mode: int) -> float:

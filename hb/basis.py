@@ -170,3 +170,19 @@ class HBBasis:
                 i = self.cos_index(int(n))
                 q[i], q[i + 1] = cos[n], sin[n]
         return q
+
+
+def problem_basis(system, harmonics: int, options) -> HBBasis:
+    """The basis of a solve of ``system`` (``options``: ``hb.HBOptions``): odd harmonics only
+    for an odd system unless ``odd_only`` says otherwise, ``n_samples`` or the default for the
+    elements' smoothness; ``InputError`` for too few samples or a ``mode`` beyond the DOFs."""
+    from systems.oscillators import CubicSpring
+
+    odd = system.odd if options.odd_only is None else bool(options.odd_only)
+    smooth = all(isinstance(e, CubicSpring) for e in system.elements)
+    S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
+    if S < 2 * harmonics + 1:
+        raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
+    if options.mode >= system.n_dof:
+        raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
+    return HBBasis(system.n_dof, harmonics, S, odd)

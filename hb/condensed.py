@@ -113,9 +113,10 @@ class CondensedResidual:
         """Per order of the basis: ``(coefficient index, n, X, D_c, dD_c/domega)`` (complex
         ``n_E x n_R``, ``n_R x n_R``, ``n_R x n_R``; the mean's imaginary parts are 0). All
         orders in one batched solve."""
+        cached_omega, cached_derivative = self._cache[0] or (None, False)
+        if cached_omega == omega and (cached_derivative or not derivative):
+            return self._cache[1]   # unpack after a residual at the same omega reuses its solves
         key = (omega, derivative)
-        if self._cache[0] == key:
-            return self._cache[1]
         orders = np.array(([0] if self.basis.dc else []) + [int(n) for n in self.basis.orders])
         W = (orders * omega)[:, None, None]
 

@@ -44,10 +44,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from systems.errors import InputError
-from systems.oscillators import CubicSpring, System
+from systems.oscillators import System
 from systems.solution import PeriodicSolution, Status
 
-from .basis import HBBasis, default_samples
+from .basis import HBBasis, problem_basis
 from .firstorder import first_order
 from .newton import solve_at
 from .residual import PhaseResonanceResidual
@@ -155,14 +155,8 @@ class EPMCProblem:
 
     def __init__(self, system: System, harmonics: int, options):
         self.system, self.scenario, self.options = system, "epmc", options
-        odd = system.odd if options.odd_only is None else bool(options.odd_only)
-        smooth = all(isinstance(e, CubicSpring) for e in system.elements)
-        S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
-        if S < 2 * harmonics + 1:
-            raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
-        if options.mode >= system.n_dof:
-            raise InputError(f"mode must be in [0, {system.n_dof - 1}], got {options.mode}")
-        self.basis = HBBasis(system.n_dof, harmonics, S, odd)
+        self.basis = problem_basis(system, harmonics, options)
+        odd, S = self.basis.odd_only, self.basis.n_samples
         self.res = EPMCResidual(system, self.basis)
         self.check = EPMCResidual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd))
         K0 = system.small_amplitude_stiffness()
