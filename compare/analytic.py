@@ -36,7 +36,8 @@ import numpy as np
 from scipy.optimize import brentq, root
 
 from systems.errors import InputError
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.oscillators import System
 
 # Newton/hybrid solves of Eqs. 57-60 and the mean balance are accepted when the residual is
 # below this fraction of the linear restoring force k X (roundoff-level for O(1) parameters).

@@ -176,7 +176,7 @@ def problem_basis(system, harmonics: int, options) -> HBBasis:
     """The basis of a solve of ``system`` (``options``: ``hb.HBOptions``): odd harmonics only
     for an odd system unless ``odd_only`` says otherwise, ``n_samples`` or the default for the
     elements' smoothness; ``InputError`` for too few samples or a ``mode`` beyond the DOFs."""
-    from systems.oscillators import CubicSpring
+    from systems.elements import CubicSpring
 
     odd = system.odd if options.odd_only is None else bool(options.odd_only)
     smooth = all(isinstance(e, CubicSpring) for e in system.elements)

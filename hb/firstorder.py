@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.oscillators import System
 
 
 def _positive(e, A: float):

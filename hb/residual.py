@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from systems.errors import InputError
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.oscillators import System
 
 from . import forces
 from .basis import HBBasis

@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 from scipy.integrate import DOP853
 
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.oscillators import System
 
 _A, _B, _C = DOP853.A, DOP853.B, DOP853.C
 _E3, _E5 = DOP853.E3, DOP853.E5

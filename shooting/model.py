@@ -18,7 +18,8 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_positive
 from systems.fourier import to_samples
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.oscillators import System
 from systems.solution import PeriodicSolution
 
 from . import _layout as L

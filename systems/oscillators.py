@@ -7,9 +7,10 @@ The equation of motion (paper Eq. 1, generalized to n DOFs) is
 where ``f_e`` is the element's restoring force, defined below (SI units: kg, N s/m, N/m, m, N),
 and ``b_e = u_{dof}`` for a grounded element (``u_j``: the unit vector of DOF j) or
 ``u_{dof} - u_{dof2}`` for an element between two DOFs (a joint: the law acts on the relative
-displacement ``x_dof - x_dof2``, the force on ``dof`` and, opposite, on ``dof2``). This module *describes* the force laws; each solver evaluates
-them in its own representation (``hb`` vectorized over AFT samples, ``shooting`` pointwise with
-switching events), so that a bug in one cannot reach the other.
+displacement ``x_dof - x_dof2``, the force on ``dof`` and, opposite, on ``dof2``). The laws
+and their properties are the element kit, ``systems.elements``; each solver evaluates them in its
+own representation (``hb`` vectorized over AFT samples, ``shooting`` pointwise with switching
+events), so that a bug in one cannot reach the other.
 """
 from __future__ import annotations
 
@@ -17,127 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, check_finite, check_int, check_matrix, check_nonnegative, check_positive
-from .limits import MAX_MAGNITUDE, MIN_MAGNITUDE, check_magnitude
-
-
-def _check_dofs(e) -> None:
-    """``dof`` >= 0; ``dof2`` None (grounded) or another DOF >= 0. Every element has both:
-    ``dof2`` makes it act on ``x[dof] - x[dof2]`` (module docstring)."""
-    object.__setattr__(e, "dof", check_int("dof", e.dof, 0))
-    if e.dof2 is not None:
-        object.__setattr__(e, "dof2", check_int("dof2", e.dof2, 0))
-        if e.dof2 == e.dof:
-            raise InputError(f"dof2 must differ from dof (an element between two DOFs), got {e.dof2} twice")
-
-
-@dataclass(frozen=True, kw_only=True)
-class CubicSpring:
-    """Cubic spring, paper Table 1 row 1: ``f_nl = -k_nl x^3`` (softening for ``k_nl > 0``).
-
-    k_nl : N/m^3, any finite value (negative ``k_nl`` hardens).
-    """
-
-    dof: int = 0
-    dof2: int | None = None
-    k_nl: float
-
-    def __post_init__(self):
-        _check_dofs(self)
-        object.__setattr__(self, "k_nl", check_magnitude("k_nl", self.k_nl))
-
-    @property
-    def odd(self) -> bool:
-        return True
-
-    @property
-    def small_amplitude_stiffness(self) -> float:
-        return 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class ContactSpring:
-    """Unilateral contact spring, paper Table 1 row 2:
-    ``f_nl = k_p (x - x_g)`` for ``x >= x_g``, else 0.
-
-    k_p : N/m, > 0 (penalty stiffness).  x_g : m, >= 0 (the gap; open at rest).
-    """
-
-    dof: int = 0
-    dof2: int | None = None
-    k_p: float
-    x_g: float
-
-    def __post_init__(self):
-        _check_dofs(self)
-        object.__setattr__(self, "k_p", check_magnitude("k_p", check_positive("k_p", self.k_p), zero=False))
-        object.__setattr__(self, "x_g", check_magnitude("x_g", check_nonnegative("x_g", self.x_g)))
-
-    @property
-    def odd(self) -> bool:
-        return False
-
-    @property
-    def small_amplitude_stiffness(self) -> float:
-        return 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class JenkinsElement:
-    """Jenkins element (spring ``k_T`` in series with a Coulomb slider), paper Eqs. 33-35.
-
-    With the normal displacement held at ``y0 < 0`` by a static preload (no x-y coupling, paper
-    Section 4.3), the tangential force is ``f_T = k_T (x - w)`` while stuck,
-    ``|f_T| <= F_s = mu k_N |y0|``, and the slider ``w`` moves so that ``|f_T| = F_s`` while
-    slipping; slip ends when the relative velocity reverses.
-
-    k_T : N/m, > 0.  mu : -, > 0.  k_N : N/m, > 0.  y0 : m, < 0 (slider engaged).
-    """
-
-    dof: int = 0
-    dof2: int | None = None
-    k_T: float
-    mu: float
-    k_N: float
-    y0: float
-
-    def __post_init__(self):
-        _check_dofs(self)
-        for name in ("k_T", "mu", "k_N"):
-            object.__setattr__(self, name, check_magnitude(name, check_positive(name, getattr(self, name)),
-                                                              zero=False))
-        y0 = check_finite("y0", self.y0)
-        if y0 >= 0.0:
-            raise InputError(f"y0 must be negative (slider in contact), got {y0!r}")
-        object.__setattr__(self, "y0", check_magnitude("y0", y0, zero=False))
-
-    @classmethod
-    def from_preload(cls, *, dof: int = 0, dof2: int | None = None, k_T: float, mu: float, k_N: float,
-                     k_2: float, preload: float) -> "JenkinsElement":
-        """Static normal equilibrium of Eq. 31, ``(k_2 + k_N) y0 = preload`` (N, < 0)."""
-        k_2 = check_magnitude("k_2", check_positive("k_2", k_2), zero=False)
-        k_N = check_magnitude("k_N", check_positive("k_N", k_N), zero=False)
-        preload = check_finite("preload", preload)
-        if preload >= 0.0:
-            raise InputError(f"preload must be negative (pressing the slider), got {preload!r}")
-        check_magnitude("preload", preload, zero=False)
-        return cls(dof=dof, dof2=dof2, k_T=k_T, mu=mu, k_N=k_N, y0=preload / (k_2 + k_N))
-
-    @property
-    def slip_force(self) -> float:
-        """``F_s = mu k_N |y0|`` in N."""
-        return self.mu * self.k_N * abs(self.y0)
-
-    @property
-    def odd(self) -> bool:
-        return True
-
-    @property
-    def small_amplitude_stiffness(self) -> float:
-        return self.k_T
-
-
-Element = CubicSpring | ContactSpring | JenkinsElement
+from .elements import check_element
+from .errors import InputError, check_int, check_matrix
+from .limits import MAX_MAGNITUDE, MIN_MAGNITUDE
 
 
 @dataclass(frozen=True)
@@ -199,8 +82,7 @@ class System:
         object.__setattr__(self, "K", K)
         els = tuple(self.elements)
         for e in els:
-            if not isinstance(e, (CubicSpring, ContactSpring, JenkinsElement)):
-                raise InputError(f"elements must be CubicSpring, ContactSpring or JenkinsElement, got {e!r}")
+            check_element(e)
             for label, d in (("dof", e.dof), ("dof2", e.dof2)):
                 if d is not None and d >= n:
                     raise InputError(f"element {label} must be in [0, {n - 1}], got {d}")

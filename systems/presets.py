@@ -11,21 +11,24 @@ from typing import Callable
 
 import numpy as np
 
+from .elements import ContactSpring, CubicSpring, IwanJoint, JenkinsElement, QuadraticDamper
 from .errors import InputError, check_nonnegative, check_positive
-from .limits import check_magnitude
 from .generators import beam, chain, modal_damping
-from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from .limits import check_magnitude
+from .oscillators import System
 
 
-def _sdof(name, m, c, k, element, params, c_name="c", k_name="k", k_positive=True) -> System:
-    """One mass on a linear spring and damper with one element. ``k_positive``: the linear
-    stiffness must be > 0 (no linear mode, and no backbone to start from, without it)."""
+def _sdof(name, m, c, k, element, params, c_name="c", k_name="k", k_positive=True,
+          amplitude_range=None) -> System:
+    """One mass on a linear spring and damper with ``element`` (one, or a tuple). ``k_positive``:
+    the linear stiffness must be > 0 (no linear mode, and no backbone to start from, without it)."""
     m = check_magnitude("m", check_positive("m", m), zero=False)
     c = check_magnitude(c_name, check_nonnegative(c_name, c))
     k = check_magnitude(k_name, (check_positive if k_positive else check_nonnegative)(k_name, k),
                         zero=not k_positive)
-    return System(name=name, M=[[m]], C=[[c]], K=[[k]], elements=(element,),
-                  parameters={key: float(v) for key, v in params.items()})
+    elements = element if isinstance(element, tuple) else (element,)
+    return System(name=name, M=[[m]], C=[[c]], K=[[k]], elements=elements,
+                  parameters={key: float(v) for key, v in params.items()}, amplitude_range=amplitude_range)
 
 
 def duffing(*, m=1.0, c=0.05, k=1.0, k_nl=0.5) -> System:
@@ -54,6 +57,27 @@ def jenkins(*, m=1.0, c_1=0.01, k_1=1.0, k_2=1.0, k_N=100.0, k_T=50.0, mu=0.2, p
     return _sdof("jenkins", m, c_1, k_1, el,
                  dict(m=m, c_1=c_1, k_1=k_1, k_2=k_2, k_N=k_N, k_T=k_T, mu=mu, preload=preload),
                  c_name="c_1", k_name="k_1", k_positive=False)
+
+
+def duffing_quadratic(*, m=1.0, c=0.05, k=1.0, k_nl=0.5, c_q=0.02) -> System:
+    """The Duffing oscillator plus a quadratic damper: ``m x'' + c x' + c_q |x'| x' + k x - k_nl x^3 = f``.
+
+    A rate-dependent element: its damping grows with amplitude (``8 c_q omega X / (3 pi)``)."""
+    return _sdof("duffing_quadratic", m, c, k, (CubicSpring(dof=0, k_nl=k_nl), QuadraticDamper(dof=0, c_q=c_q)),
+                 dict(m=m, c=c, k=k, k_nl=k_nl, c_q=c_q), amplitude_range=(0.01, 1.3))
+
+
+def iwan(*, m=1.0, c_1=0.01, k_1=1.0, k_T=50.0, f_s=20.0 / 101.0, chi=-0.5, beta=1.0, n_sliders=20) -> System:
+    """The Jenkins oscillator with a 20-slider Iwan joint of the same ``k_T`` and slip force.
+
+    Segalman's four-parameter joint (``systems.elements.IwanJoint``): ``f_s = 0.198 N`` is the
+    Jenkins preset's ``mu k_N |y0|``; microslip spreads the softening and the damping over
+    amplitudes below macroslip (dissipation ~ X^(chi+3) = X^2.5 at small amplitude).
+    """
+    joint = IwanJoint(dof=0, k_T=k_T, f_s=f_s, chi=chi, beta=beta, n_sliders=n_sliders)
+    return _sdof("iwan", m, c_1, k_1, joint,
+                 dict(m=m, c_1=c_1, k_1=k_1, k_T=k_T, f_s=f_s, chi=chi, beta=beta, n_sliders=n_sliders),
+                 c_name="c_1", k_name="k_1", k_positive=False, amplitude_range=(1e-4, 0.1))
 
 
 def duffing2dof(*, m=1.0, k=1.0, c=0.02, k_nl=0.5) -> System:
@@ -127,6 +151,8 @@ PRESETS: dict[str, Preset] = {
     "duffing": Preset(duffing, paper=True),
     "contact": Preset(contact, paper=True),
     "jenkins": Preset(jenkins, paper=True),
+    "duffing_quadratic": Preset(duffing_quadratic, paper=False),
+    "iwan": Preset(iwan, paper=False),
     "duffing2dof": Preset(duffing2dof, paper=False),
     "chain3_joint": Preset(chain3_joint, paper=False),
     "beam_cubic": Preset(beam_cubic, paper=False),

@@ -20,13 +20,15 @@ Every error names the key (``linear.M``, ``elements[1].dof``) and raises ``Input
 from __future__ import annotations
 
 import csv
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, check_finite, check_int
 from .generators import beam, chain, modal_damping, rayleigh_damping
-from .oscillators import ContactSpring, CubicSpring, JenkinsElement, System
+from .elements import ELEMENT_TYPES, JenkinsElement
+from .oscillators import System
 
 TOP_KEYS = {"name", "linear", "elements", "excitation"}
 LINEAR_KEYS = {"M", "C", "K", "zeta", "alpha", "beta", "generator"}
@@ -34,12 +36,20 @@ LINEAR_KEYS = {"M", "C", "K", "zeta", "alpha", "beta", "generator"}
 MODAL_KEYS = {"omega", "frequency", "shapes", "zeta", "uff", "uff_direction"}
 GENERATORS = {"chain": {"n", "m", "k"}, "beam": {"length", "width", "height", "E", "rho", "elements"}}
 EXCITATION_KEYS = {"drive_dof", "response_dof", "amplitude_range"}
-# type -> (required keys, optional keys) besides ``type`` and ``dof``
-ELEMENTS = {
-    "cubic": ({"k_nl"}, set()),
-    "contact": ({"k_p", "x_g"}, set()),
-    "jenkins": ({"k_T", "mu", "k_N"}, {"y0", "k_2", "preload"}),
-}
+
+
+def _keys(cls) -> tuple[set, set]:
+    """(required, optional) keys of an element type besides ``type`` and ``dof``/``dofs``: its
+    dataclass fields; a Jenkins element takes ``y0``, or ``k_2`` and ``preload`` (Eq. 31)."""
+    if cls is JenkinsElement:
+        return {"k_T", "mu", "k_N"}, {"y0", "k_2", "preload"}
+    fields = [f for f in dataclasses.fields(cls) if f.name not in ("dof", "dof2")]
+    return ({f.name for f in fields if f.default is dataclasses.MISSING},
+            {f.name for f in fields if f.default is not dataclasses.MISSING})
+
+
+# type -> (required keys, optional keys), for every type of the element kit
+ELEMENTS = {kind: _keys(cls) for kind, cls in ELEMENT_TYPES.items()}
 
 
 def _unknown(where: str, got, known) -> None:
@@ -218,6 +228,13 @@ def _modal(lin: dict, base: Path):
     return physical(np.ones(n)), physical(2.0 * zeta * omega), physical(omega**2)
 
 
+def _number(key: str, v):
+    """A finite number, or a list of them (a polynomial's coefficients)."""
+    if isinstance(v, list):
+        return tuple(check_finite(f"{key}[{k}]", x) for k, x in enumerate(v))
+    return check_finite(key, v)
+
+
 def _element(i: int, e, n: int):
     where = f"elements[{i}]"
     if not isinstance(e, dict):
@@ -239,12 +256,10 @@ def _element(i: int, e, n: int):
         dof, dof2 = (check_int(f"{where}.dofs[{k}]", d, 0, n - 1) for k, d in enumerate(pair))
     else:
         dof, dof2 = check_int(f"{where}.dof", e.get("dof", 0), 0, n - 1), None
-    vals = {k: check_finite(f"{where}.{k}", v) for k, v in e.items() if k not in ("type", "dof", "dofs")}
+    vals = {k: _number(f"{where}.{k}", v) for k, v in e.items() if k not in ("type", "dof", "dofs")}
     try:
-        if kind == "cubic":
-            return CubicSpring(dof=dof, dof2=dof2, **vals)
-        if kind == "contact":
-            return ContactSpring(dof=dof, dof2=dof2, **vals)
+        if kind != "jenkins":
+            return ELEMENT_TYPES[kind](dof=dof, dof2=dof2, **vals)
         if "y0" in vals:
             if {"k_2", "preload"} & set(vals):
                 raise InputError(f"{where}: give y0, or k_2 and preload, not both")

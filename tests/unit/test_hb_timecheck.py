@@ -11,7 +11,7 @@ from hb.basis import HBBasis, default_samples
 from hb.timecheck import CEILING, MARGIN, sampled_states, time_defect
 from hb.timeflow import OK, TimeModel
 from systems import Status, System, make_system
-from systems.oscillators import ContactSpring, CubicSpring, JenkinsElement
+from systems.elements import ContactSpring, CubicSpring, JenkinsElement
 
 RTOL = 1e-10
 CLOSED_FORM = 1e-11       # integrator against closed forms over a few periods, switches located (measured 4e-14 .. 2e-12)

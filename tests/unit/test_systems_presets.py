@@ -58,7 +58,8 @@ def test_duffing2dof_modes_closed_form():
 
 def test_preset_registry():
     assert PAPER_SYSTEMS == ("duffing", "contact", "jenkins")
-    assert set(PRESETS) == {"duffing", "contact", "jenkins", "duffing2dof", "chain3_joint", "beam_cubic"}
+    assert set(PRESETS) == {"duffing", "contact", "jenkins", "duffing_quadratic", "iwan", "duffing2dof",
+                            "chain3_joint", "beam_cubic"}
     for name, p in PRESETS.items():
         assert p.description and "``" not in p.description
         s = make_system(name)
