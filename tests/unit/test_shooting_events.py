@@ -74,17 +74,17 @@ def test_near_miss_inside_one_step_fires_no_event(name, y0, span, tol):
 
 
 # The orbit of the Jenkins baseline curve at X1 = 0.032887 m (omega 0.7416 rad/s, two slip
-# intervals of 0.0085 rad inside the stick phases): before the check, Newton cycled between two
-# event patterns from every hb guess. hb converges algebraically there (N_h = 31 / 127 / 255:
-# omega 0.741571 / 0.7416313 / 0.7416304); shooting's orbit agrees with N_h = 255 to 1.1e-7, and
-# hb's own 127-vs-255 difference is 1.2e-6.
+# intervals of 0.0085 rad inside the stick phases), chosen because Newton once cycled between
+# two event patterns there from every hb guess. The measured values (``constants``: the event
+# count, omega of shooting and of hb at N_h = 127 / 255) come from ``python
+# tests/constants/regenerate.py test_shooting_events``; shooting must stay within 10x of the
+# agreement with hb's N_h = 255 orbit measured then (1.1e-7 when written).
 JENKINS_X = 0.032887
 JENKINS_OMEGA_NEAR = 0.74163
 HB_REFERENCE_HARMONICS = 255
-HB_AGREEMENT = 1e-6
 
 
-def test_jenkins_orbit_with_slip_inside_stick_phases_converges_from_hb_guesses():
+def test_jenkins_orbit_with_slip_inside_stick_phases_converges_from_hb_guesses(constants):
     system = make_system("jenkins")
     br = hb.continuation(system, harmonics=31)
     X = np.array([s.amplitude for s in br])
@@ -93,10 +93,11 @@ def test_jenkins_orbit_with_slip_inside_stick_phases_converges_from_hb_guesses()
     ref = hb.solve_point(system, amplitude=JENKINS_X, harmonics=HB_REFERENCE_HARMONICS,
                          guess=start)
     assert ref.converged
-    for n_h in (15, 31, 127):
+    assert ref.omega == pytest.approx(constants["hb_omega_255"], rel=1e-9)
+    for n_h, events in zip((15, 31, 127), constants["events"]):
         guess = hb.solve_point(system, amplitude=JENKINS_X, harmonics=n_h, guess=start)
         sol = shooting.solve_point(system, amplitude=JENKINS_X, guess=guess)
         assert sol.converged, n_h
         # two long and two brief slip intervals per period, two switches each
-        assert sol.settings["events"] == 8
-        assert sol.omega == pytest.approx(ref.omega, rel=HB_AGREEMENT)
+        assert events == 8 and sol.settings["events"] == events
+        assert sol.omega == pytest.approx(ref.omega, rel=10 * constants["shooting_vs_hb255"])

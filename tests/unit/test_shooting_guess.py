@@ -20,11 +20,11 @@ DELTA = F_S / K_T  # half-width of the stick band, 3.96 mm
 ROUND_OFF = 1e-12
 # A Jenkins orbit on the winding part of the baseline curve (docs/findings.md): at this X1 hb
 # finds seven orbits; this one (omega 0.79212 rad/s) slips at tau = 0, and a start with w(0) = 0
-# (stuck at 85 % of the slip force, the wrong way) integrates one period 0.029 m away from it
-# and Newton converged to the neighbouring orbit at 0.94255 rad/s
+# (stuck at 85 % of the slip force, the wrong way) integrated one period 0.029 m away from it
+# and Newton converged to the neighbouring orbit at 0.94255 rad/s (the defect this tests).
+# hb's own convergence in N_h there, omega(95) against omega(127), is measured by ``python
+# tests/constants/regenerate.py test_shooting_guess`` (``constants``; 7.6e-7 when written).
 WINDING_X1 = 0.026333617835
-# hb's own convergence in N_h at this orbit: omega(95) and omega(127) differ by 7.6e-7 relative
-HB_CONVERGED = 1e-6
 # two shooting solutions of one orbit: each within a few newton_tol (1e-10) updates of it
 SAME_ORBIT = 1e-8
 
@@ -69,11 +69,13 @@ def winding_orbits():
 
 
 @pytest.mark.parametrize("which", [0, 1])
-def test_winding_orbit_reached_from_coarse_hb_guess(winding_orbits, which):
+def test_winding_orbit_reached_from_coarse_hb_guess(winding_orbits, which, constants):
     guess, ref = winding_orbits[which], winding_orbits[2]
+    assert ref.omega == pytest.approx(constants["hb_omega_127"], rel=1e-9)
     sh = shooting.solve_point(JENKINS, amplitude=WINDING_X1, harmonics=15, guess=guess)
     assert sh.converged
-    assert abs(sh.omega - ref.omega) <= HB_CONVERGED * ref.omega
+    # within hb's own convergence (x 1.5), the neighbouring orbit is 19 % away
+    assert abs(sh.omega - ref.omega) <= 1.5 * constants["hb_95_vs_127"] * ref.omega
 
 
 def test_own_record_is_a_fixed_point_guess(winding_orbits):
