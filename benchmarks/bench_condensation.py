@@ -4,7 +4,8 @@
 Two costs per case, best of ``repeats``: the Newton solve from the first-order guess
 (``_Problem.solve``: what condensation shrinks) and the whole ``hb.solve_point`` (with the
 a-posteriori time check of :mod:`hb.timecheck`, which integrates every DOF of the structure).
-Target: the condensed beam's Newton within 2x the Duffing Newton.
+Target (issue 14): the condensed beam within 2x the Duffing point; printed for the Newton solve
+and for the whole point, whose time check integrates the beam's Craig-Bampton model.
 
 Run: ``python benchmarks/bench_condensation.py``.
 """
@@ -44,7 +45,7 @@ def _case(system, X, condense, repeats):
     t_newton, r = _best(lambda: p.solve(z0, p.i_amp, X), repeats)
     t_point, sol = _best(lambda: solve_point(system, amplitude=X, options=options), max(1, repeats // 3))
     return dict(newton_ms=1e3 * t_newton, point_ms=1e3 * t_point, unknowns=p.res.n_unknowns,
-                omega=sol.omega, status=sol.status.name)
+                omega=sol.omega, status=sol.status.name, model=sol.settings.get("time_check_model"))
 
 
 def main(repeats: int = 6) -> dict:
@@ -63,7 +64,8 @@ def main(repeats: int = 6) -> dict:
     print(f"condensed beam Newton / Duffing Newton: {ratio:.1f}x, {verdict} the {TARGET_RATIO:g}x target; "
           f"full / condensed Newton {f['newton_ms'] / c['newton_ms']:.0f}x; "
           f"omega condensed vs full {abs(c['omega'] / f['omega'] - 1):.1e}; "
-          f"the point's time check: {c['point_ms'] - c['newton_ms']:.0f} ms of {c['point_ms']:.0f} ms")
+          f"the point's time check: {c['point_ms'] - c['newton_ms']:.0f} ms of {c['point_ms']:.0f} ms "
+          f"({c['model']}); condensed beam point / Duffing point: {c['point_ms'] / d['point_ms']:.0f}x")
     return rows
 
 

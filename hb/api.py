@@ -101,9 +101,11 @@ class _Problem:
                                  f"system {system.name!r} holds odd harmonics only (set odd_only=False)")
         removable = system.n_dof - retained_dofs(system).size
         condense = removable >= CONDENSE_MIN if options.condense is None else bool(options.condense)
-        self.res = (CondensedResidual if condense and removable else PhaseResonanceResidual)(
-            system, self.basis, resonant)
-        self.check = PhaseResonanceResidual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
+        # the sample check's residual, at twice the samples, condensed as the solve's is: the
+        # eliminated DOFs are linear, their balance exact at any sampling
+        residual = CondensedResidual if condense and removable else PhaseResonanceResidual
+        self.res = residual(system, self.basis, resonant)
+        self.check = residual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
         K0 = system.small_amplitude_stiffness()
         self.k_abs, self.m_abs = float(np.abs(K0).max()), float(np.abs(system.M).max())
         self.i_amp = self.res.amplitude_index()
@@ -152,8 +154,7 @@ class _Problem:
     # --- the a-posteriori check and records ----------------------------------------------------
     def sample_check(self, z) -> float:
         """Scaled residual of ``z`` with twice the AFT samples."""
-        q, fq, omega = self.res.unpack(z)
-        R2 = self.check.linear_operator(omega) @ q.ravel() + self.check.nonlinear(q)[0] - fq.ravel()
+        R2 = self.check(z)[0]
         return float(np.max(np.abs(R2)) / self._r_ref(z))
 
     def verify(self, z) -> TimeCheck:

@@ -15,6 +15,20 @@ at ``psi_E = -X psi_R`` (tests/unit/test_hb_condensed.py). A complex ``n_R x n_R
 ``G = Gr + i Gi`` acts on ``(c, s)`` as ``[[Gr, Gi], [-Gi, Gr]]`` (the cos row is ``Re(G psi)``,
 the sin row ``-Im(G psi)``), as in :mod:`hb.residual`.
 
+When ``C`` is diagonal in the undamped modes of ``(M, K)`` (modal, Rayleigh or no damping) and
+``K`` is positive definite, the same ``D_c`` comes from the modes instead (:class:`ModalReceptance`):
+the Schur complement is the inverse of the receptance's ``R`` block,
+
+    D_c(Omega) = H_RR(Omega)^-1,   H(Omega) = Phi diag(1 / (omega_r^2 - Omega^2 + i Omega c_r)) Phi^T
+
+(mass-normalized ``Phi``, ``c_r = phi_r^T C phi_r``), ``dD_c/domega = -D_c (dH_RR/domega) D_c`` and
+``X = -H_ER D_c``: ``O(n_modes n_R)`` per order instead of a dense ``n_E`` solve, so that a point
+costs about what the retained DOFs alone cost. The modes come once per residual from the Cholesky
+factor of ``K`` (:func:`systems.generators.accurate_modes`, accurate on the low modes that dominate
+the receptance), and the modal path is taken only where its ``D_c`` reproduces the dense one at
+the lowest mode's frequency to ``MODAL_MATCH`` (non-modal damping or a free mode does not); the two
+paths agree to 1e-14 on chains and 1e-11 on the beam (tests/unit/test_hb_condensed.py).
+
 The nonlinear forces, the layout of the unknowns and the phase-resonance conditions are those
 of :class:`hb.residual.PhaseResonanceResidual` on the retained DOFs (a system of the ``R``
 principal blocks of ``M``, ``C``, ``K`` and the elements renumbered).
@@ -25,6 +39,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from systems.errors import InputError
+from systems.generators import accurate_modes
 from systems.oscillators import System
 
 from .basis import HBBasis
@@ -44,6 +60,62 @@ def _real_times(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     flat = np.moveaxis(B, 0, 1).reshape(k, o * r)
     out = (A @ flat.real) + 1j * (A @ flat.imag)
     return np.moveaxis(out.reshape(A.shape[0], o, r), 1, 0)
+
+
+# The modal receptance is used when its D_c matches the dense Schur complement's to this relative
+# size at the basis orders of the lowest mode's frequency (checked once per residual). Both paths
+# carry the conditioning of K: against an extended-precision refinement, on the 40- and 80-DOF
+# beams, modal 1e-12 .. 4e-9 and dense 7e-13 .. 3e-9 of D_c (the first order at resonance is the
+# worst); a local damper of 1e-4 N s/m on a chain misses by 2e-4, a free mode fails the Cholesky.
+MODAL_MATCH = 1e-7
+
+
+class ModalReceptance:
+    """``D_c``, its omega derivative and ``X`` from the modes (module docstring)."""
+
+    def __init__(self, omega2, c, phi_R, phi_E):
+        self.omega2, self.c, self.phi_R, self.phi_E = omega2, c, phi_R, phi_E
+
+    @classmethod
+    def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
+        """The modal receptance of ``system`` if it reproduces ``schur(orders, omega, False)``
+        (the dense path) to ``MODAL_MATCH``, else None."""
+        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+        try:
+            omega, phi = accurate_modes(M, K)
+        except InputError:
+            return None          # K singular: a free mode has no receptance at Omega = 0
+        modal = cls(omega**2, np.einsum("ir,ij,jr->r", phi, C, phi), phi[R], phi[E])
+        w1 = omega[0]
+        with np.errstate(all="ignore"):
+            got = modal.orders(orders, w1, derivative=False)[1]
+        want = schur(orders, w1, derivative=False)[1]
+        scale = np.abs(want).max(axis=(1, 2))
+        ok = np.all(np.isfinite(got)) and np.all(np.abs(got - want).max(axis=(1, 2)) <= MODAL_MATCH * scale)
+        return modal if ok else None
+
+    def orders(self, orders: np.ndarray, omega: float, derivative: bool):
+        """``(None, D_c, dD_c/domega)`` stacked over ``orders`` (dD_c None without ``derivative``;
+        ``X`` comes from :meth:`eliminated`, only when the full coefficients are asked for)."""
+        inv_den = self._inv_den(orders, omega)
+        H = np.einsum("im,om,jm->oij", self.phi_R, inv_den, self.phi_R)
+        Dc = 1.0 / H if H.shape[1] == 1 else np.linalg.inv(H)
+        dDc = None
+        if derivative:
+            # d(1/den)/domega = -n (-2 Omega + i c_r) / den^2
+            W = (orders * omega)[:, None]
+            slope = -orders[:, None] * (-2.0 * W + 1j * self.c[None, :]) * inv_den**2
+            dDc = -Dc @ np.einsum("im,om,jm->oij", self.phi_R, slope, self.phi_R) @ Dc
+        return None, Dc, dDc
+
+    def eliminated(self, orders: np.ndarray, omega: float, Dc: np.ndarray) -> np.ndarray:
+        """``X = -H_ER D_c`` stacked over ``orders`` (``psi_E = -X psi_R``)."""
+        A = self._inv_den(orders, omega)[:, :, None] * self.phi_R.T[None]
+        return -_real_times(self.phi_E, A) @ Dc
+
+    def _inv_den(self, orders, omega):
+        W = (orders * omega)[:, None]
+        return 1.0 / (self.omega2[None, :] - W * W + 1j * W * self.c[None, :])    # (orders, modes)
 
 
 def _reduced_system(system: System, R: np.ndarray) -> System:
@@ -75,6 +147,13 @@ class CondensedResidual:
         self._blocks = {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
                         for name, a in (("M", M), ("C", C), ("K", K))}
         self._cache = (None, None)
+        # row indices of each order's cos and sin blocks in x = q.ravel() (coefficient-major)
+        nR = self.R.size
+        self._cos = np.array([rb.cos_index(int(n)) for n in rb.orders], dtype=np.int64)
+        self._cos_rows = (self._cos[:, None] * nR + np.arange(nR))[:, :, None]       # (orders, n_R, 1)
+        self._sin_rows = self._cos_rows + nR
+        self._mean = np.arange(nR)[:, None]
+        self.modal = ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property
@@ -100,24 +179,34 @@ class CondensedResidual:
         fq = np.zeros_like(q)
         q[:, self.R], fq[:, self.R] = qR, fR
         if self.E.size:
-            for i0, n, X, *_ in self._orders(omega, derivative=False):
-                if n == 0:
-                    q[0, self.E] = -(X.real @ qR[0])
-                else:
-                    psi = -(X @ (qR[i0] - 1j * qR[i0 + 1]))
-                    q[i0, self.E], q[i0 + 1, self.E] = psi.real, -psi.imag
+            X, Dc, _ = self._orders(omega, derivative=False)
+            if X is None:
+                X = self.modal.eliminated(self._basis_orders(), omega, Dc)
+            k0 = int(self.basis.dc)
+            if k0:
+                q[0, self.E] = -(X[0].real @ qR[0])
+            psi = -(X[k0:] @ (qR[self._cos] - 1j * qR[self._cos + 1])[:, :, None])[:, :, 0]
+            q[self._cos[:, None], self.E], q[self._cos[:, None] + 1, self.E] = psi.real, -psi.imag
         return q, fq, omega
 
     # --- the condensed linear operator -------------------------------------------------------------
     def _orders(self, omega: float, derivative: bool = True):
-        """Per order of the basis: ``(coefficient index, n, X, D_c, dD_c/domega)`` (complex
-        ``n_E x n_R``, ``n_R x n_R``, ``n_R x n_R``; the mean's imaginary parts are 0). All
-        orders in one batched solve."""
+        """``(X, D_c, dD_c/domega)`` stacked over the orders of the basis (the mean first when
+        there is one): complex ``n_E x n_R`` (None on the modal path: :meth:`ModalReceptance.eliminated`),
+        ``n_R x n_R``, ``n_R x n_R`` (None without ``derivative``); the mean's imaginary parts are 0."""
         cached_omega, cached_derivative = self._cache[0] or (None, False)
         if cached_omega == omega and (cached_derivative or not derivative):
             return self._cache[1]   # unpack after a residual at the same omega reuses its solves
-        key = (omega, derivative)
-        orders = np.array(([0] if self.basis.dc else []) + [int(n) for n in self.basis.orders])
+        path = self._schur if self.modal is None else self.modal.orders
+        out = path(self._basis_orders(), omega, derivative)
+        self._cache = ((omega, derivative), out)
+        return out
+
+    def _basis_orders(self) -> np.ndarray:
+        return np.array(([0] if self.basis.dc else []) + [int(n) for n in self.basis.orders])
+
+    def _schur(self, orders: np.ndarray, omega: float, derivative: bool):
+        """``(X, D_c, dD_c/domega)`` stacked over ``orders`` by the dense Schur complement."""
         W = (orders * omega)[:, None, None]
 
         def stiffness(block):   # D = K - W^2 M + i W C of one block, stacked over the orders
@@ -127,7 +216,7 @@ class CondensedResidual:
         DRR, DRE, DER, DEE = (stiffness(b) for b in range(4))
         X = np.linalg.solve(DEE, DER)
         Dc = DRR - DRE @ X
-        dDc = [None] * orders.size
+        dDc = None
         if derivative:
             # M, C, K are symmetric, so D_RE = D_ER^T and Y = D_RE D_EE^-1 = X^T; with
             # dD = -2 n W M + i n C per block: dD_c = dD_RR - P - P^T + X^T (dD_EE X), P = dD_RE X
@@ -141,26 +230,23 @@ class CondensedResidual:
             P = slope_times(1, X)
             dRR = n * (-2.0 * W * self._blocks["M"][0] + 1j * self._blocks["C"][0])
             dDc = dRR - P - np.swapaxes(P, 1, 2) + Xt @ slope_times(3, X)
-        idx = [0 if n == 0 else self.basis.cos_index(int(n)) for n in orders]
-        out = [(i0, int(n), X[k], Dc[k], dDc[k]) for k, (i0, n) in enumerate(zip(idx, orders))]
-        self._cache = (key, out)
-        return out
+        return X, Dc, dDc
 
-    def _real(self, blocks) -> np.ndarray:
-        """The (n_x, n_x) real operator of per-order complex blocks (module docstring)."""
-        nR, b = self.R.size, self.basis
-        L = np.zeros((b.n_x, b.n_x))
-        for i0, n, G in blocks:
-            if n == 0:
-                L[:nR, :nR] = G.real
-                continue
-            c, s = slice(i0 * nR, (i0 + 1) * nR), slice((i0 + 1) * nR, (i0 + 2) * nR)
-            L[c, c], L[c, s], L[s, c], L[s, s] = G.real, G.imag, -G.imag, G.real
+    def _real(self, G: np.ndarray) -> np.ndarray:
+        """The (n_x, n_x) real operator of the per-order complex blocks ``G`` (stacked as
+        :meth:`_orders` stacks them; module docstring)."""
+        L = np.zeros((self.basis.n_x, self.basis.n_x))
+        k0 = int(self.basis.dc)
+        if k0:
+            L[self._mean, self._mean.T] = G[0].real
+        c, s, Gr, Gi = self._cos_rows, self._sin_rows, G[k0:].real, G[k0:].imag
+        L[c, c.transpose(0, 2, 1)], L[c, s.transpose(0, 2, 1)] = Gr, Gi
+        L[s, c.transpose(0, 2, 1)], L[s, s.transpose(0, 2, 1)] = -Gi, Gr
         return L
 
     def linear_operator(self, omega: float) -> np.ndarray:
         """``L_c(omega)`` (n_x, n_x) on the retained DOFs' coefficients."""
-        return self._real([(i0, n, Dc) for i0, n, _, Dc, _ in self._orders(omega, derivative=False)])
+        return self._real(self._orders(omega, derivative=False)[1])
 
     def nonlinear(self, q):
         """Element forces and Jacobian in the retained DOFs' coefficients ``q`` (n_coef, n_R)."""
@@ -170,9 +256,8 @@ class CondensedResidual:
         z = np.asarray(z, dtype=float)
         q, fq, omega = self.inner.unpack(z)
         x = q.ravel()
-        orders = self._orders(omega)
-        L = self._real([(i0, n, Dc) for i0, n, _, Dc, _ in orders])
-        dL = self._real([(i0, n, dDc) for i0, n, _, _, dDc in orders])
+        _, Dc, dDc = self._orders(omega)
+        L, dL = self._real(Dc), self._real(dDc)
         Fnl, Jnl = self.inner.nonlinear(q)
         R = L @ x + Fnl - fq.ravel()
         Jx = L + Jnl

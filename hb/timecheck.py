@@ -43,10 +43,19 @@ Newton solve decide:
     their scaled sup norm in displacement and velocity,
     ``max(sum |dX_n| / scale_x, sum n w |dX_n| / scale_v)``.
 
+Large linear parts (:func:`check_model`): an explicit step on a finite-element model is set by
+its highest mode (a 40-element beam: 4e6 rad/s, 30-45 s per point). When the structure has
+fixed-interface modes above ``CHECK_BAND`` times its highest harmonic frequency, the windows
+integrate its Craig-Bampton model (:mod:`systems.reduction`, the modes below that band kept)
+from hb's orbit projected onto it. The model's own error, ``model_error``, is computed exactly
+per harmonic: the reduced model's response to the forces of hb's orbit, ``D_r(n w)^-1 T^T
+D(n w) psi_n``, against the projection of ``psi_n`` (scaled and summed as the estimate below).
+It is added to the floor and recorded, so the check is as sharp as the model is exact.
+
 The rule (:func:`verdict`): a point is not CONVERGED when omega is not a positive finite
 frequency, when ``sample_check > SAMPLE_LIMIT``, when the integration diverges, or when
 ``time_defect > min(MARGIN * truncation_estimate + floor, CEILING)``, ``floor = FLOOR +
-N_h * step_tol``.
+N_h * step_tol + model_error``.
 """
 from __future__ import annotations
 
@@ -55,7 +64,9 @@ from math import gcd
 
 import numpy as np
 
+from systems.errors import InputError
 from systems.oscillators import System
+from systems.reduction import craig_bampton
 from systems.solution import Status
 
 from . import forces
@@ -87,6 +98,14 @@ FLOOR = 1e-8
 SAMPLE_LIMIT = 1e-3
 # A component beyond this many scales is a divergence (the softening cubic escapes in finite time).
 BLOWUP = 1e3
+# Fixed-interface modes above CHECK_BAND x the highest harmonic frequency are left out of the
+# model the check integrates (module docstring). The 20-element beam_cubic at X1 = 2 mm, N_h = 15:
+# 13 of 39 modes kept, model error 1.40e-5 against a defect of 1.39e-5 (the whole structure's
+# defect: 4.9e-8, in 1.3 s instead of 0.1 s); with the band 10 / 40: 2.17e-4 / 2.76e-6 against
+# 2.18e-4 / 2.73e-6. Only structures with at least REDUCE_MIN DOFs without elements, drive or
+# response are reduced.
+CHECK_BAND = 20.0
+REDUCE_MIN = 4
 # Steps per window at least: a contact closed for less than one step (T / 64) would go unseen,
 # as it does in an N_h = 15 series.
 STEPS_PER_WINDOW = 4
@@ -103,6 +122,8 @@ class TimeCheck:
     limit: float
     sample_check: float
     reason: str | None
+    model: str = "the structure"
+    model_error: float = 0.0
 
     @property
     def passed(self) -> bool:
@@ -112,7 +133,8 @@ class TimeCheck:
         """The entries of the record's ``settings``."""
         return dict(sample_check=self.sample_check, sample_check_limit=SAMPLE_LIMIT,
                     time_defect=self.defect, truncation_estimate=self.estimate,
-                    time_defect_limit=self.limit, time_check=self.reason or "passed")
+                    time_defect_limit=self.limit, time_check=self.reason or "passed",
+                    time_check_model=self.model, time_check_model_error=self.model_error)
 
 
 def _relative(x, e):
@@ -161,8 +183,9 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     return float(max(np.max(dx.sum(axis=0)) / x_peak, np.max((w[:, None] * dx).sum(axis=0)) / v_peak))
 
 
-def verdict(*, omega: float, sample_check: float, defect: float, estimate: float, floor: float) -> TimeCheck:
-    """The rule of the module docstring."""
+def verdict(*, omega: float, sample_check: float, defect: float, estimate: float, floor: float,
+            model: str = "the structure", model_error: float = 0.0) -> TimeCheck:
+    """The rule of the module docstring (``floor`` includes ``model_error``)."""
     limit = min(MARGIN * estimate + floor, CEILING)
     reason = None
     if not (np.isfinite(omega) and omega > 0.0):
@@ -178,7 +201,7 @@ def verdict(*, omega: float, sample_check: float, defect: float, estimate: float
         reason = (f"time defect {defect:.2e} exceeds the limit {limit:.2e} = min({MARGIN:g} x the "
                   f"truncation estimate {estimate:.2e} + {floor:.1e}, {CEILING:g})")
     return TimeCheck(defect=float(defect), estimate=float(estimate), limit=float(limit),
-                     sample_check=float(sample_check), reason=reason)
+                     sample_check=float(sample_check), reason=reason, model=model, model_error=float(model_error))
 
 
 def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float:
@@ -199,6 +222,66 @@ def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float
     return defect
 
 
+def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
+    """Orders (the mean first) and ``psi_n = c_n - i s_n`` (orders, n_dof) of coefficients ``q``."""
+    orders = np.array(([0] if basis.dc else []) + [int(n) for n in basis.orders])
+    psi = np.array([q[0] + 0j if n == 0 else q[basis.cos_index(int(n))] - 1j * q[basis.sin_index(int(n))]
+                    for n in orders])
+    return orders, psi
+
+
+def check_model(system: System, basis, q, omega: float):
+    """``(reduction, description, model_error)``: None (integrate the structure itself, error 0),
+    or its Craig-Bampton model when modes above the band exist (module docstring)."""
+    itself = None, "the structure", 0.0
+    if not isinstance(system, System) or system.n_dof - system.interface_dofs.size < REDUCE_MIN:
+        return itself     # (the EPMC's autonomous flow, hb.epmc.Autonomous, is integrated as it is)
+    try:
+        red = craig_bampton(system, cutoff=CHECK_BAND * basis.harmonics * omega)
+    except InputError:        # K_EE singular: no fixed-interface modes to drop
+        return itself
+    if not np.isfinite(red.omega_dropped):
+        return itself
+    orders, psi = _psi(basis, q)
+    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+    Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (red.system.M, red.system.C, red.system.K))
+    W = (orders * omega)[:, None, None]
+    f = ((K - W * W * M + 1j * W * C) @ psi[:, :, None])[:, :, 0]          # the forces of hb's orbit
+    u = np.linalg.solve(Kr - W * W * Mr + 1j * W * Cr, (f @ red.T)[:, :, None])[:, :, 0]
+    d = u - red.project(psi.real) - 1j * red.project(psi.imag)            # (orders, n_reduced)
+    return red, _description(red, system), _windowed_model_defect(red.system, orders, d, basis, red.project(q), omega)
+
+
+def _description(red, system) -> str:
+    return (f"its Craig-Bampton model: {red.modes} fixed-interface modes below "
+            f"{red.omega_dropped:.4g} rad/s of {system.n_dof - red.interface.size}")
+
+
+def _windowed_model_defect(model: System, orders, d, basis, q, omega: float) -> float:
+    """What the model's own error ``d_n`` (its steady response to the forces of hb's orbit
+    minus hb's projected orbit, per order) does to the windowed defect, exactly on the linear part:
+    a window from hb's state ends at ``d(t_k+1) - exp(A h) d(t_k)`` from hb's next state
+    (``A`` the model's linear flow, ``h`` a window), scaled as the defect is."""
+    from scipy.linalg import expm
+
+    n = model.n_dof
+    windows = gcd(basis.n_samples, WINDOWS)
+    T = 2.0 * np.pi / omega
+    t = np.arange(windows + 1) * T / windows
+    rot = np.exp(1j * np.outer(t, orders * omega))                          # (times, orders)
+    dx, dv = (rot @ d).real, (rot @ (1j * (orders * omega)[:, None] * d)).real
+    Minv = np.linalg.inv(np.asarray(model.M, dtype=float))
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ model.K, -Minv @ model.C]])
+    step = expm(A * (T / windows))
+    y = np.hstack([dx, dv])                                                  # (times, 2n)
+    miss = np.abs(y[1:] - y[:-1] @ step.T)
+    X = np.max(np.abs(basis.to_samples(q)))
+    V = np.max(np.abs(omega * basis.to_samples(basis.derivative_matrix() @ q)))
+    if X == 0.0:
+        return 0.0
+    return float(max(np.max(miss[:, :n]) / X, np.max(miss[:, n:]) / V))
+
+
 def check(system: System, basis, check_basis, q, force, omega: float, *, sample_check: float,
           step_tol: float) -> TimeCheck:
     """Check one hb orbit (module docstring): displacement and force coefficients ``q``,
@@ -209,14 +292,19 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
     if not (np.isfinite(omega) and omega > 0.0):
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
     estimate = truncation_estimate(system, check_basis, q, omega)
-    d, orders = system.drive_dof, basis.orders
+    red, what, model_error = check_model(system, basis, q, omega)
+    flow = system if red is None else red.system
+    if red is not None:       # hb's orbit and force in the model's coordinates
+        q, force = red.project(q), force @ red.T
+    d, orders = flow.drive_dof, basis.orders
     fc = np.array([force[basis.cos_index(int(n)), d] for n in orders])
     fs = np.array([force[basis.sin_index(int(n)), d] for n in orders])
     keep = (fc != 0.0) | (fs != 0.0)
-    model = TimeModel(system, omega, orders[keep], fc[keep], fs[keep], force[0, d] if basis.dc else 0.0)
+    model = TimeModel(flow, omega, orders[keep], fc[keep], fs[keep], force[0, d] if basis.dc else 0.0)
     Y, scale = sampled_states(model, basis, q, omega)
     defect = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS))
-    return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate, floor=floor)
+    return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,
+                   floor=floor + model_error, model=what, model_error=model_error)
 
 
 def record_entries(problem, z, status, verified: TimeCheck | None = None):

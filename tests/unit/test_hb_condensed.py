@@ -82,3 +82,54 @@ def test_beam_condensed_onto_the_tip():
     assert a.converged and f.converged and a.settings["condensed_onto"] == [b.tip]
     assert a.omega == pytest.approx(f.omega, rel=1e-10)
     assert a.force_amplitude == pytest.approx(f.force_amplitude, rel=1e-10)
+
+
+def _beam_system(elements=20):
+    b = beam(length=0.7, width=0.014, height=0.014, E=2.05e11, rho=7800.0, elements=elements)
+    return System(name="beam", M=b.M, C=modal_damping(b.M, b.K, 0.01), K=b.K,
+                  elements=(CubicSpring(dof=b.tip, k_nl=-6e9),), drive_dof=b.tip), b.tip
+
+
+@pytest.mark.parametrize("case", ["chain_modal", "chain_rayleigh", "beam"])
+def test_modal_receptance_equals_the_schur_complement(case):
+    """``D_c = H_RR^-1`` from the modes against the dense Schur complement: residual, Jacobian
+    (omega column included) and the eliminated DOFs to 1e-13 of their size on the chain
+    (measured <= 7.5e-15), 3e-11 on the beam, whose K has a condition number ~1e10 (measured:
+    residual 2.0e-12, Jacobian 9.7e-12, eliminated DOFs 6.0e-12)."""
+    if case == "beam":
+        system, tip = _beam_system()
+        X = 0.002
+    else:
+        M, K = chain(n=6, m=1.0, k=1.0)
+        C = modal_damping(M, K, 0.02) if case == "chain_modal" else 0.01 * M + 0.03 * K
+        system = System(name="chain6", M=M, C=C, K=K, elements=(ELEMENTS["jenkins"],), drive_dof=0)
+        X = 0.3
+    b = HBBasis(system.n_dof, 7, 64, system.odd)
+    modal = CondensedResidual(system, b, (1,))
+    schur = CondensedResidual(system, b, (1,))
+    schur.modal = None
+    assert modal.modal is not None
+    rng = np.random.default_rng(3)
+    z = X * rng.normal(size=modal.n_unknowns) / np.arange(1, modal.n_unknowns + 1) ** 2
+    z[modal.omega_index] = 0.8 * system.linear_modes().omega[0]
+    (Rm, Jm), (Rs, Js) = modal(z), schur(z)
+    qm, qs = modal.unpack(z)[0], schur.unpack(z)[0]
+    tol = 3e-11 if case == "beam" else 1e-13
+    assert np.abs(Rm - Rs).max() <= tol * np.abs(Rs).max()
+    assert np.abs(Jm - Js).max() <= tol * np.abs(Js).max()
+    assert np.abs(qm - qs).max() <= tol * np.abs(qs).max()
+
+
+def test_non_modal_damping_or_a_free_mode_uses_the_schur_complement():
+    M, K = chain(n=6, m=1.0, k=1.0)
+    C = np.zeros((6, 6))
+    C[4, 4] = 0.1                     # a local damper: not diagonal in the modes
+    system = System(name="c", M=M, C=C, K=K, elements=(ELEMENTS["cubic"],), drive_dof=0)
+    b = HBBasis(6, 5, 32, True)
+    assert CondensedResidual(system, b, (1,)).modal is None
+    K_free = K.copy()
+    K_free[0, 0] -= 1.0
+    K_free[-1, -1] -= 1.0             # both ground springs removed: a rigid-body mode
+    free = System(name="f", M=M, C=0.01 * M, K=K_free, elements=(ContactSpring(dof=2, k_p=3.0, x_g=0.05),),
+                  drive_dof=0)
+    assert CondensedResidual(free, HBBasis(6, 5, 32, False), (1,)).modal is None

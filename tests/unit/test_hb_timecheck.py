@@ -227,3 +227,50 @@ def test_record_carries_the_check():
                     "time_defect_limit", "time_check"):
             assert key in s.settings
         assert s.settings["time_defect"] <= s.settings["time_defect_limit"]
+
+
+def _beam(elements=20):
+    from systems.generators import beam, modal_damping
+
+    b = beam(length=0.7, width=0.014, height=0.014, E=2.05e11, rho=7800.0, elements=elements)
+    return System(name="beam", M=b.M, C=modal_damping(b.M, b.K, 0.01), K=b.K,
+                  elements=(CubicSpring(dof=b.tip, k_nl=-6e9),), drive_dof=b.tip)
+
+
+def test_large_linear_part_is_checked_on_its_craig_bampton_model(monkeypatch):
+    """The beam's check integrates a Craig-Bampton model; the model's own windowed error,
+    computed on its linear part, accounts for the defect (measured 1.403e-5 against 1.390e-5),
+    and the whole structure, integrated as it is, confirms the orbit (defect 4.9e-8)."""
+    from hb import timecheck
+
+    system = _beam()
+    sol = hb.solve_point(system, amplitude=0.002)
+    st = sol.settings
+    assert sol.status is Status.CONVERGED and st["time_check_model"].startswith("its Craig-Bampton model: 13")
+    assert st["time_check_model_error"] == pytest.approx(st["time_defect"], rel=0.05)
+    assert st["time_defect_limit"] >= MARGIN * st["truncation_estimate"] + st["time_check_model_error"]
+    monkeypatch.setattr(timecheck, "CHECK_BAND", 1e9)          # every mode kept: the structure itself
+    p = _problem(system, "baseline", 15, None, None, HBOptions())
+    whole = p.verify(p.from_solution(sol))
+    assert whole.passed and whole.model == "the structure" and whole.model_error == 0.0
+    assert whole.defect < 1e-6
+
+
+def test_craig_bampton_check_rejects_what_is_not_an_orbit():
+    """hb's beam orbit with its third harmonic at the tip raised by 1 %: not an orbit of the
+    equations, and the reduced model's check says so (measured: defect 1.3e-3, limit 2.8e-5)."""
+    system = _beam()
+    sol = hb.solve_point(system, amplitude=0.002)
+    p = _problem(system, "baseline", 15, None, None, HBOptions())
+    z = p.from_solution(sol)
+    q, fq, omega = p.res.unpack(z)
+    q[p.basis.sin_index(3)] *= 1.01
+    q[p.basis.cos_index(3)] *= 1.01
+    v = _check_of(p, q, fq, omega)
+    assert not v.passed and v.defect > 10 * v.model_error
+
+
+def _check_of(p, q, fq, omega):
+    from hb.timecheck import check
+
+    return check(p.system, p.basis, p.check.basis, q, fq, omega, sample_check=0.0, step_tol=p.options.step_tol)
