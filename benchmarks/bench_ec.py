@@ -5,7 +5,7 @@ hb: one whole backbone over the paper's amplitude range (best of ``repeats`` aft
 per converged point, EC and baseline. shooting: one point solve from the hb orbit of the same
 scenario as the guess (so both count only the Newton corrector), EC and baseline, at three
 amplitudes; reported with the integrator's steps per period (EC: fixed steps sized from the
-fastest shaker eigenvalue, see ``shooting.ec``).
+fastest shaker eigenvalue, see ``shooting.orbit.ec``).
 
 Run: ``python -m benchmarks.bench_ec`` or ``python benchmarks/bench_ec.py``.
 """

@@ -1,9 +1,9 @@
 """Speed of the simulated PLL: periods per second and the wall time of a 12-level experiment.
 
-Baseline measured in the same run: the shooting structure kernel alone (``shooting._rk`` with
-``shooting._structure.rhs``, same tableau and fixed steps, no controller), so the printed ratio
+Baseline measured in the same run: the shooting structure kernel alone (``shooting.engine._rk`` with
+``shooting.plant._structure.rhs``, same tableau and fixed steps, no controller), so the printed ratio
 is the cost of the closed loop (filters, PI, records) over the bare plant. With the shaker in
-the loop (``shooting.pll_ec``, default ``sandia_50lbf``): periods per second of a two-level
+the loop (``shooting.pll.ec_loop``, default ``sandia_50lbf``): periods per second of a two-level
 Duffing voltage test and the cost ratio per period against the ideal-exciter PLL of the same
 run (the shaker's stiffness sets ~1.5e4 fixed steps a period instead of 128).
 
@@ -17,10 +17,11 @@ import numpy as np
 
 
 def _bare_plant_periods_per_second(system, periods: int) -> float:
-    from shooting import _rk, _structure
-    from shooting.model import StructureModel
-    from shooting.pll import PLLOptions
-    from shooting.tableaux import TABLEAUX
+    from shooting.engine import _rk
+    from shooting.plant import _structure
+    from shooting.plant.model import StructureModel
+    from shooting.pll.loop import PLLOptions
+    from shooting.engine.tableaux import TABLEAUX
 
     m = StructureModel.from_system(system)
     fp, ip = m.params(1.0, [1], [0.01], harmonics=0, sensitivities=False)
@@ -43,7 +44,7 @@ def _bare_plant_periods_per_second(system, periods: int) -> float:
 
 def main() -> None:
     from systems import make_system
-    from shooting.experiment import run_experiment
+    from shooting.pll.experiment import run_experiment
 
     system = make_system("duffing")
     levels = np.linspace(0.0035, 0.042, 12)  # X1 from about 0.07 to 1.16 m

@@ -57,7 +57,7 @@ def compile_time() -> float:
     """Seconds to compile the kernels in a fresh interpreter with an empty numba cache."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        code = ("import time; t = time.perf_counter(); import shooting._structure; "
+        code = ("import time; t = time.perf_counter(); import shooting.plant._structure; "
                 "print(time.perf_counter() - t)")
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                              text=True, check=True)
@@ -66,8 +66,8 @@ def compile_time() -> float:
 
 def pass_times(system, sol):
     """``(label, microseconds, steps)`` of one call of every period map the solves prepared
-    (``shooting.solve.phase_resonance``: Jacobian passes loose / full, the record pass)."""
-    from shooting.model import model_of
+    (``shooting.orbit.solve.phase_resonance``: Jacobian passes loose / full, the record pass)."""
+    from shooting.plant.model import model_of
 
     y0 = np.array([sol.x_cos[:, 0].sum(), sol.omega * (np.arange(16) * sol.x_sin[:, 0]).sum()])
     out = []

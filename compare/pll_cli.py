@@ -18,7 +18,7 @@ tolerance is a phase error, so it may not exceed ``MAX_LOCK_TOL`` = 0.05 rad (2.
 are printed above the table, written in the JSON (``tolerances``) and in every record's settings.
 
 With ``--shaker NAME`` (or any ``--set shaker.NAME=VALUE``) the structure is driven through the
-shaker (paper Section 6, ``shooting.pll_ec``): the levels are DAQ voltages (V) in the default
+shaker (paper Section 6, ``shooting.pll.ec_loop``): the levels are DAQ voltages (V) in the default
 mode, ``voltage``; ``--mode amplitude`` still takes X1 (m); ``--mode force`` is refused.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Figures of a simulated PLL run (``shooting.experiment.PLLRun``): the stepped backbone over a
+"""Figures of a simulated PLL run (``shooting.pll.experiment.PLLRun``): the stepped backbone over a
 reference curve, the damping ratio of the settled levels, and the time histories of Omega,
 phase error, amplitude and force."""
 from __future__ import annotations
@@ -40,7 +40,7 @@ def pll_figure(run, reference=None) -> Figure:
     ax.legend()
     _damping(damp, run, reference, ok, jumped, ref_label)
     h = run.history
-    # with the shaker the level history is the DAQ voltage amplitude (shooting.pll_ec)
+    # with the shaker the level history is the DAQ voltage amplitude (shooting.pll.ec_loop)
     level = "V, V" if _has_shaker(run) else "F, N"
     for i, (key, label) in enumerate((("omega", "Omega, rad/s"), ("eps", "|phase error|, rad"),
                                       ("amplitude", "|X1| estimate, m"), ("force", level))):

@@ -63,7 +63,7 @@ REGISTRY = {
     "shooting": Solver(name="shooting", module="shooting", levels=_ALL_SCENARIOS),
     # the simulated PLL test: solve_point is the orbit one level locks onto (force or X1 steps
     # on the ideal exciter, voltage or X1 steps through the shaker)
-    "pll": Solver(name="pll", module="shooting.experiment", continuation=False, experiment=True,
+    "pll": Solver(name="pll", module="shooting.pll.experiment", continuation=False, experiment=True,
                   levels={"baseline": ("amplitude", "force"), "ec": ("amplitude", "voltage")}),
 }
 

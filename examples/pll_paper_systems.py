@@ -14,7 +14,7 @@ import numpy as np
 
 import shooting
 from compare.pll_plots import save_pll_figure
-from shooting.experiment import run_experiment
+from shooting.pll.experiment import run_experiment
 from systems import make_system
 
 RUNS = [

@@ -69,12 +69,12 @@ def test_solver_warnings_are_collected_into_the_record(monkeypatch, capsys):
 def test_a_numerical_failure_is_one_line_and_status_1(monkeypatch, capsys):
     """A step numpy cannot take (here a singular matrix put into shooting's linear guess; the
     undamped system that once caused it converges now) is one line and exit status 1."""
-    import shooting.api
+    import shooting.orbit.api
 
     def singular(*args, **kwargs):
         raise np.linalg.LinAlgError("Singular matrix")
 
-    monkeypatch.setattr(shooting.api, "_linear_guess", singular)
+    monkeypatch.setattr(shooting.orbit.api, "_linear_guess", singular)
     assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "0.3"]) == 1
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1
@@ -97,7 +97,7 @@ def test_noise_states_the_lock_tolerances_it_derives(capsys):
 
 
 def test_the_table_states_the_lock_tolerances(monkeypatch, capsys):
-    import shooting.experiment as ex
+    import shooting.pll.experiment as ex
 
     monkeypatch.setattr(ex, "run_experiment", lambda *a, **k: _fake_run(Status.NOT_SETTLED))
     assert main(["pll", "duffing", "--levels", "0.01:0.01:1", "--noise", "40"]) == 1
@@ -108,7 +108,7 @@ def test_the_table_states_the_lock_tolerances(monkeypatch, capsys):
 
 def test_noise_never_tightens_below_the_defaults():
     from compare.pll_cli import lock_tolerances
-    from shooting.experiment import ExperimentOptions
+    from shooting.pll.experiment import ExperimentOptions
 
     args = cli.build_parser().parse_args(["pll", "duffing", "--levels", "0.01:0.02:2", "--noise", "300"])
     kw, default = lock_tolerances(args), ExperimentOptions()
@@ -116,7 +116,7 @@ def test_noise_never_tightens_below_the_defaults():
 
 
 def _fake_run(status):
-    from shooting.experiment import LevelResult, PLLRun
+    from shooting.pll.experiment import LevelResult, PLLRun
     from systems import Branch
 
     lv = LevelResult(level=0.01, status=status, solution=None, t_start=0.0, t_end=1.0, settle_periods=1,
@@ -129,7 +129,7 @@ def _fake_run(status):
 @pytest.mark.parametrize("status, accept, code", [(Status.JUMPED, False, 1), (Status.JUMPED, True, 0),
                                                    (Status.CONVERGED, False, 0)])
 def test_a_jump_fails_unless_accepted(monkeypatch, capsys, status, accept, code):
-    import shooting.experiment as ex
+    import shooting.pll.experiment as ex
 
     monkeypatch.setattr(ex, "run_experiment", lambda *a, **k: _fake_run(status))
     argv = ["pll", "duffing", "--levels", "0.01:0.01:1"] + (["--accept-jumps"] if accept else [])
@@ -182,7 +182,7 @@ def test_api_harmonics_are_bounded_and_typed():
 
 def test_api_samples_and_memory_are_bounded():
     import hb
-    from shooting.pll import PLLOptions
+    from shooting.pll.loop import PLLOptions
 
     with pytest.raises(InputError, match=r"n_samples must be in \[3, 131072\]"):
         hb.HBOptions(n_samples=10**9)

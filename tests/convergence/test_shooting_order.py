@@ -6,9 +6,9 @@ with the modes re-derived from the state inside steps (no event location) the or
 import numpy as np
 import pytest
 
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel
-from shooting.period import trajectory
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import trajectory
 from systems import make_system
 
 # acceptance: the measured slope within 0.3 of the nominal order

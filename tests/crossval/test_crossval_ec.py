@@ -70,7 +70,7 @@ def test_nonsmooth_difference_shrinks_with_harmonics_like_the_baseline(name, X):
 SWEEP_VOLTAGES = [0.7, 0.9, 1.1, 1.2, 1.3, 1.45, 1.65, 1.9, 2.1, 2.3, 2.55, 2.8]
 QUICK_VOLTAGES = (1.3, 1.45)
 # The shaker's stiff states (stinger deflection and rate, current) at the stability-sized fixed
-# step sit off their values at h -> 0 by ~1e-5 of their size (shooting.pll_ec,
+# step sit off their values at h -> 0 by ~1e-5 of their size (shooting.pll.ec_loop,
 # CAPTURE_REFINEMENT); integrated again from the orbit's y(0) at half the step they relax onto
 # the finer solution within the period: measured 7.8e-6 (0.7 V) and 5.2e-6 (1.3 V) for the
 # stinger rate, the same at a quarter step. The structure's states keep the periodicity tolerance.
@@ -79,7 +79,7 @@ STIFF_STEP_END = 3e-5
 
 def _ec_from_rest(system, V, monkeypatch):
     """``shooting.solve_point`` at ``V`` from rest, and the solver's final ``ECResult``."""
-    import shooting.ec_api as ec_api
+    import shooting.orbit.ec_api as ec_api
 
     results = []
     solve = ec_api._solve
@@ -116,9 +116,10 @@ def _hb_estimate(system, V):
                                for V in SWEEP_VOLTAGES])
 def test_jenkins_ec_voltage_from_rest_is_hb_s_orbit_and_periodic_in_every_state(V, monkeypatch):
     from shooting import ShootingOptions
-    from shooting.ec import ShakerModel, _scales, _verify, ec_period
-    from shooting.integrator import IntegratorOptions
-    from shooting.periodicity import structure_scales, tolerance
+    from shooting.orbit.ec import _scales, _verify, ec_period
+    from shooting.plant.shaker import ShakerModel
+    from shooting.engine.integrator import IntegratorOptions
+    from shooting.orbit.periodicity import structure_scales, tolerance
     from systems import Status, make_shaker
 
     system = make_system("jenkins")

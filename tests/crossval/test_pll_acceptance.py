@@ -5,7 +5,7 @@ import pytest
 
 import shooting
 from compare.identifiers import identify
-from shooting.experiment import ExperimentOptions, run_experiment
+from shooting.pll.experiment import ExperimentOptions, run_experiment
 from systems import Status, make_system
 
 # Promised by the PLL issue (relative), at the default settling tolerance of 1e-6 rad.

@@ -8,7 +8,7 @@ import pytest
 import hb
 import shooting
 from compare.identifiers import identify
-from shooting.experiment import run_experiment
+from shooting.pll.experiment import run_experiment
 from systems import Status, make_shaker, make_system
 
 # Promised by the issue (relative), at the default settling tolerance of 1e-6 rad.
@@ -54,7 +54,7 @@ JENKINS_VOLTAGES = [0.735, 0.9, 1.0, 1.1, 1.2, 1.3, 1.45, 1.65, 2.0, 2.26, 2.72]
 
 @pytest.mark.slow
 def test_pll_ec_jenkins_default_settings_lock_past_slip_onset_on_shooting_orbits():
-    """The gains are rescheduled from the measured plant (shooting.pll_ec, Gain scheduling);
+    """The gains are rescheduled from the measured plant (shooting.pll.ec_loop, Gain scheduling);
     with the stuck design the first slipping level does not settle."""
     system = make_system("jenkins")
     run = run_experiment(system, JENKINS_VOLTAGES, mode="voltage", shaker=make_shaker())

@@ -6,7 +6,7 @@ import pytest
 import hb
 import shooting
 from compare.identifiers import identify
-from shooting.experiment import run_experiment
+from shooting.pll.experiment import run_experiment
 from systems import Status, make_system
 
 # Promised by the PLL issue (relative), at the default settling tolerance of 1e-6 rad.

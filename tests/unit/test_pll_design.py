@@ -1,11 +1,11 @@
-"""PLL gain design (shooting.pll_design) against the reference numbers and the simulated loop."""
+"""PLL gain design (shooting.pll.design) against the reference numbers and the simulated loop."""
 import math
 
 import numpy as np
 import pytest
 
 from systems import InputError, System, make_system
-from shooting.pll_design import LinearPlant, design_gains, linear_plant, override_gains, ramp_time
+from shooting.pll.design import LinearPlant, design_gains, linear_plant, override_gains, ramp_time
 
 # The reference note's example (1 kg, 50 Hz, 0.5 %, omega_LP = omega_0/10) quotes two digits.
 REFERENCE_DIGITS = 0.02
@@ -43,7 +43,7 @@ def test_optimal_lambda_i_is_continuous_through_the_branch_switch():
     """Eq. C.34 switches branch (n = 0 -> 1) at dbar = 0.5, where eta = num/0; the default
     omega_LP = omega_s/10 meets it at zeta = 0.05 (Duffing with c = 0.1). The root there is the
     limit of its neighbours (they differ by about 1.2e-7 per 1e-7 of dbar)."""
-    from shooting.pll_design import _optimal_lambda_I
+    from shooting.pll.design import _optimal_lambda_I
 
     def at(d):
         return _optimal_lambda_I(d, -(d + 1.0) / 3.0)

@@ -1,4 +1,4 @@
-"""The PLL with the shaker in the loop (paper Section 6; shooting.pll_ec): the design plant
+"""The PLL with the shaker in the loop (paper Section 6; shooting.pll.ec_loop): the design plant
 against independent forms, a short voltage-mode experiment against the EC shooting orbit, the
 record conventions, the CLI and validation. The full acceptance is in
 tests/crossval/test_pll_ec_acceptance.py (slow)."""
@@ -9,11 +9,11 @@ import pytest
 
 import shooting
 from compare.cli import main
-from shooting.ec import ShakerModel
-from shooting.experiment import ExperimentOptions, run_experiment, solve_point
-from shooting.pll_design import (DBAR_MAX, design_plant, linear_plant, shaker_plant,
+from shooting.plant.shaker import ShakerModel
+from shooting.pll.experiment import ExperimentOptions, run_experiment, solve_point
+from shooting.pll.design import (DBAR_MAX, design_plant, linear_plant, shaker_plant,
                                  shaker_state_matrix, voltage_transfer)
-from shooting.pll_ec import ShakerClosedLoop
+from shooting.pll.ec_loop import ShakerClosedLoop
 from systems import InputError, Status, make_shaker, make_system
 
 ROUND_OFF = 1e-9        # eigenvalues / transfers of one linear system in two forms (~1e4 spread)
@@ -30,7 +30,7 @@ VOLTAGE = 10.0          # V: X1 = 0.095 m on Duffing with sandia_50lbf
 
 @pytest.mark.parametrize("preset", ["sandia_50lbf", "modal_shop_100lbf", "bk4809"])
 def test_pll_ec_state_matrix_matches_the_ec_model(preset):
-    """Two independent state-space forms ([x_a, x_a'] here, stinger deflection in shooting.ec);
+    """Two independent state-space forms ([x_a, x_a'] here, stinger deflection in shooting.plant.shaker);
     Duffing has no element tangent at rest, so both linearizations coincide."""
     system, sh = make_system("duffing"), make_shaker(preset)
     a = np.sort_complex(np.linalg.eigvals(shaker_state_matrix(system, sh)))

@@ -1,5 +1,5 @@
-"""Gain scheduling of the PLL with the shaker in the loop (shooting.pll_ec.ShakerClosedLoop:
-measured_plant, scheduled_gains, retune; shooting.pll_design.equivalent_shaker_plant): the
+"""Gain scheduling of the PLL with the shaker in the loop (shooting.pll.ec_loop.ShakerClosedLoop:
+measured_plant, scheduled_gains, retune; shooting.pll.design.equivalent_shaker_plant): the
 scheduled design at the linear mode is the linear design, the equivalent-damping measurement
 against a linear forced response in closed form, the scheduled poles where they are placed, and
 a short Jenkins run through slip onset against the EC shooting orbit."""
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import shooting
-from shooting.experiment import ExperimentOptions, run_experiment
-from shooting.pll_design import DBAR_MAX, design_plant, equivalent_shaker_plant, shaker_plant
-from shooting.pll_ec import ShakerClosedLoop
-from shooting.pll_schedule import MeasuredPlant, measure
+from shooting.pll.experiment import ExperimentOptions, run_experiment
+from shooting.pll.design import DBAR_MAX, design_plant, equivalent_shaker_plant, shaker_plant
+from shooting.pll.ec_loop import ShakerClosedLoop
+from shooting.pll.schedule import MeasuredPlant, measure
 from systems import InputError, Status, make_shaker, make_system
 
 ROUND_OFF = 1e-12      # the same closed forms evaluated along two paths
@@ -49,7 +49,7 @@ def test_pll_ec_scheduled_gains_at_the_linear_mode_are_the_linear_design(name):
 def test_pll_ec_scheduled_poles_are_placed_for_the_slipping_plant():
     """At a slipping Jenkins orbit (structural rate 100x the stuck one, omega 4.5 rad/s) the
     phase loop on the capped equivalent plant has the designed triple pole: the characteristic
-    polynomial of shooting.pll_design against (s - omega_lp lambda_R)^3 expanded."""
+    polynomial of shooting.pll.design against (s - omega_lp lambda_R)^3 expanded."""
     cl = ShakerClosedLoop(make_system("jenkins"), make_shaker())
     m = MeasuredPlant(omega=4.5, delta=100 * cl.plant.delta_s, delta_inc=100 * cl.plant.delta_s)
     g = cl.scheduled_gains(m)

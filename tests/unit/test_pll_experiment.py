@@ -1,4 +1,4 @@
-"""Short simulated PLL experiments (shooting.experiment) against shooting's phase-resonant orbits.
+"""Short simulated PLL experiments (shooting.pll.experiment) against shooting's phase-resonant orbits.
 
 The default runs are coarse (loose settling, few periods); the acceptance runs of the PLL issue
 are in tests/crossval/test_pll_acceptance.py behind the slow marker.
@@ -10,10 +10,10 @@ import pytest
 
 import shooting
 from systems import InputError, Status, make_system
-from shooting.experiment import ExperimentOptions, run_experiment, solve_point
-from shooting.model import model_of
-from shooting.periodicity import capture_distance
-from shooting.pll import PLLOptions
+from shooting.pll.experiment import ExperimentOptions, run_experiment, solve_point
+from shooting.plant.model import model_of
+from shooting.plant.distance import capture_distance
+from shooting.pll.loop import PLLOptions
 
 # Coarse settling: period-mean phase error 1e-5 rad over 5 periods. At phase resonance
 # d omega / d theta = zeta omega, so omega agrees to ~zeta * 1e-5 (Duffing: 2.5e-7); the capture

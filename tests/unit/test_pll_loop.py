@@ -1,11 +1,11 @@
-"""The simulated closed loop (shooting.pll) against its linearized slow-flow design model."""
+"""The simulated closed loop (shooting.pll.loop) against its linearized slow-flow design model."""
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from systems import InputError, System
-from shooting import _pll_kernels as K
-from shooting.pll import ClosedLoop, PLLOptions
+from shooting.pll import _kernels as K
+from shooting.pll.loop import ClosedLoop, PLLOptions
 
 # The slow-flow model neglects O(dtheta^2) terms and the filter's 2-Omega ripple, and models the
 # LMS filter as a first-order low-pass, which holds for coefficients slow against omega_LP: the

@@ -1,13 +1,13 @@
-"""Gain scheduling from the measured plant (shooting.pll_schedule) and how runs report a jump
-or a lost resonance (shooting.experiment)."""
+"""Gain scheduling from the measured plant (shooting.pll.schedule) and how runs report a jump
+or a lost resonance (shooting.pll.experiment)."""
 import numpy as np
 import pytest
 
 import shooting
-from shooting.experiment import ExperimentOptions, run_experiment
-from shooting.pll import ClosedLoop
-from shooting.pll_design import DEFAULT_LP_RATIO, design_gains, linear_plant
-from shooting.pll_schedule import (A_MAX, DELTA_INC_FLOOR, MeasuredPlant, linear_design_point,
+from shooting.pll.experiment import ExperimentOptions, run_experiment
+from shooting.pll.loop import ClosedLoop
+from shooting.pll.design import DEFAULT_LP_RATIO, design_gains, linear_plant
+from shooting.pll.schedule import (A_MAX, DELTA_INC_FLOOR, MeasuredPlant, linear_design_point,
                                    measure, scheduled_gains)
 from systems import InputError, Status, make_system
 
@@ -20,7 +20,7 @@ OMEGA, X1 = 1e-6, 1e-5
 
 def _poles(gains, delta, delta_inc, omega, phi=1.0):
     """Closed-loop roots (units of omega_lp) of the phase and amplitude loops for an ideal-exciter
-    SDOF slow flow (characteristic polynomial of shooting.pll_design)."""
+    SDOF slow flow (characteristic polynomial of shooting.pll.design)."""
     wl = gains.omega_lp
     d, di = delta / wl, delta_inc / wl
     chi = phi ** 2 / (2.0 * omega * wl)

@@ -10,9 +10,9 @@ import hb
 import shooting
 from hb.basis import HBBasis
 from hb.residual import PhaseResonanceResidual
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel
-from shooting.period import period_map
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import period_map
 from systems import ContactSpring, CubicSpring, InputError, JenkinsElement, System
 
 M = np.diag([1.0, 0.5])
@@ -98,7 +98,7 @@ def test_a_joint_is_a_grounded_element_in_the_joint_coordinate(kind, X, agree):
     tolerances (measured: omega within 6.7e-14, F1 within 1.9e-13, for both solvers). The
     grounded Jenkins in q made the periodicity check refuse the march's first, stuck orbit
     (a q0 of 3.5e-5 m returns to 2e-12 m, an atol-limited defect) until the check got its
-    absolute floor (shooting.periodicity.size_floor)."""
+    absolute floor (shooting.orbit.periodicity.size_floor)."""
     joint, grounded = _joint(kind), _grounded_in_q(kind)
     for solver in (hb, shooting):
         a = solver.solve_point(joint, amplitude=X) if solver is shooting else \

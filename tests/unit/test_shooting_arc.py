@@ -1,5 +1,5 @@
 """The frequency form of the phase-resonance Newton and the arc continuation past folds
-(``shooting.solve.phase_resonance(fixed_omega=True)``, ``shooting.continuation.arc``)."""
+(``shooting.orbit.solve.phase_resonance(fixed_omega=True)``, ``shooting.orbit.marching.arc``)."""
 import importlib
 from dataclasses import replace
 
@@ -8,12 +8,12 @@ import pytest
 
 import shooting
 from shooting import ShootingOptions
-from shooting.model import StructureModel
-from shooting.solve import OrbitGuess, phase_resonance
+from shooting.plant.model import StructureModel
+from shooting.orbit.solve import OrbitGuess, phase_resonance
 from systems import make_system
 from systems.solution import Status
 
-arc_module = importlib.import_module("shooting.continuation")
+arc_module = importlib.import_module("shooting.orbit.marching")
 
 # Newton stops at steps below 1e-10 (1 + |z|): the converged orbits agree to far better than this
 SAME_ORBIT = 1e-8

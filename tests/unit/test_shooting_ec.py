@@ -4,10 +4,12 @@ import numpy as np
 import pytest
 
 import shooting
-import shooting.ec as ec
+import shooting.orbit.ec as ec
+import shooting.plant.shaker as shaker
 from shooting import ShootingOptions
-from shooting.ec import ShakerModel, _stability_radius, ec_period
-from shooting.integrator import IntegratorOptions
+from shooting.orbit.ec import ec_period
+from shooting.plant.shaker import ShakerModel, _stability_radius
+from shooting.engine.integrator import IntegratorOptions
 from systems import Status, make_shaker, make_system
 from systems.errors import InputError
 
@@ -74,7 +76,7 @@ def test_level_forms_and_step_halving(monkeypatch):
     c = shooting.solve_point(system, force=a.force_amplitude, scenario="ec", guess=a)
     for s in (b, c):
         assert s.converged and s.amplitude == pytest.approx(0.01, rel=1e-9)
-    monkeypatch.setattr(ec, "STABILITY_SAFETY", 0.4)
+    monkeypatch.setattr(shaker, "STABILITY_SAFETY", 0.4)
     half = shooting.solve_point(system, amplitude=0.01, scenario="ec", guess=a)
     assert half.settings["steps"] >= 1.9 * a.settings["steps"]
     assert half.omega == pytest.approx(a.omega, rel=STEP_AGREE)
@@ -105,7 +107,7 @@ def test_march_steps_are_sized_by_the_amplitude_they_start_from(monkeypatch):
     """Issue 11: sized by the range alone, a voltage solve's first step from X = 0.001 m went to
     0.101 m, and the level solve started between those orbits. Every step is at most
     ``MAX_STEP_RATIO`` of the amplitude it leaves, so the bracket of a level is that close too."""
-    import shooting.ec_api as ec_api
+    import shooting.orbit.ec_api as ec_api
 
     def easy(model, guess, level, value, harmonics, options):   # every correction converges
         return ec.ECResult(point=guess, status=Status.CONVERGED, residual=0.0, iterations=1,

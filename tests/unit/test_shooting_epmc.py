@@ -1,4 +1,4 @@
-"""shooting.epmc against hb.epmc (independent solvers of the same autonomous EPMC flow): smooth
+"""shooting.orbit.epmc against hb.epmc (independent solvers of the same autonomous EPMC flow): smooth
 systems to round-off of the integration, non-smooth ones to hb's truncation (which shrinks with
 N_h); the linear limit; the continuation; bad input."""
 import numpy as np

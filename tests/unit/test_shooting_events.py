@@ -1,4 +1,4 @@
-"""Switching events that start and end inside one integrator step (``shooting._rk``: the
+"""Switching events that start and end inside one integrator step (``shooting.engine._rk``: the
 slope check at the step ends and the minimum / maximum search on the dense output).
 
 A switching function that dips below zero and comes back inside a step has the same sign at
@@ -11,9 +11,9 @@ import pytest
 
 import hb
 import shooting
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel
-from shooting.period import trajectory
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import trajectory
 from systems import make_system
 
 # One coarse step spans the whole excursion; the reference takes 1e-4 steps (hundreds inside it)

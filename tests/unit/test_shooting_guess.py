@@ -8,7 +8,7 @@ import pytest
 
 import hb
 import shooting
-from shooting.model import StructureModel
+from shooting.plant.model import StructureModel
 from systems import make_system
 from systems.errors import InputError
 

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel
-from shooting.period import trajectory
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import trajectory
 from systems import make_system
 from systems.errors import InputError
 

@@ -3,10 +3,10 @@ Floquet multipliers of a linear oscillator against the closed form."""
 import numpy as np
 import pytest
 
-from shooting.floquet import is_stable, multipliers
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel
-from shooting.period import period_map
+from shooting.orbit.floquet import is_stable, multipliers
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import period_map
 from systems import make_system
 from systems.errors import InputError
 

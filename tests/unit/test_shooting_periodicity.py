@@ -8,13 +8,14 @@ import pytest
 import hb
 import shooting
 from shooting import ShootingOptions
-from shooting import _layout as L
-from shooting.ec import ShakerModel, _integrator, ec_period, solve_ec
-from shooting.ec_api import _guess_from_record
-from shooting.model import StructureModel, model_of
-from shooting.period import period_map
-from shooting.periodicity import size_floor, structure_scales, tolerance
-from shooting.solve import OrbitGuess, phase_resonance
+from shooting.plant import _layout as L
+from shooting.orbit.ec import _integrator, ec_period, solve_ec
+from shooting.plant.shaker import ShakerModel
+from shooting.orbit.ec_api import _guess_from_record
+from shooting.plant.model import StructureModel, model_of
+from shooting.orbit.period import period_map
+from shooting.orbit.periodicity import size_floor, structure_scales, tolerance
+from shooting.orbit.solve import OrbitGuess, phase_resonance
 from systems import Status, make_shaker, make_system
 
 OPTIONS = ShootingOptions()

@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 
 import shooting
-import shooting.solve as solve_module
+import shooting.orbit.solve as solve_module
 from compare.identifiers import identify
 from shooting import ShootingOptions
-from shooting.api import _guess_from_solution
-from shooting.integrator import IntegratorOptions
-from shooting.model import model_of
-from shooting.period import prepared_map
-from shooting.periodicity import size_floor
-from shooting.solve import _Equations, phase_resonance
+from shooting.orbit.api import _guess_from_solution
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import model_of
+from shooting.orbit.period import prepared_map
+from shooting.orbit.periodicity import size_floor
+from shooting.orbit.solve import _Equations, phase_resonance
 from systems import make_system
 from systems.solution import Status
 

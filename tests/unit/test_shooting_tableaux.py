@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from shooting.tableaux import DOP853, DP54, TABLEAUX, ButcherTableau
+from shooting.engine.tableaux import DOP853, DP54, TABLEAUX, ButcherTableau
 from systems.errors import InputError
 
 # order conditions hold to rounding of the published literals

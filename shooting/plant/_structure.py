@@ -1,5 +1,5 @@
 """numba kernels of the structural model in normalized time ``tau = omega t`` (one period is
-``tau in [0, 2 pi]``), for ``shooting._rk.integrate``.
+``tau in [0, 2 pi]``), for ``shooting.engine._rk.integrate``.
 
 State ``u = [x (n), v (n), w (n_j), S (n_y n_p)]`` with ``v = dx/dt`` in m/s:
 
@@ -11,7 +11,7 @@ position ``w`` as a state). ``S`` (``n_b = n_y = 2n + n_j`` rows, row-major) hol
 sensitivities of ``y`` to the ``n_p = 2n + n_j + 1 + n_F`` parameters ``[y(0), omega,
 F_1..F_nF]`` (the variational equations; ``S(0) = [I 0]``). The Fourier coefficients of ``x``
 and of its sensitivity rows are quadratures of the dense output done by the integrator
-(``shooting._rk.integrate_fourier``), not states: they stay out of the step-size control.
+(``shooting.engine._rk.integrate_fourier``), not states: they stay out of the step-size control.
 
 Element laws in the element's displacement ``x`` (``x_dof``, or ``x_dof - x_dof2`` for an element
 between two DOFs; its force acts on ``dof`` and, opposite, on ``dof2``) and velocity ``v``
@@ -27,7 +27,7 @@ An event switches the mode and, with sensitivities, applies the saltation matrix
 ``S+ = S- + (f+ - f-) (grad g . S-) / (grad g . f-)`` (the vector field jumps at stick -> slip,
 where ``w'`` jumps from 0 to ``x'``; it is continuous at the other switches).
 
-Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``n_el``
+Parameter layout (``fp`` float, ``ip`` int): ``shooting.plant._layout``. ``modes`` has ``n_el``
 entries (the element modes) or ``2 n_el``: then ``apply_event`` also counts each element's events
 in the second half.
 """
@@ -36,7 +36,7 @@ from numba import njit
 
 from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF,
                       IP_NEL, IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
-from ._rk import APPLY_SIG, RHS_SIG
+from ..engine._rk import APPLY_SIG, RHS_SIG
 
 
 @njit(cache=True)
@@ -257,7 +257,7 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
         out[row + ny] -= out[i] / om
 
 
-# rhs and events run without reference counting (see shooting._rk.hot): they allocate nothing
+# rhs and events run without reference counting (see shooting.engine._rk.hot): they allocate nothing
 @njit(RHS_SIG, cache=True, _nrt=False)
 def rhs(tau, u, fp, ip, modes, out):
     """Equations of motion and (when ``n_p > 0``) variational equations; with

@@ -1,5 +1,5 @@
 """``solve_point`` / ``continuation`` of ``shooting`` for scenario ``"ec"`` (paper Section 6;
-contract ``docs/dev/solver-api.md``; the solver in ``shooting.ec``).
+contract ``docs/dev/solver-api.md``; the solver in ``shooting.orbit.ec``).
 
 Records: ``f_cos, f_sin`` are the stinger force on the structure at the drive DOF (every
 harmonic; the fundamental in quadrature with ``x_d``), ``signals`` holds ``"voltage"`` (the
@@ -25,7 +25,7 @@ from systems.scenarios import amplitude_range
 from systems.shaker import ShakerParams, make_shaker
 from systems.solution import Branch, PeriodicSolution, Status
 
-from .continuation import march
+from .marching import march
 from .ec import ECResult, ShakerModel, solve_ec
 from .solve import OrbitGuess
 

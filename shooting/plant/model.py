@@ -1,5 +1,5 @@
 """A ``systems.System`` as the float / int parameter arrays of the kernels in
-``shooting._structure`` (see its docstring for the equations and the state layout).
+``shooting.plant._structure`` (see its docstring for the equations and the state layout).
 
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
 one slider position (m) per Jenkins element. ``consistent_state`` projects a state onto the
@@ -65,7 +65,7 @@ class StructureModel:
             (e, int(self.etype[e]), int(self.edof[e]), int(self.edof2[e]), int(self.eslot[e]),
              float(self.epar[e, 0]), float(self.epar[e, 1]))
             for e in range(self.etype.shape[0]) if self.etype[e] != L.CUBIC))
-        # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
+        # prepared period maps (shooting.orbit.period.PeriodMap) by their settings, reused by Newton
         object.__setattr__(self, "period_maps", {})
 
     @classmethod

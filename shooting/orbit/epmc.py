@@ -3,7 +3,7 @@ autonomous system
 
     M q'' + (C - xi M) q' + K q + f_nl(q) = 0,     zeta = xi / (2 omega),
 
-independent of ``hb`` (its own integrator and element laws, ``shooting._structure``). For a
+independent of ``hb`` (its own integrator and element laws, ``shooting.plant._structure``). For a
 fixed ``xi`` the kernels integrate this flow unchanged: the model with damping matrix
 ``C - xi M`` and a zero drive force (:func:`autonomous_model`).
 
@@ -13,7 +13,7 @@ Unknowns ``z = [y(0) (free components), omega, xi]``; equations
     X_{1,c} = 0             (phase: the drive DOF's fundamental is a pure sine)
     X_{1,s} = X             (amplitude: the drive DOF's fundamental sine amplitude)
 
-with the Fourier coefficients integrated alongside the orbit (``shooting.period``). The phase
+with the Fourier coefficients integrated alongside the orbit (``shooting.orbit.period``). The phase
 and amplitude conditions are hb's (:mod:`hb.epmc`), so the two solvers' records compare
 coefficient by coefficient, and the amplitude is the drive-DOF ``X1`` of every phase-resonance
 backbone (NLvib normalizes over all harmonics instead). The phase condition removes the time
@@ -29,7 +29,7 @@ scenario; the difference column costs two passes per iteration and, at ``FD_STEP
 essentially quadratic and does not move the converged point (the residual is exact).
 
 Every converged orbit is verified periodic in its whole state on the record pass
-(``shooting.periodicity``), as every shooting orbit. No Floquet multipliers are reported: the
+(``shooting.orbit.periodicity``), as every shooting orbit. No Floquet multipliers are reported: the
 stability of an orbit of the artificially self-excited flow says nothing about the structure.
 """
 from __future__ import annotations
@@ -42,15 +42,16 @@ import numpy as np
 from systems.errors import InputError
 from systems.solution import PeriodicSolution, Status
 
-from .integrator import IntegratorOptions
-from .model import StructureModel, check_guess
+from ..engine.integrator import IntegratorOptions
+from ..plant.model import StructureModel, check_guess
 from .period import prepared_map
-from .periodicity import defect, size_floor, structure_scales, tolerance
+from ..plant.distance import defect
+from .periodicity import size_floor, structure_scales, tolerance
 
 # relative step of the xi difference, of max(|xi|, XI_FLOOR omega)
 FD_STEP = 1e-6
 XI_FLOOR = 1e-3
-# largest relative change of omega in one Newton step (as shooting.solve)
+# largest relative change of omega in one Newton step (as shooting.orbit.solve)
 MAX_OMEGA_CHANGE = 0.25
 _FORCE = (1,)       # the kernels' drive force: one harmonic at zero amplitude
 _ZERO = np.zeros(1)

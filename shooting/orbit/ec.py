@@ -1,6 +1,6 @@
 """Shooting for the experimental-conditions (EC) case, paper Section 6: the structure driven by a
 voltage-driven electrodynamic shaker through a stinger (equations and state in
-``shooting._shaker_kernels``; parameters ``systems.ShakerParams``).
+``shooting.plant._shaker_kernels``; parameters ``systems.ShakerParams``).
 
 Unknowns ``z = [y(0) (free components), omega, V_c, V_s]``, equations
 
@@ -14,17 +14,8 @@ The Jacobian is a forward finite difference of the period map (one period per un
 for every event type, and Newton's quadratic rate is not needed at these sizes (the
 ``~1e-8``-accurate Jacobian gives a contraction ~1e-7 per iteration).
 
-Step control. The shaker's electrical pole ``R/L`` (1.3e4 rad/s for ``sandia_50lbf``) and its
-stinger mode (~4e3 rad/s) are 3-4 decades faster than the structure (1 rad/s), and decay within
-a fraction of a period: in the periodic orbit they only follow the slow motion quasi-statically.
-An explicit adaptive integrator would sit at its stability boundary, rejecting steps as it
-probes it. Instead, fixed steps (events still split steps exactly) are sized from the
-linearized coupled system: the largest ``h`` with ``|R(h lambda_k / omega)| <= 1`` for every
-eigenvalue ``lambda_k`` (``R`` the tableau's stability function), times ``STABILITY_SAFETY``.
-The slow solution is then integrated with ``(omega h)^8`` local error, far below the adaptive
-tolerance, and the fast transients are damped as in the exact flow; the cost is set by the
-fastest eigenvalue: ``~2 pi |lambda_max| / (omega r_stab STABILITY_SAFETY)`` steps a period
-(~1.5e4 for Duffing with sandia_50lbf, 12 stages each). A step-halving check is in the tests.
+Step control: fixed steps sized from the coupled system's fastest eigenvalue
+(``ShakerModel.fixed_step``, ``shooting.plant.shaker``). A step-halving check is in the tests.
 """
 from __future__ import annotations
 
@@ -33,160 +24,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from systems.errors import InputError
-from systems.shaker import ShakerParams
 from systems.solution import Status
 
 from .floquet import is_stable, multipliers
-from .integrator import IntegrationStats, IntegratorOptions, integrate
-from .model import StructureModel
-from .periodicity import defect, structure_scales, tolerance
+from ..engine.integrator import IntegrationStats, IntegratorOptions, integrate
+from ..plant.shaker import ShakerModel
+from ..plant.distance import defect
+from .periodicity import structure_scales, tolerance
 from .solve import OrbitGuess
-from .tableaux import TABLEAUX
 
 FD_STEP = 1e-7               # relative to each unknown's natural size (forward differences)
-STABILITY_SAFETY = 0.8       # fraction of the stability-limited step (0.9 and 0.25 agree to 1e-14)
 LEVELS = ("amplitude", "force", "voltage")
 
 
 def _kernels():
-    from . import _shaker_kernels, _structure
+    from ..plant import _shaker_kernels, _structure
 
     return _shaker_kernels, _structure
-
-
-def _stability_radius(tableau, lam) -> float:
-    """Largest ``h`` with ``|R(h lam_k)| <= 1`` for all ``lam`` (a scan, then bisection);
-    ``R(z) = 1 + z b^T (I - z A)^-1 1`` over the main stages."""
-    tab = TABLEAUX[tableau]
-    s = tab.b.shape[0]
-    A, b = np.asarray(tab.a)[:s, :s], np.asarray(tab.b)
-    one = np.ones(s)
-
-    def stable(h):
-        for z in h * lam:
-            if abs(1.0 + z * b @ np.linalg.solve(np.eye(s) - z * A, one)) > 1.0 + 1e-12:
-                return False
-        return True
-
-    rho = float(np.max(np.abs(lam)))
-    hs = np.geomspace(1e-3, 20.0, 200) / rho
-    ok = [stable(h) for h in hs]
-    k = int(np.argmin(ok)) if not all(ok) else len(hs)
-    if k == 0:
-        raise InputError("no stable explicit step for this shaker (eigenvalue on the imaginary axis)")
-    lo, hi = hs[k - 1], hs[min(k, len(hs) - 1)]
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return lo
-
-
-@dataclass(frozen=True, kw_only=True)
-class ShakerModel:
-    """A structure (``StructureModel``) with the shaker attached at its drive DOF."""
-
-    structure: StructureModel
-    shaker: ShakerParams
-    system_name: str
-
-    @classmethod
-    def from_system(cls, system, shaker: ShakerParams) -> "ShakerModel":
-        if not isinstance(shaker, ShakerParams):
-            raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
-        st = StructureModel.from_system(system)
-        return cls(structure=st, shaker=shaker, system_name=system.name)
-
-    @property
-    def n_dof(self) -> int:
-        return self.structure.n_dof
-
-    @property
-    def n_y(self) -> int:
-        """``2 n + n_j + 3`` (module docstring of ``shooting._shaker_kernels``)."""
-        return self.structure.n_y + 3
-
-    @property
-    def drive_dof(self) -> int:
-        return self.structure.drive_dof
-
-    def params(self, omega: float, v, harmonics):
-        fp, ip = self.structure.params(omega, (), (), harmonics=None, sensitivities=False)
-        sh = self.shaker
-        fp = np.concatenate([fp, [sh.m_a, sh.k_s1, sh.c_s1, sh.R, sh.L, sh.G, sh.k_s2, sh.c_s2,
-                                  sh.G_A, float(v[0]), float(v[1])]])
-        ip = np.concatenate([ip, [-1 if harmonics is None else int(harmonics)]]).astype(np.int64)
-        return np.ascontiguousarray(fp), np.ascontiguousarray(ip)
-
-    def linear_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues (1/s) of the coupled system linearized with every element at its
-        stiffest tangent (contact closed, Jenkins stuck), sliders and ``L = 0`` current omitted."""
-        st, sh = self.structure, self.shaker
-        n, d = st.n_dof, st.drive_dof
-        K = np.array(st.K, dtype=float)
-        for e in range(st.n_el):
-            b = np.zeros(n)
-            b[st.edof[e]] = 1.0
-            if st.edof2[e] >= 0:
-                b[st.edof2[e]] = -1.0
-            K += (st.epar[e, 0] if st.etype[e] != 0 else 0.0) * np.outer(b, b)
-        Mi = np.linalg.inv(st.M)
-        m = 2 * n + (3 if sh.L > 0 else 2)
-        A = np.zeros((m, m))
-        # rows: x' = v; v' = Mi(-Kx - Cv + u_d f); s' = sv; sv' = a_a - v_d'; i' = ...
-        A[:n, n:2 * n] = np.eye(n)
-        A[n:2 * n, :n] = -Mi @ K
-        A[n:2 * n, n:2 * n] = -Mi @ st.C
-        js, jv = 2 * n, 2 * n + 1
-        A[n:2 * n, js] += Mi[:, d] * sh.k_s2
-        A[n:2 * n, jv] += Mi[:, d] * sh.c_s2
-        A[js, jv] = 1.0
-        # armature acceleration a_a = (G i - k_s2 s - c_s2 sv - c_s1 (sv + v_d) - k_s1 (s + x_d)) / m_a
-        arm = np.zeros(m)
-        arm[js] = -(sh.k_s2 + sh.k_s1) / sh.m_a
-        arm[jv] = -(sh.c_s2 + sh.c_s1) / sh.m_a
-        arm[d] -= sh.k_s1 / sh.m_a
-        arm[n + d] -= sh.c_s1 / sh.m_a
-        if sh.L > 0:
-            ji = 2 * n + 2
-            arm[ji] = sh.G / sh.m_a
-            A[ji, ji] = -sh.R / sh.L
-            A[ji, jv] = A[ji, n + d] = -sh.G / sh.L
-        else:   # i = (G_A e - G (sv + v_d)) / R: back-EMF damping G^2/R on the armature
-            arm[jv] -= sh.G**2 / (sh.R * sh.m_a)
-            arm[n + d] -= sh.G**2 / (sh.R * sh.m_a)
-        A[jv] = arm - A[n + d]
-        return np.linalg.eigvals(A)
-
-    def fixed_step(self, omega: float, tableau: str) -> float:
-        """Step in ``tau`` (module docstring): an integer number of steps per period."""
-        h = STABILITY_SAFETY * _stability_radius(tableau, self.linear_eigenvalues() / omega)
-        return 2.0 * np.pi / np.ceil(2.0 * np.pi / h)
-
-    def consistent_state(self, y0):
-        y = np.array(y0, dtype=float)
-        if y.shape != (self.n_y,) or not np.all(np.isfinite(y)):
-            raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
-        ys, modes = self.structure.consistent_state(y[: self.structure.n_y])
-        y[: self.structure.n_y] = ys
-        if self.shaker.L == 0.0:
-            y[-1] = 0.0
-        return y, modes
-
-    def free_mask(self, modes0, modes_end) -> np.ndarray:
-        """Bool (n_y,): the structure's (``StructureModel.free_mask``), then the stinger
-        deflection, its rate and the current (not an unknown when ``L = 0``)."""
-        return np.concatenate([self.structure.free_mask(modes0, modes_end),
-                               [True, True, self.shaker.L > 0]])
-
-    def free_to_full(self, modes0, modes_end) -> np.ndarray:
-        """``E`` (n_y, n_free): the structure's map (``StructureModel.free_to_full``), then the
-        stinger deflection, its rate and (``L > 0``) the current."""
-        Es = self.structure.free_to_full(modes0, modes_end)
-        k = 3 if self.shaker.L > 0 else 2
-        E = np.zeros((self.n_y, Es.shape[1] + k))
-        E[: Es.shape[0], : Es.shape[1]] = Es
-        E[Es.shape[0]:Es.shape[0] + k, Es.shape[1]:] = np.eye(k)
-        return E
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -281,7 +135,7 @@ def _equations(model, per: ECPeriod, v, free, level, value):
 
 
 def _verify(model: ShakerModel, per: ECPeriod, point: OrbitGuess, level, value, atol):
-    """``(residual, defect)`` of the record pass ``per`` at ``point`` (``shooting.periodicity``):
+    """``(residual, defect)`` of the record pass ``per`` at ``point`` (``shooting.orbit.periodicity``):
     ``defect`` the periodicity of the whole state (structure, sliders, stinger, current), every
     component relative to its size (the structure's orbit amplitudes, the shaker states' natural
     sizes of ``_scales``) plus ``atol``; ``residual`` the larger of it and the phase and level
@@ -307,7 +161,7 @@ def solve_ec(model: ShakerModel, start: OrbitGuess, *, level: str, value: float,
     options : ``ShootingOptions`` (its tableau; tolerances enter only an adaptive run and the
     periodicity tolerance). Convergence when every update is below ``newton_tol`` times its
     unknown's natural size and the record pass at the point is periodic in its whole state
-    (``_verify``, ``shooting.periodicity``; else ``NOT_PERIODIC``).
+    (``_verify``, ``shooting.orbit.periodicity``; else ``NOT_PERIODIC``).
     """
     if level not in LEVELS:
         raise InputError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")

@@ -1,5 +1,5 @@
-"""Index layout of the parameter arrays ``fp`` / ``ip`` shared by ``shooting.model`` (which
-writes them) and the kernels of ``shooting._structure`` (which read them); no numba here.
+"""Index layout of the parameter arrays ``fp`` / ``ip`` shared by ``shooting.plant.model`` (which
+writes them) and the kernels of ``shooting.plant._structure`` (which read them); no numba here.
 
 ``ip = [n_dof, n_el, n_j, drive_dof, n_F, N, n_p, state_modes, etype (n_el), edof (n_el),
 eslot (n_el), edof2 (n_el), h (n_F)]`` (``edof2``: the element's second DOF, -1 when
@@ -7,7 +7,7 @@ grounded); ``fp = [omega, M^-1 (n*n), C (n*n), K (n*n), epar (n_el*2), f_cos (n_
 f_sin (n_F)]``. ``n_p = 0`` disables the variational equations;
 ``state_modes = 1`` re-derives the modes from the state at every evaluation instead of locating
 events. ``N`` records the harmonics of the caller's Fourier quadrature (-1: none); the kernels
-do not read it (the quadrature is the integrator's, ``shooting._rk.integrate_fourier``).
+do not read it (the quadrature is the integrator's, ``shooting.engine._rk.integrate_fourier``).
 """
 CUBIC, CONTACT, JENKINS = 0, 1, 2
 

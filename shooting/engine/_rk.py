@@ -21,7 +21,7 @@ A switching function can also dip below zero and come back inside one step (a co
 briefly at a peak, a slip interval nucleating inside a stick phase), with ``g > 0`` at both
 ends. The slope ``dg/dt`` is therefore taken at both ends of every step, as the difference of
 ``g`` along the vector field over ``DELTA`` of the step (exact for the switching functions
-linear in ``u`` of ``shooting._structure``; only its sign is used). When it goes from ``< 0``
+linear in ``u`` of ``shooting.plant._structure``; only its sign is used). When it goes from ``< 0``
 to ``> 0`` the minimum is located on the dense output (regula falsi on the slope of ``g``
 along the interpolant's derivative); if ``g <= 0`` there, the event fires at the first root,
 between the step's start and the minimum.
@@ -604,7 +604,7 @@ def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp,
               rtol, atol, h0, h_fixed, max_steps, t_out, u_out, stats):
     """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
 
-    a, c, b, e, e_aux, dense : the tableau (see ``shooting.tableaux``).  error_order : order of
+    a, c, b, e, e_aux, dense : the tableau (see ``shooting.engine.tableaux``).  error_order : order of
     the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed`` (the
     error estimate is ignored; events still split steps); otherwise steps adapt to ``rtol``,
     ``atol`` starting from ``h0``.  t_out : sorted output times in ``[t0, t1]``; ``u_out``

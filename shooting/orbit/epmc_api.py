@@ -1,5 +1,5 @@
 """``solve_point`` and ``continuation`` of ``shooting`` for scenario ``"epmc"`` (the autonomous
-nonlinear mode, :mod:`shooting.epmc`), behind :mod:`shooting.api`.
+nonlinear mode, :mod:`shooting.orbit.epmc`), behind :mod:`shooting.orbit.api`.
 
 Records: ``solver="shooting"``, ``scenario="epmc"``, zero force (``force_amplitude = 0``),
 ``settings["xi"]`` (1/s) and ``settings["zeta_epmc_mode"] = xi / (2 omega)``, the drive-DOF
@@ -16,7 +16,7 @@ from systems.scenarios import amplitude_range
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .epmc import FD_STEP, EPMCResult, linear_start, march, solve, start_from
-from .model import model_of
+from ..plant.model import model_of
 
 
 def check_inputs(resonant, shaker, voltage, force=None):
@@ -78,7 +78,7 @@ def solve_point_epmc(system, *, amplitude, harmonics, guess, options, settings) 
 
 def continuation_epmc(system, *, harmonics, x0, x1, guess, options, settings, progress=None,
                       max_points=None) -> Branch:
-    """The EPMC backbone from ``x0`` to ``x1`` (m) by :func:`shooting.epmc.march`."""
+    """The EPMC backbone from ``x0`` to ``x1`` (m) by :func:`shooting.orbit.epmc.march`."""
     model = model_of(system)
     start = linear_start(system, model, x0) if guess is None else start_from(guess, model)
     out, status, message = _march(model, options, harmonics, x0, x1, start, progress, max_points)

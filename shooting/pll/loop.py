@@ -1,13 +1,13 @@
 """The closed-loop PLL simulator: plant, adaptive filter and PI loops integrated as one ODE.
 
-The equations are stated in ``shooting._pll_kernels`` (reference ``shared/reference/pll.md``;
+The equations are stated in ``shooting.pll._kernels`` (reference ``shared/reference/pll.md``;
 Hippold et al., MSSP 220 (2024) 111670). The plant is the shooting structure model
-(``shooting.model``, ``shooting._structure``: the same force laws, switching events and slider
-states as the shooting solver); the integrator is ``shooting._rk`` with fixed steps of
+(``shooting.plant.model``, ``shooting.plant._structure``: the same force laws, switching events and slider
+states as the shooting solver); the integrator is ``shooting.engine._rk`` with fixed steps of
 ``2 pi / S`` in the excitation phase ``tau``, with events located inside the steps.
 
 :class:`ClosedLoop` advances the loop by whole periods of ``tau`` and returns sampled records;
-the experiment logic (levels, settling, capture) is ``shooting.experiment``.
+the experiment logic (levels, settling, capture) is ``shooting.pll.experiment``.
 """
 from __future__ import annotations
 
@@ -19,10 +19,10 @@ from systems import InputError, System
 from systems.errors import check_finite, check_int, check_positive
 from systems.limits import check_samples
 
-from . import _layout as SL
-from .tableaux import TABLEAUX
-from .model import StructureModel
-from .pll_design import DESIGNS, PLLGains, design_gains, linear_plant, override_gains
+from ..plant import _layout as SL
+from ..engine.tableaux import TABLEAUX
+from ..plant.model import StructureModel
+from .design import DESIGNS, PLLGains, design_gains, linear_plant, override_gains
 
 DETECTORS = ("lms", "demod")
 TARGETS = {"displacement": np.pi / 2, "velocity": 0.0, "acceleration": -np.pi / 2}
@@ -37,7 +37,7 @@ class PLLOptions:
     locked lag by up to 1.6e-6 rad, at H = 15 by 2e-8).  detector : ``"lms"`` or ``"demod"``
     (synchronous demodulation).
     omega_lp : filter cut-off, rad/s (None: ``omega_0 / 10``).  design : gain design
-    (``shooting.pll_design.DESIGNS``).  kp, ki, kp_amp, ki_amp : gain overrides (None: designed).
+    (``shooting.pll.design.DESIGNS``).  kp, ki, kp_amp, ki_amp : gain overrides (None: designed).
     target : measured quantity whose 90-degree (or 0, -90) lag is the set point; the simulation
     measures displacement, so only ``"displacement"`` is implemented.
     steps_per_period : S fixed RK steps per period (uniform phase samples).  tableau : RK pair.
@@ -85,7 +85,7 @@ class PLLOptions:
 
 
 def loop_parameters(K, gains: PLLGains, omega0: float, o: PLLOptions) -> np.ndarray:
-    """The loop's parameter vector (``shooting._pll_kernels.P_*``) at rest, level 0."""
+    """The loop's parameter vector (``shooting.pll._kernels.P_*``) at rest, level 0."""
     p = np.zeros(K.N_PARAMS)
     p[K.P_OMEGA0], p[K.P_KP], p[K.P_KI] = omega0, gains.kp, gains.ki
     p[K.P_MU], p[K.P_OMEGA_LP] = 2.0 * gains.omega_lp, gains.omega_lp
@@ -115,7 +115,7 @@ class ClosedLoop:
     """
 
     def __init__(self, system: System, options: PLLOptions | None = None):
-        from . import _pll_kernels as K
+        from . import _kernels as K
 
         self._K = K
         self.system = system
@@ -275,10 +275,10 @@ class ClosedLoop:
         noise : None or float array (2, n_periods S + 2) of additive noise on the measured
         force (N) and response (m) at the step grid (first-order hold between).
         U : (n_periods * samples_per_period, n_u) states at ``tau_j = 2 pi j / samples`` for
-        j = 1..; rec : (same, N_RECORD) records (``shooting._pll_kernels.R_*``).
+        j = 1..; rec : (same, N_RECORD) records (``shooting.pll._kernels.R_*``).
         """
-        from ._rk import integrate as _integrate
-        from ._structure import apply_event, events
+        from ..engine._rk import integrate as _integrate
+        from ..plant._structure import apply_event, events
 
         K = self._K
         S = self.options.steps_per_period

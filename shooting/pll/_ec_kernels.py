@@ -1,17 +1,17 @@
 """njit kernels of the closed-loop PLL with the electrodynamic shaker in the loop (paper
 Section 6, "experimental conditions").
 
-The loop of ``shooting._pll_kernels`` (adaptive filters, phase error, PI on ``Omega``, level
+The loop of ``shooting.pll._kernels`` (adaptive filters, phase error, PI on ``Omega``, level
 ramps or the amplitude PI loop) with two differences:
 
-- the plant is the coupled structure-stinger-shaker system of ``shooting._shaker_kernels``
+- the plant is the coupled structure-stinger-shaker system of ``shooting.plant._shaker_kernels``
   (the same equations, force laws and switching events as the EC shooting solver), driven by
   the DAQ voltage ``v = V cos tau``: the level ``V`` is a voltage amplitude (V);
 - the measured force is the stinger force ``f_st = k_s2 s + c_s2 s_v`` (the force gauge), not
   the command: phase resonance is enforced between ``f_st`` and the drive-point displacement.
 
 State ``u = [x (n), x' (n), w (n_j), s, s_v, i | t | c_f | c_x | z | z_a]`` (the plant of
-``shooting._shaker_kernels``, then the loop as in ``shooting._pll_kernels``).
+``shooting.plant._shaker_kernels``, then the loop as in ``shooting.pll._kernels``).
 ``fp = [EC plant fp (structure without forces, 11 shaker values) | loop params | noise]``;
 ``ip = [structure ip (no forces) | loop layout (N_LAYOUT) | -1]``: the trailing ``-1`` tells
 the plant kernel to accumulate no Fourier quadratures, so the layout is found after the
@@ -21,15 +21,15 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
-from ._pll_kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
+from ..plant._layout import FP_HDR, FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
+from ._kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
                            P_STEP, control_rates, frequency, level, noise_value, record_row)
-from ._rk import RHS_SIG
-from ._shaker_kernels import _ec_rhs
+from ..engine._rk import RHS_SIG
+from ..plant._shaker_kernels import _ec_rhs
 
 
 # Nothing here allocates: every kernel compiles without reference counting (``_nrt=False``,
-# see shooting._rk.hot), which the integrator calls ~15 times per step.
+# see shooting.engine._rk.hot), which the integrator calls ~15 times per step.
 @njit(cache=True, _nrt=False)
 def _views(fp, ip):
     off = IP_HDR + IP_EL_BLOCKS * ip[IP_NEL] + ip[IP_NFORCE]
@@ -49,7 +49,7 @@ def stinger_force(u, fp, ip):
 
 @njit(RHS_SIG, cache=True, _nrt=False)
 def ec_loop_rhs(tau, u, fp, ip, modes, out):
-    """Closed-loop ``du/dtau``: the plant rows from ``shooting._shaker_kernels`` with the
+    """Closed-loop ``du/dtau``: the plant rows from ``shooting.plant._shaker_kernels`` with the
     current ``Omega`` and voltage ``(V, 0)`` written into its slots of ``fp``."""
     lay, p = _views(fp, ip)
     om = frequency(u, lay, p)
@@ -67,7 +67,7 @@ def ec_loop_rhs(tau, u, fp, ip, modes, out):
 
 @njit(cache=True, _nrt=False)
 def ec_signals(tau, U, fp, ip, rec):
-    """Per-sample records (``shooting._pll_kernels.R_*``) from sampled states ``U`` (n_s, n_u)
+    """Per-sample records (``shooting.pll._kernels.R_*``) from sampled states ``U`` (n_s, n_u)
     at phases ``tau`` (n_s,); the force columns hold the stinger force, the level the voltage."""
     lay, p = _views(fp, ip)
     for j in range(U.shape[0]):

@@ -14,7 +14,7 @@ mode) the run
    ``capture_periods`` periods at S uniform phase samples and takes their exact Fourier
    coefficients (measured, i.e. noisy, force and response); the capture is an orbit only if
    every plant state (structure, sliders, shaker) returns to itself over the window, within
-   ``CAPTURE_FACTOR * hold_tol`` of a periodic state (``periodicity.capture_distance``), else
+   ``CAPTURE_FACTOR * hold_tol`` of a periodic state (``shooting.plant.distance.capture_distance``), else
    the level is ``NOT_PERIODIC`` and records nothing;
 4. releases the loops without a bump and moves to the next level.
 
@@ -36,13 +36,13 @@ times). A level that then settles more than ``jump_floor`` relative in Omega awa
 lock was lost is ``JUMPED``; its message lists every loss and re-acquisition.
 
 With a shaker (``run_experiment(..., shaker=ShakerParams)``, paper Section 6) the plant is the
-structure on the stinger and shaker (``shooting.pll_ec``): the level is the DAQ voltage
+structure on the stinger and shaker (``shooting.pll.ec_loop``): the level is the DAQ voltage
 amplitude (``mode="voltage"``, V) or the amplitude loop sets it (``mode="amplitude"``), the
 phase is locked on the measured stinger force, and the records are ``scenario="ec"`` with the
 stinger force in ``f_*`` and the voltage, armature and current in ``signals``. The time scales
 come from the slower of the coupled plant and the filter (``ShakerClosedLoop.rate``). After the
 first settled level the gains follow the plant the filters measure also during a transition
-(``shooting.pll_ec``, Gain scheduling): slip onset changes it 40x within one voltage step.
+(``shooting.pll.ec_loop``, Gain scheduling): slip onset changes it 40x within one voltage step.
 """
 from __future__ import annotations
 
@@ -56,15 +56,15 @@ from systems.errors import check_finite, check_int, check_positive
 from systems.fourier import from_samples
 from systems.limits import check_level
 
-from .periodicity import capture_distance
-from .pll import ClosedLoop, PLLOptions
-from .pll_design import LN_FIVE_PERCENT
-from .pll_schedule import DELTA_INC_FLOOR, linear_design_point, measure, scheduled_gains
+from ..plant.distance import capture_distance
+from .loop import ClosedLoop, PLLOptions
+from .design import LN_FIVE_PERCENT
+from .schedule import DELTA_INC_FLOOR, linear_design_point, measure, scheduled_gains
 
 MODES = ("force", "amplitude", "voltage")
 UNITS = {"force": "N", "amplitude": "m", "voltage": "V"}
 # A captured window is a periodic orbit when every plant state's distance from periodicity
-# predicted from its drift over the window (shooting.periodicity.capture_distance) is at most
+# predicted from its drift over the window (shooting.plant.distance.capture_distance) is at most
 # CAPTURE_FACTOR * hold_tol: the hold test bounds the same distance for the displacement's
 # coefficients by hold_tol, the check covers every plant state (velocities, sliders, shaker).
 # The filters and PI integrators are not checked: held, they act on neither the plant nor the
@@ -97,7 +97,7 @@ class ExperimentOptions:
     fundamental rms.  seed : noise seed.
     record_per_period : history samples per period (divides ``pll.steps_per_period``).
     schedule : redesign the gains from the plant measured at each settled level
-    (``shooting.pll_schedule``); off when ``pll`` overrides a gain.
+    (``shooting.pll.schedule``); off when ``pll`` overrides a gain.
     """
 
     pll: PLLOptions = field(default_factory=PLLOptions)
@@ -201,7 +201,7 @@ class _Runner:
         if shaker is None:
             self.cl = ClosedLoop(system, options.pll)
         else:
-            from .pll_ec import ShakerClosedLoop
+            from .ec_loop import ShakerClosedLoop
 
             self.cl = ShakerClosedLoop(system, shaker, options.pll)
         self.delta = self.cl.rate
@@ -216,7 +216,7 @@ class _Runner:
         self.reacquired = []
 
     def _period(self, samples):
-        from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA, R_T, R_XEST
+        from ._kernels import R_EPS, R_LEVEL, R_OMEGA, R_T, R_XEST
 
         cl = self.cl
         noise = _noise(self.rng, cl.options.steps_per_period, cl, self.o.snr_db)
@@ -232,7 +232,7 @@ class _Runner:
         """Ramp to ``target`` and wait for lock. Returns (status, periods, max_eps, message);
         ``self.reacquired`` lists the lock supervisor's re-acquisitions of this level as
         ``((X1 m, Omega rad/s, F N) where lock was lost, the same where it was re-acquired)``."""
-        from ._pll_kernels import R_EPS, R_LEVEL, R_OMEGA
+        from ._kernels import R_EPS, R_LEVEL, R_OMEGA
 
         cl, o = self.cl, self.o
         supervised = self.mode == "amplitude" and self.locked
@@ -351,8 +351,8 @@ class _Runner:
 
     def capture(self, target):
         """Hold, wait for periodicity, capture; returns (PeriodicSolution, hold periods, the
-        captured window's distance from a periodic state, ``periodicity.capture_distance``)."""
-        from ._pll_kernels import R_FM, R_XM
+        captured window's distance from a periodic state, ``shooting.plant.distance.capture_distance``)."""
+        from ._kernels import R_FM, R_XM
 
         cl, o = self.cl, self.o
         N = o.harmonics
@@ -402,7 +402,7 @@ class _Runner:
     def resume(self, sol, previous):
         """Close the loops after the capture of ``sol``, with gains redesigned from it when
         ``options.schedule`` and its measured plant left the current design point
-        (``shooting.pll_schedule``). ``previous`` : ``(F1, X1)`` of the settled level before on
+        (``shooting.pll.schedule``). ``previous`` : ``(F1, X1)`` of the settled level before on
         the same branch, or None. After a jump the sheet's incremental rate is unknown: the
         amplitude loop is designed for the slowest one (``DELTA_INC_FLOOR``), as after a
         re-acquisition."""

@@ -1,10 +1,10 @@
-"""Python front end of the numba Runge-Kutta integrator (``shooting._rk``).
+"""Python front end of the numba Runge-Kutta integrator (``shooting.engine._rk``).
 
-:func:`integrate` runs any model written against the kernel contract of ``shooting._rk``
+:func:`integrate` runs any model written against the kernel contract of ``shooting.engine._rk``
 (right-hand side, switching functions and event handler with the signatures ``RHS_SIG`` /
 ``APPLY_SIG``, parameters in one float and one int array); ``IntegratorOptions`` holds the
 tolerances, the tableau and the fixed-step switch. Validation happens here, before any jitted
-call. :func:`gauss_panel` gives the quadrature rule of ``shooting._rk.integrate_fourier``.
+call. :func:`gauss_panel` gives the quadrature rule of ``shooting.engine._rk.integrate_fourier``.
 """
 from __future__ import annotations
 
@@ -109,7 +109,7 @@ def integrate(rhs, events, apply_event, n_events: int, n_event_state: int, t0: f
               u0, fp, ip, modes, *, options: IntegratorOptions, t_out=None, n_lead: int = 0):
     """Integrate ``u' = rhs(t, u)`` from ``t0`` to ``t1`` with event location.
 
-    rhs, events, apply_event : njit functions with the ``shooting._rk`` signatures.
+    rhs, events, apply_event : njit functions with the ``shooting.engine._rk`` signatures.
     n_events : number of switching functions written by ``events`` (0: none).
     u0 : shape (n,).  fp, ip, modes : float64 / int64 parameter arrays; ``modes`` is updated
     in place to the discrete state at ``t1``.  t_out : sorted times in ``[t0, t1]`` for dense

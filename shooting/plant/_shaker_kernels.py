@@ -1,8 +1,8 @@
 """numba right-hand side of the structure driven by the electrodynamic shaker (paper Section 6),
-in normalized time ``tau = omega t``, for ``shooting._rk.integrate``.
+in normalized time ``tau = omega t``, for ``shooting.engine._rk.integrate``.
 
 State ``u = [x (n), v (n), w (n_j), s, s_v, i, Q ((2N+1) (n+3))]``: the structure's
-displacements, velocities (m/s) and sliders as in ``shooting._structure``, then the stinger
+displacements, velocities (m/s) and sliders as in ``shooting.plant._structure``, then the stinger
 deflection ``s = x_a - x_d`` (m), its rate ``s_v = x_a' - x_d'`` (m/s) and the coil current
 ``i`` (A). ``[x, x', x_a, x_a', i]`` of the reference model is an invertible linear change of
 these; the deflection is the state because ``f_st = k_s2 s + c_s2 s_v`` then carries no
@@ -17,25 +17,25 @@ With ``' = d/dtau``::
 
 For ``L = 0`` (a coil without inductance) ``i = (G_A e - G x_a') / R`` is algebraic and the
 third shaker state is constant (not an unknown). ``Q`` accumulates the Fourier coefficients
-(``systems.fourier``) of the signals ``[x (n), f_st, x_a, i]`` as in ``shooting._structure``.
+(``systems.fourier``) of the signals ``[x (n), f_st, x_a, i]`` as in ``shooting.plant._structure``.
 
-Parameters: ``fp = [structure fp of shooting._layout without forces, m_a, k_s1, c_s1, R, L, G,
+Parameters: ``fp = [structure fp of shooting.plant._layout without forces, m_a, k_s1, c_s1, R, L, G,
 k_s2, c_s2, G_A, V_c, V_s]``; ``ip = [structure ip (no forces, N = -1, no sensitivities), N]``.
-The switching functions and the event handler are those of ``shooting._structure`` (they read
+The switching functions and the event handler are those of ``shooting.plant._structure`` (they read
 only ``x, v, w`` at the same positions).
 """
 import numpy as np
 from numba import njit
 
 from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN
-from ._rk import RHS_SIG
+from ..engine._rk import RHS_SIG
 from ._structure import accelerate, restoring_force
 
 _TWO_PI = 2.0 * np.pi
 N_SHAKER_PAR = 11
 
 
-# no allocation: compiled without reference counting, as shooting._structure.rhs
+# no allocation: compiled without reference counting, as shooting.plant._structure.rhs
 @njit(cache=True, _nrt=False)
 def _ec_rhs(tau, u, fp, ip, modes, out):
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]

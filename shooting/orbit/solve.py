@@ -11,11 +11,11 @@ resonant set ``R`` (``(1,)`` in the baseline scenario, more harmonics for MPPR).
 with ``F_1`` prescribed in the force form and unknown in the amplitude form; in the frequency
 form (used by continuation past folds in the amplitude) ``omega`` is prescribed and every
 ``F_h`` unknown. The Fourier coefficients are integrated alongside the orbit; the Jacobian comes
-from the monodromy matrix and the parameter sensitivities (``shooting.period``). A Jenkins
+from the monodromy matrix and the parameter sensitivities (``shooting.orbit.period``). A Jenkins
 slider slipping the same way at ``tau = 0`` and ``2 pi`` has ``w = x -+ F_s/k_T`` at both ends,
 and one stuck all period has a neutral ``w``: neither ``w`` is an unknown, nor its periodicity
 an equation (``StructureModel.free_mask``). Every converged orbit is checked on its whole state
-(``shooting.periodicity``).
+(``shooting.orbit.periodicity``).
 """
 from __future__ import annotations
 
@@ -28,10 +28,11 @@ from scipy.linalg.lapack import dgesv, dgetrs
 
 from systems.solution import Status
 
-from .integrator import IntegratorOptions
-from .model import StructureModel
+from ..engine.integrator import IntegratorOptions
+from ..plant.model import StructureModel
 from .period import PeriodMap, PeriodResult, prepared_map
-from .periodicity import defect, size_floor, structure_scales, tolerance
+from ..plant.distance import defect
+from .periodicity import size_floor, structure_scales, tolerance
 
 # largest relative change of omega in one Newton step
 MAX_OMEGA_CHANGE = 0.25
@@ -142,7 +143,7 @@ class _Equations:
         return np.concatenate(parts)
 
     def verify(self, y0, u, c, N: int, omega: float, floor: float):
-        """``(residual, defect)`` of a record pass (``shooting.periodicity``): ``defect`` the
+        """``(residual, defect)`` of a record pass (``shooting.orbit.periodicity``): ``defect`` the
         periodicity of the whole state, every component relative to its size plus ``floor``
         (``periodicity.size_floor``); ``residual`` the larger of it and the phase / level
         conditions relative to the drive DOF's amplitude."""
@@ -235,7 +236,7 @@ def phase_resonance(model: StructureModel, resonant, start: OrbitGuess, *, ampli
     (its residual from the same pass), else Newton goes on from it.
     max_iterations : cap on the updates.
 
-    Every converged point is verified on the record pass (``shooting.periodicity``): the whole
+    Every converged point is verified on the record pass (``shooting.orbit.periodicity``): the whole
     state, every component, returns to itself within ``periodicity.tolerance``, else the status
     is ``NOT_PERIODIC``. The returned residual is that pass's (``_Equations.verify``): the
     full-state defect or the phase / level conditions, relative to the orbit's sizes.

@@ -22,7 +22,7 @@ from .solve import OrbitGuess
 GROW = 1.5
 EASY_ITERATIONS = 4
 # An arc point is accepted only when its residual (periodicity of the whole state and the phase
-# / level conditions, relative to the orbit's sizes: shooting.solve._Equations.verify) is below
+# / level conditions, relative to the orbit's sizes: shooting.orbit.solve._Equations.verify) is below
 # ``residual_tol``: at a kink of the period map (slip onset) Newton's steps can vanish while the
 # residual stays ~1e-3.
 # A leap over a corner may change ln omega by at most max(its ln X change, LEAP_OMEGA): the

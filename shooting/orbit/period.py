@@ -2,13 +2,13 @@
 coefficients of the orbit and their sensitivities.
 
 For a drive force ``sum_k F_k cos(h_k tau)`` at the drive DOF, one period of the equations in
-``shooting._structure`` gives ``y(2 pi)``, the coefficients of ``x`` (convention of
+``shooting.plant._structure`` gives ``y(2 pi)``, the coefficients of ``x`` (convention of
 ``systems.fourier``: ``x_cos[0] = (1/2pi) int x``, ``x_cos[k] = (1/pi) int x cos k tau``,
 ``x_sin[k] = (1/pi) int x sin k tau``), and, with the variational equations and the saltation at
 switching events, the monodromy matrix ``dy(2pi)/dy(0)`` and the derivatives with respect to
 omega and every ``F_k`` of ``y(2 pi)`` and of every coefficient (the same quadrature of the
 sensitivity rows of ``x``). The coefficients are Gauss quadratures of the integrator's dense
-output on every step (``shooting._rk.integrate_fourier``): each step ends at the switching
+output on every step (``shooting.engine._rk.integrate_fourier``): each step ends at the switching
 events, so they keep the integrator's accuracy where the orbit is only piecewise smooth, and
 they do not shrink the steps.
 """
@@ -20,16 +20,16 @@ import numpy as np
 
 from systems.errors import InputError
 
-from . import _layout as L
-from .integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions,
+from ..plant import _layout as L
+from ..engine.integrator import (MAX_PANEL_PHASE, IntegrationStats, IntegratorOptions,
                          _entry_point, _tableau_arrays, gauss_panel, integrate)
-from .model import StructureModel
+from ..plant.model import StructureModel
 
 TWO_PI = 2.0 * np.pi
 
 
 def _kernels():
-    from . import _structure
+    from ..plant import _structure
 
     return _structure
 
@@ -41,7 +41,7 @@ class PeriodResult:
     y0, y_end : shape (n_y,).  modes0, modes_end : int (2 n_el,), modes then event counts.
     x_cos, x_sin : shape (N+1, n).
     sens : shape (n_y, n_p) or None: d y(2pi) / d[y(0), omega, F_1..F_nF] (see
-    ``shooting._structure``).  dx_cos, dx_sin : shape (N+1, n, n_p) or None: the same
+    ``shooting.plant._structure``).  dx_cos, dx_sin : shape (N+1, n, n_p) or None: the same
     derivatives of the coefficients.  stats : integrator counters.
     """
 
@@ -95,7 +95,7 @@ class PeriodMap:
         if not options.locate_events and sensitivities:
             raise InputError("sensitivities need locate_events=True (the saltation is applied "
                              "at events)")
-        from . import _rk
+        from ..engine import _rk
 
         k = _kernels()
         self.model = model

@@ -2,7 +2,7 @@
 
 The phase ``tau`` of the excitation is the independent variable (``dt/dtau = 1/Omega``), so a
 period is exactly ``2 pi`` and a fixed step ``2 pi / S`` puts S samples per period at uniform
-phase. The state ``u`` is laid out as (see ``shooting.pll.Layout``)
+phase. The state ``u`` is laid out as (see ``shooting.pll.loop.Layout``)
 
     [plant (n_plant) | t | c_f (2H+1) | c_x (2H+1) | z | z_a]
 
@@ -30,11 +30,11 @@ import math
 
 from numba import njit
 
-from ._rk import RHS_SIG
-from ._layout import FP_OMEGA
-from ._structure import base_rhs
+from ..engine._rk import RHS_SIG
+from ..plant._layout import FP_OMEGA
+from ..plant._structure import base_rhs
 
-# --- parameter vector indices (mirrored by shooting.pll.Params) ---
+# --- parameter vector indices (mirrored by shooting.pll.loop.Params) ---
 P_OMEGA0, P_KP, P_KI, P_MU, P_THETA_REF, P_OMEGA_MIN, P_OMEGA_MAX = 0, 1, 2, 3, 4, 5, 6
 P_AMP_MODE, P_L0, P_L1, P_T0, P_TR, P_KPA, P_KIA = 7, 8, 9, 10, 11, 12, 13
 P_HOLD, P_OMEGA_HOLD, P_F_HOLD, P_DEMOD, P_OMEGA_LP, P_STEP, P_CLOSE_AT = 14, 15, 16, 17, 18, 19, 20
@@ -50,7 +50,7 @@ N_RECORD = 9
 
 
 # Nothing here allocates: every kernel compiles without reference counting (``_nrt=False``,
-# see shooting._rk.hot), which the integrator calls ~15 times per step.
+# see shooting.engine._rk.hot), which the integrator calls ~15 times per step.
 @njit(cache=True, _nrt=False)
 def ramp(t, p):
     """Half-cosine ramp from ``p[P_L0]`` to ``p[P_L1]`` starting at ``p[P_T0]`` over ``p[P_TR]``."""
@@ -188,7 +188,7 @@ def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
 
 @njit(RHS_SIG, cache=True, _nrt=False)
 def loop_rhs(tau, u, fp, ip, modes, out):
-    """Closed-loop ``du/dtau``. The plant rows come from ``shooting._structure.base_rhs`` (the
+    """Closed-loop ``du/dtau``. The plant rows come from ``shooting.plant._structure.base_rhs`` (the
     same force laws as shooting) with the current ``Omega`` and ``F`` written into its slots of
     ``fp`` (the frequency and the first-harmonic cosine force)."""
     lay, p = _views(fp, ip)

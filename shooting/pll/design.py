@@ -43,7 +43,7 @@ where the filter is no longer a first-order low-pass of the phase: simulated, th
 measured, the settling rate is set by the filter for every ``dbar_p`` from 4 to 24, so nothing
 is lost. The optimal ``lambda_I`` has no solution for ``dbar_p >= 2``; the design is then
 conservative (:func:`shaker_gains`). For gain scheduling at a locked nonlinear orbit
-(``shooting.pll_ec``) :func:`equivalent_shaker_plant` is the coupled plant of the single-mode
+(``shooting.pll.ec_loop``) :func:`equivalent_shaker_plant` is the coupled plant of the single-mode
 equivalent linear structure (measured ``omega`` and structural rate ``delta_s``).
 
 All frequencies in rad/s; level gains in N/m (N/(m s)) for an ideal exciter.

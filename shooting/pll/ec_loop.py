@@ -1,23 +1,23 @@
 """The closed-loop PLL with the electrodynamic shaker in the loop (paper Section 6).
 
-The plant is the structure + stinger + shaker of the EC shooting solver (``shooting.ec``,
-``shooting._shaker_kernels``), driven by the DAQ voltage ``v = V cos tau``, ``tau' = Omega``; the
+The plant is the structure + stinger + shaker of the EC shooting solver (``shooting.orbit.ec``,
+``shooting.plant._shaker_kernels``), driven by the DAQ voltage ``v = V cos tau``, ``tau' = Omega``; the
 phase detector's LMS filters work on the measured stinger force and the drive-point
-displacement, the PI loop sets ``Omega`` as in ``shooting.pll``; the level is the voltage
+displacement, the PI loop sets ``Omega`` as in ``shooting.pll.loop``; the level is the voltage
 amplitude ``V`` (V), or the amplitude loop sets ``V`` to reach a prescribed ``X_1`` (kernels:
-``shooting._pll_ec_kernels``). Gains from the closed-form design of the voltage-to-response
-plant (``shooting.pll_design.shaker_plant``).
+``shooting.pll._ec_kernels``). Gains from the closed-form design of the voltage-to-response
+plant (``shooting.pll.design.shaker_plant``).
 
 Steps. The shaker's electrical pole and stinger mode are 3-4 decades faster than the structure,
 so the steps are fixed and sized from the stability function at the fastest eigenvalue, as in
-``shooting.ec`` (``ShakerModel.fixed_step``): the stable time step ``h_t`` does not depend on
+``shooting.plant.shaker`` (``ShakerModel.fixed_step``): the stable time step ``h_t`` does not depend on
 ``Omega``, the number of steps per period does. :meth:`ShakerClosedLoop.advance` integrates
 each period in ``CHUNKS_PER_PERIOD`` chunks of ``S / CHUNKS_PER_PERIOD`` steps, with
 ``S = ceil(2 pi / (Omega_low h_t))`` rounded up to a multiple of ``PLLOptions.steps_per_period``
 (so every sample grid of the experiment falls on steps) and ``Omega_low = (1 -
 FREQUENCY_MARGIN) Omega`` at the chunk's start, leaving room for the frequency to fall during
 the chunk. The phase loop is open for the first ``OPEN_START / omega_LP`` seconds
-(``shooting._pll_kernels``, ``P_CLOSE_AT``): empty filters have no phase, and the swings of
+(``shooting.pll._kernels``, ``P_CLOSE_AT``): empty filters have no phase, and the swings of
 ``Omega`` they cause would leave the stability region. Measurement noise keeps its grid of
 ``steps_per_period`` values a period.
 
@@ -33,13 +33,13 @@ transition the loop measures the plant from its filters
 (:meth:`ShakerClosedLoop.measured_plant`: ``omega`` the period-mean frequency, ``delta_s =
 phi^2 F_1 sin(theta) / (2 omega X_1) - X_1'/X_1`` from the slow flow of the fundamental:
 steady, the equivalent viscous damping, at the 90 degree lock
-``shooting.pll_schedule.measure``'s secant rate; the growth term matters while the level
-ramps, when the stinger force leads the response), and when ``omega`` or ``delta_s`` left the design point by more than ``pll_schedule.RETUNE_RATIO`` it redesigns
+``shooting.pll.schedule.measure``'s secant rate; the growth term matters while the level
+ramps, when the stinger force leads the response), and when ``omega`` or ``delta_s`` left the design point by more than ``schedule.RETUNE_RATIO`` it redesigns
 (:meth:`ShakerClosedLoop.scheduled_gains`): the coupled plant of the single-mode equivalent
-linear structure (``pll_design.equivalent_shaker_plant``: modal stiffness ``omega^2``, damping
+linear structure (``design.equivalent_shaker_plant``: modal stiffness ``omega^2``, damping
 ``2 delta_s``) on the shaker gives ``delta_p`` and the amplitude input gain, the filter cut-off
 is ``DEFAULT_LP_RATIO omega`` and the gains are the linear design's
-(``pll_design.shaker_gains``: ``delta_p`` capped at ``DBAR_MAX omega_LP``, conservative where
+(``design.shaker_gains``: ``delta_p`` capped at ``DBAR_MAX omega_LP``, conservative where
 the optimal ``lambda_I`` does not exist), so at the linear mode they are the linear gains. The
 switch is bumpless (:meth:`ShakerClosedLoop.retune`) and the experiment restarts the level's
 ramp. From rest the filters are empty and measure nothing, so the first level keeps the linear
@@ -60,13 +60,13 @@ from systems import InputError, System
 from systems.fourier import time_shift
 from systems.shaker import ShakerParams
 
-from . import _layout as SL
-from .ec import ShakerModel
-from .pll import ClosedLoop, PLLOptions, loop_parameters, tableau_arrays
-from .pll_design import (DEFAULT_LP_RATIO, equivalent_shaker_plant, override_gains, shaker_gains,
+from ..plant import _layout as SL
+from ..plant.shaker import ShakerModel
+from .loop import ClosedLoop, PLLOptions, loop_parameters, tableau_arrays
+from .design import (DEFAULT_LP_RATIO, equivalent_shaker_plant, override_gains, shaker_gains,
                          shaker_plant)
-from .pll_design import PLLGains
-from .pll_schedule import MeasuredPlant
+from .design import PLLGains
+from .schedule import MeasuredPlant
 
 # The frequency may fall by this fraction within one chunk before the fixed step leaves the
 # stability region (ShakerModel.fixed_step already keeps a 0.8 safety factor).
@@ -90,7 +90,7 @@ class ShakerClosedLoop(ClosedLoop):
     filters empty, ``Omega = omega_0``, voltage 0). Same controls as :class:`ClosedLoop`; the
     level is the voltage amplitude (V), the amplitude gains are in V/m.
 
-    The gains are designed for ``shooting.pll_design.design_plant(plant)`` (the coupled plant
+    The gains are designed for ``shooting.pll.design.design_plant(plant)`` (the coupled plant
     decays 30 to 1000 times faster than the filter cut-off for the public shakers; the design
     caps that); ``options.design = "optimal"`` falls back to ``"conservative"`` when the optimal
     ``lambda_I`` does not exist, as there; ``gains.design`` records the one used.
@@ -99,8 +99,8 @@ class ShakerClosedLoop(ClosedLoop):
     scenario = "ec"
 
     def __init__(self, system: System, shaker: ShakerParams, options: PLLOptions | None = None):
-        from . import _pll_ec_kernels as E
-        from . import _pll_kernels as K
+        from . import _ec_kernels as E
+        from . import _kernels as K
 
         if not isinstance(shaker, ShakerParams):
             raise InputError(f"shaker must be a systems.ShakerParams, got {type(shaker).__name__}")
@@ -141,7 +141,7 @@ class ShakerClosedLoop(ClosedLoop):
     # --- what the experiment needs to know about the plant -------------------------------
     def design_point(self) -> MeasuredPlant:
         """The measured plant the linear gains are designed for: the structure's linear mode
-        (``shooting.pll_schedule.measure`` gives the *structural* rate from the stinger force)."""
+        (``shooting.pll.schedule.measure`` gives the *structural* rate from the stinger force)."""
         p = self.plant
         return MeasuredPlant(omega=p.omega_s, delta=p.delta_s, delta_inc=p.delta_s)
 
@@ -161,7 +161,7 @@ class ShakerClosedLoop(ClosedLoop):
         ``delta_s = phi^2 F_1 sin(theta) / (2 omega X_1) - growth`` with ``growth = X_1'/X_1``
         (1/s; the stinger force leads the response while it grows). Steady, it is the
         fundamental's equivalent viscous damping, and at the 90 degree lock
-        ``shooting.pll_schedule.measure``'s secant rate. ``omega`` (rad/s) the period-mean
+        ``shooting.pll.schedule.measure``'s secant rate. ``omega`` (rad/s) the period-mean
         frequency. None while the filters give no positive rate (empty, lag outside (0, pi))."""
         F1, X1 = self.measured_force_amplitude(), self.amplitude_estimate()
         lag = self.p[self._K.P_THETA_REF] - self.phase_error()
@@ -207,7 +207,7 @@ class ShakerClosedLoop(ClosedLoop):
 
     def capture_channels(self, U, rec) -> dict:
         """``voltage`` (V), ``armature`` (m) and ``current`` (A) samples of one period."""
-        from ._pll_kernels import R_LEVEL
+        from ._kernels import R_LEVEL
 
         st, sh = self.model, self.shaker
         n, d, ny = st.n_dof, st.drive_dof, st.n_y
@@ -235,8 +235,8 @@ class ShakerClosedLoop(ClosedLoop):
         :meth:`ClosedLoop.advance` does (``rec`` force columns: the stinger force, N; level:
         the voltage, V). noise : None or (2, n_periods steps_per_period + 2) on the measured
         force (N) and displacement (m), on the grid of ``PLLOptions.steps_per_period``."""
-        from ._rk import integrate as _integrate
-        from ._structure import apply_event, events
+        from ..engine._rk import integrate as _integrate
+        from ..plant._structure import apply_event, events
 
         K, E = self._K, self._E
         S0 = self.options.steps_per_period

@@ -1,11 +1,11 @@
 """The solver API of ``docs/dev/solver-api.md`` for the time-domain shooting solver.
 
-``solve_point`` returns one phase-resonant orbit (``shooting.solve``) as a
+``solve_point`` returns one phase-resonant orbit (``shooting.orbit.solve``) as a
 ``systems.PeriodicSolution``; ``continuation`` returns a backbone as a ``systems.Branch``
 (``shooting.continuation``). Record convention: ``f(t) = sum_h F_h cos(h omega t)`` at the drive
 DOF, ``x_cos[h, d] = 0`` for ``h`` in the resonant set, ``x_sin[1, d] = X > 0``; coefficients as
 in ``systems.fourier`` (``cos[0]`` the plain mean), integrated alongside the orbit. Scenario
-``"ec"`` (the shaker in the loop, paper Section 6) is solved by ``shooting.ec_api``.
+``"ec"`` (the shaker in the loop, paper Section 6) is solved by ``shooting.orbit.ec_api``.
 """
 from __future__ import annotations
 
@@ -21,22 +21,22 @@ from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
 
-from .continuation import ArcStep, arc
+from .marching import ArcStep, arc
 from .ec_api import continuation_ec, solve_point_ec
 from .epmc_api import check_inputs as check_epmc_inputs, continuation_epmc, solve_point_epmc
 from .floquet import is_stable, multipliers
-from .integrator import IntegratorOptions
-from .model import StructureModel, check_guess, model_of
+from ..engine.integrator import IntegratorOptions
+from ..plant.model import StructureModel, check_guess, model_of
 from .solve import NewtonResult, OrbitGuess, phase_resonance
 
 
 # Largest residual of an accepted continuation point (relative to the orbit's sizes,
-# shooting.solve._Equations.verify), in units of the integrator tolerance: converged orbits sit
+# shooting.orbit.solve._Equations.verify), in units of the integrator tolerance: converged orbits sit
 # at ~1e1 of it, an orbit on a kink at ~1e9. Never below newton_tol: a point whose last (chord)
 # update was newton_tol has a residual of that order.
 RESIDUAL_FACTOR = 1e3
 # Force floor of the continuation's step metric, as a fraction of the stiffness force at the
-# start amplitude: force changes below it count as absolute, not relative (shooting.continuation.arc)
+# start amplitude: force changes below it count as absolute, not relative (shooting.orbit.marching.arc)
 FORCE_FLOOR = 1e-2
 
 
@@ -48,7 +48,7 @@ class ShootingOptions:
     Floquet multiplier has ``|mu| <= 1 + stability_tol``.  step, min_step, max_step : amplitude
     steps of the EC continuation as fractions of the amplitude range.  arc_step, arc_min_step,
     arc_max_step : steps of the baseline / MPPR continuation in ``(ln X, ln omega, ln(F_1 + floor))``
-    (``shooting.continuation.arc``).  max_turn : largest turn of its secant per step (rad).
+    (``shooting.orbit.marching.arc``).  max_turn : largest turn of its secant per step (rad).
     max_points : branch cap.
     reduce : integrate a Craig-Bampton model of the structure (``systems.reduction``: the
     interface DOFs plus fixed-interface modes) instead of every DOF (baseline and MPPR); None:
@@ -118,7 +118,7 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
         raise InputError(f"scenario 'ec' holds the fundamental only in phase resonance; resonant "
                          f"must be None or (1,), got {resonant!r}")
     harmonics = check_harmonics("harmonics", harmonics)
-    if scenario == "epmc":  # autonomous: no force, no resonant set (shooting.epmc_api)
+    if scenario == "epmc":  # autonomous: no force, no resonant set (shooting.orbit.epmc_api)
         check_epmc_inputs(resonant, shaker, voltage)
         resonant = ()
     else:
@@ -367,7 +367,7 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
     defaults: ``systems.scenarios.amplitude_range``); see ``docs/dev/solver-api.md``.
 
     Baseline and MPPR curves are followed past folds in the amplitude
-    (``shooting.continuation.arc``). ``guess`` (a ``PeriodicSolution`` of either solver, optional)
+    (``shooting.orbit.marching.arc``). ``guess`` (a ``PeriodicSolution`` of either solver, optional)
     starts the curve from the orbit it converges to at ``start_amplitude``: a branch that
     continuation from small amplitude does not reach (Jenkins at large slip).
 

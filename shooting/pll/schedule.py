@@ -1,6 +1,6 @@
 """Gain scheduling of the PLL from the measured, amplitude-dependent plant.
 
-The closed-form design (``shooting.pll_design``) uses the linear mode. A nonlinear structure
+The closed-form design (``shooting.pll.design``) uses the linear mode. A nonlinear structure
 changes its plant with the amplitude: the Jenkins element moves from the stuck mode
 (``omega = 7.14 rad/s``, ``delta = zeta omega = 0.005 1/s``) to ``omega ~ 2.6``,
 ``delta ~ 2 1/s`` at ``X1 = 0.02 m`` (quality factor below 1). Gains designed for the stuck mode
@@ -20,7 +20,7 @@ what the test measured at the locked orbit (as NLtest-style backbone trackers do
   with the amplitude.
 
 Pole placement in the dimensionless time ``omega_LP t`` (characteristic polynomial of
-``shooting.pll_design``, ideal exciter): ``(s + c)(s + a)^2`` with
+``shooting.pll.design``, ideal exciter): ``(s + c)(s + a)^2`` with
 ``a = min((dbar + 1)/3, A_MAX)`` and ``c = dbar + 1 - 2 a`` (the sum of the poles is fixed by the
 plant). For ``dbar <= 1/2`` this is the conservative triple pole; for a heavily damped plant
 (``dbar >> 1``) the triple pole ``-(dbar + 1)/3`` would make the loop faster than its own filter
@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from .pll_design import DEFAULT_LP_RATIO, LinearPlant, PLLGains, design_gains
+from .design import DEFAULT_LP_RATIO, LinearPlant, PLLGains, design_gains
 
 # The slow closed-loop poles at most at -A_MAX omega_LP: about 2/omega_LP = 3 periods.
 A_MAX = 0.5
@@ -99,7 +99,7 @@ def _place(dbar: float) -> tuple:
 def scheduled_gains(plant: LinearPlant, m: MeasuredPlant, design: str = "optimal") -> PLLGains:
     """Gains of both loops for the measured plant ``m`` (module docstring); ``plant`` gives
     the drive-point shape ``phi_p`` (ideal exciter). Where the phase loop's ``dbar <= 1/2`` it
-    keeps ``design`` (``shooting.pll_design.design_gains`` at the measured omega and rate)."""
+    keeps ``design`` (``shooting.pll.design.design_gains`` at the measured omega and rate)."""
     wl = DEFAULT_LP_RATIO * m.omega
     dbar = m.delta / wl
     kbp, kbi, a = _place(dbar)
