@@ -96,7 +96,7 @@ def test_pll_jenkins_branches() -> dict:
     import numpy as np
 
     import hb
-    from shooting.experiment import run_experiment
+    from shooting.pll.experiment import run_experiment
     from systems import make_system
     from tests.crossval.test_pll_jenkins_branches import AMPLITUDES
 
