@@ -17,19 +17,28 @@ import re
 import signal
 import sys
 
-import numpy as np
+# nfa runs its parallel work in processes (compare.workers, the studies' Dask workers); a
+# multi-threaded BLAS in each, on top of them, oversubscribes the cores, and OpenBLAS's threads
+# spin while they wait (an 80 x 80 generalized eigh: 1.2 ms on one thread, 212 ms with two while
+# three other processes ran, 2026-12-21). Unless the user chose a thread count: one BLAS thread
+# per process, set before numpy is first imported.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+if not any(v in os.environ for v in BLAS_THREAD_VARIABLES):
+    os.environ.update(dict.fromkeys(BLAS_THREAD_VARIABLES, "1"))
 
-from systems import PRESETS, SHAKER_PRESETS, InputError
-from systems.errors import check_int
-from systems.limits import check_harmonics, check_level, record_bytes
-from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range
+import numpy as np  # noqa: E402
 
-from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json, parse_range,
-                         solution_record, warning_note)
-from .outputs import check_output_file
-from .pll_cli import add_pll_parser
-from .solvers import REGISTRY
-from .study.cli import add_study_parser
+from systems import PRESETS, SHAKER_PRESETS, InputError  # noqa: E402
+from systems.errors import check_int  # noqa: E402
+from systems.limits import check_harmonics, check_level, record_bytes  # noqa: E402
+from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range  # noqa: E402
+
+from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json,  # noqa: E402
+                         parse_range, solution_record, warning_note)
+from .outputs import check_output_file  # noqa: E402
+from .pll_cli import add_pll_parser  # noqa: E402
+from .solvers import REGISTRY  # noqa: E402
+from .study.cli import add_study_parser  # noqa: E402
 
 SOLVERS = tuple(REGISTRY)
 

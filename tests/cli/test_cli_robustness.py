@@ -1,6 +1,7 @@
 """Issue 18 beyond one-line errors: broken pipes, collected warnings, the PLL's stated lock
 tolerances and jumps, output paths, numerical failures, and the Python API's bounds and types."""
 import json
+import os
 import subprocess
 import sys
 import warnings
@@ -216,3 +217,14 @@ def test_api_levels_overflowing_the_physics_are_refused():
                 solve(duffing, **{level: 1e300})
     with pytest.raises(InputError, match=r"voltage must be of magnitude"):
         hb.solve_point(duffing, scenario="ec", voltage=1e300)
+
+
+@pytest.mark.parametrize("preset, expect", [({}, "1"), ({"OMP_NUM_THREADS": "2"}, None)])
+def test_one_blas_thread_per_process_unless_the_user_chose(preset, expect):
+    """docs/cli.md "Threads": importing the command line sets the BLAS thread variables to 1
+    before numpy loads, and leaves them alone when the user set one."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")} | preset
+    code = "import os, compare.cli; print(os.environ.get('OPENBLAS_NUM_THREADS'))"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == str(expect)
