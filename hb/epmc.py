@@ -123,7 +123,9 @@ class EPMCResidual:
 @dataclass(frozen=True)
 class Autonomous:
     """The EPMC flow as the structure the time check integrates: damping ``C - xi M``, no
-    force (:class:`systems.System` would refuse the indefinite damping matrix)."""
+    force (:class:`systems.System` would refuse the indefinite damping matrix). ``structure``
+    and ``xi`` are what it was made of, so that the check can reduce the structure
+    (:func:`hb.timecheck.check_model`) and make the reduced model's flow (:meth:`reduced`)."""
 
     name: str
     M: np.ndarray
@@ -131,6 +133,8 @@ class Autonomous:
     K: np.ndarray
     elements: tuple
     drive_dof: int
+    structure: System
+    xi: float
 
     @property
     def n_dof(self) -> int:
@@ -139,7 +143,11 @@ class Autonomous:
     @classmethod
     def of(cls, system: System, xi: float) -> "Autonomous":
         return cls(system.name, np.asarray(system.M), np.asarray(system.C) - xi * np.asarray(system.M),
-                   np.asarray(system.K), system.elements, system.drive_dof)
+                   np.asarray(system.K), system.elements, system.drive_dof, system, float(xi))
+
+    def reduced(self, model: System) -> "Autonomous":
+        """The same flow on ``model`` (a reduction of ``structure``)."""
+        return Autonomous.of(model, self.xi)
 
 
 def check_resonant(resonant) -> None:

@@ -201,7 +201,8 @@ def verdict(*, omega: float, sample_check: float, defect: float, estimate: float
         reason = (f"time defect {defect:.2e} exceeds the limit {limit:.2e} = min({MARGIN:g} x the "
                   f"truncation estimate {estimate:.2e} + {floor:.1e}, {CEILING:g})")
     return TimeCheck(defect=float(defect), estimate=float(estimate), limit=float(limit),
-                     sample_check=float(sample_check), reason=reason, model=model, model_error=float(model_error))
+                     sample_check=float(sample_check), reason=reason, model=model,
+                     model_error=float(model_error))
 
 
 def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float:
@@ -230,26 +231,31 @@ def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     return orders, psi
 
 
-def check_model(system: System, basis, q, omega: float):
-    """``(reduction, description, model_error)``: None (integrate the structure itself, error 0),
-    or its Craig-Bampton model when modes above the band exist (module docstring)."""
-    itself = None, "the structure", 0.0
-    if not isinstance(system, System) or system.n_dof - system.interface_dofs.size < REDUCE_MIN:
-        return itself     # (the EPMC's autonomous flow, hb.epmc.Autonomous, is integrated as it is)
+def check_model(system, basis, q, omega: float):
+    """``(reduction, flow, description, model_error)``: ``(None, system, ...)`` to integrate the
+    structure itself (error 0), or its Craig-Bampton model and that model's flow when modes above
+    the band exist (module docstring). ``system``: a :class:`System`, or a flow made of one
+    (``structure``) that makes its reduced counterpart (``reduced``): hb.epmc's autonomous flow."""
+    itself = None, system, "the structure", 0.0
+    structure = system if isinstance(system, System) else system.structure
+    if structure.n_dof - structure.interface_dofs.size < REDUCE_MIN:
+        return itself
     try:
-        red = craig_bampton(system, cutoff=CHECK_BAND * basis.harmonics * omega)
+        red = craig_bampton(structure, cutoff=CHECK_BAND * basis.harmonics * omega)
     except InputError:        # K_EE singular: no fixed-interface modes to drop
         return itself
     if not np.isfinite(red.omega_dropped):
         return itself
+    flow = red.system if structure is system else system.reduced(red.system)
     orders, psi = _psi(basis, q)
     M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-    Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (red.system.M, red.system.C, red.system.K))
+    Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (flow.M, flow.C, flow.K))
     W = (orders * omega)[:, None, None]
     f = ((K - W * W * M + 1j * W * C) @ psi[:, :, None])[:, :, 0]          # the forces of hb's orbit
     u = np.linalg.solve(Kr - W * W * Mr + 1j * W * Cr, (f @ red.T)[:, :, None])[:, :, 0]
     d = u - red.project(psi.real) - 1j * red.project(psi.imag)            # (orders, n_reduced)
-    return red, _description(red, system), _windowed_model_defect(red.system, orders, d, basis, red.project(q), omega)
+    error = _windowed_model_defect(flow, orders, d, basis, red.project(q), omega)
+    return red, flow, _description(red, structure), error
 
 
 def _description(red, system) -> str:
@@ -292,8 +298,7 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
     if not (np.isfinite(omega) and omega > 0.0):
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
     estimate = truncation_estimate(system, check_basis, q, omega)
-    red, what, model_error = check_model(system, basis, q, omega)
-    flow = system if red is None else red.system
+    red, flow, what, model_error = check_model(system, basis, q, omega)
     if red is not None:       # hb's orbit and force in the model's coordinates
         q, force = red.project(q), force @ red.T
     d, orders = flow.drive_dof, basis.orders

@@ -220,7 +220,8 @@ class PolynomialSpring:
     def __post_init__(self):
         _check_dofs(self)
         if np.ndim(self.a) != 1 or not 1 <= len(self.a) <= MAX_DEGREE:
-            raise InputError(f"a must be a list of 1 to {MAX_DEGREE} coefficients (a_1 .. a_K), got {self.a!r}")
+            raise InputError(f"a must be a list of 1 to {MAX_DEGREE} coefficients (a_1 .. a_K), "
+                             f"got {self.a!r}")
         a = tuple(check_magnitude(f"a[{k}]", v) for k, v in enumerate(self.a))
         if not any(a):
             raise InputError("a must have a nonzero coefficient (a_1 .. a_K)")
@@ -367,7 +368,8 @@ class IwanJoint:
 
 ELEMENT_TYPES: dict[str, type] = {cls.kind: cls for cls in (
     CubicSpring, ContactSpring, JenkinsElement, QuadraticDamper, PolynomialSpring, TanhCoulomb, IwanJoint)}
-Element = CubicSpring | ContactSpring | JenkinsElement | QuadraticDamper | PolynomialSpring | TanhCoulomb | IwanJoint
+Element = (CubicSpring | ContactSpring | JenkinsElement | QuadraticDamper | PolynomialSpring | TanhCoulomb
+           | IwanJoint)
 
 
 def check_element(e) -> None:

@@ -274,3 +274,12 @@ def _check_of(p, q, fq, omega):
     from hb.timecheck import check
 
     return check(p.system, p.basis, p.check.basis, q, fq, omega, sample_check=0.0, step_tol=p.options.step_tol)
+
+
+def test_the_nonlinear_mode_of_a_beam_is_checked_on_its_reduced_flow():
+    """The EPMC's autonomous flow (damping C - xi M) reduced like the structure: the same
+    accounting of the model's error (measured 1.4745e-5 against the defect 1.4766e-5)."""
+    sol = hb.solve_point(_beam(), amplitude=1e-3, scenario="epmc")
+    st = sol.settings
+    assert sol.status is Status.CONVERGED and st["time_check_model"].startswith("its Craig-Bampton model")
+    assert st["time_check_model_error"] == pytest.approx(st["time_defect"], rel=0.05)
