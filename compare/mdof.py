@@ -14,7 +14,8 @@ For each amplitude of a structure's phase-resonance backbone (hb) this tabulates
 - ``mac``: the MAC of the fundamental deflection shape against the first linear mode, the
   measure of how far the mode shape has changed.
 
-Run ``python -m compare.mdof`` (prints the tables; docs/findings.md quotes them).
+Run ``python -m compare.mdof`` (prints the tables; docs/findings.md quotes them); ``nfa report``
+has them as its MDOF section (:func:`run_all`, :func:`summary_rows`).
 """
 from __future__ import annotations
 
@@ -110,6 +111,48 @@ def format_table(name: str, rows: list[Row], failed=(), scenario: str = "baselin
     lines.append("largest |identifier / mode - 1|: " + ", ".join(f"{k} {v:.2%}" for k, v in worst.items()))
     lines.extend(f"not in the table: {f}" for f in failed)
     return "\n".join(lines)
+
+
+IDENTIFIERS = ("epmc", "modal", "frf", "frf_nc", "epmc_s", "modal_s")
+
+
+def run_all(progress=None) -> dict:
+    """Every case: ``(name, scenario) -> (rows, failed)``, baseline for :data:`CASES`, EC for
+    :data:`EC_CASES`."""
+    say = progress or (lambda line: None)
+    out = {}
+    for name, scenario in [(n, "baseline") for n in CASES] + [(n, "ec") for n in EC_CASES]:
+        out[(name, scenario)] = study(name, scenario=scenario)
+        say(f"mdof {name}/{scenario}: {len(out[(name, scenario)][0])} amplitudes")
+    return out
+
+
+SUMMARY_HEADER = ["system", "scenario", "X1 range [m]", "lowest MAC", "closest to the mode"] + [
+    f"{k} (largest |zeta / mode - 1|)" for k in IDENTIFIERS]
+
+
+def summary_rows(cases: dict) -> list[list[str]]:
+    """One row per case: the largest relative departure of each identifier from the nonlinear
+    mode's damping over the amplitudes, the lowest MAC, and the identifier closest to the mode."""
+    rows = []
+    for (name, scenario), (rs, failed) in cases.items():
+        if not rs:
+            rows.append([name, scenario, "none converged", "", ""] + [""] * len(IDENTIFIERS))
+            continue
+        worst = {k: max(abs(getattr(r, k) / r.mode - 1.0) for r in rs) for k in IDENTIFIERS}
+        X = [r.amplitude for r in rs]
+        rows.append([name, scenario, f"{min(X):.3g} .. {max(X):.3g}", f"{min(r.mac for r in rs):.4f}",
+                     min(worst, key=worst.get)] + [f"{worst[k]:.2%}" for k in IDENTIFIERS])
+    return rows
+
+
+CSV_COLUMNS = ["system", "scenario", "amplitude", "omega", "mode", *IDENTIFIERS, "mac"]
+
+
+def csv_rows(cases: dict):
+    for (name, scenario), (rs, _) in cases.items():
+        for r in rs:
+            yield [name, scenario, r.amplitude, r.omega, r.mode, *(getattr(r, k) for k in IDENTIFIERS), r.mac]
 
 
 def main() -> int:

@@ -601,3 +601,49 @@ def fig_curve_organization(curves, results=None):
     return fig, (f"New. The Jenkins baseline phase-resonance curve: hb's branch from the stuck state and "
                  f"its large-slip branch (started from the first-order orbit), shooting's continuation on "
                  f"top (it stops where a slip interval nucleates inside a stick phase); {j}.")
+
+
+MDOF_STYLE = {"mode": dict(color="k", lw=2.4, label="nonlinear mode (EPMC backbone)"),
+              "epmc": dict(color="C0", marker="o", label="EPMC identifier"),
+              "modal": dict(color="C1", marker="s", label="modal power"),
+              "frf": dict(color="C2", marker="^", label="FRF, drive point"),
+              "frf_nc": dict(color="C3", marker="v", label="FRF, non-collocated"),
+              "modal_s": dict(color="C1", marker="s", ls=":", mfc="none", label="modal power, 3 sensors, 2 modes")}
+
+
+def fig_mdof(cases):
+    """The MDOF section: on each structure (baseline, hb N_h = 15) the identifiers against the
+    nonlinear mode's damping, and the MAC of the deflection shape against the linear mode."""
+    names = [n for n, sc in (cases or {}) if sc == "baseline"]
+    fig = Figure(figsize=(13, 4.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, max(len(names), 1)))
+    if not names:
+        _missing(axes[0], "MDOF section not run")
+        return fig, "New. MDOF identifiers: not run."
+    for ax, name in zip(axes, names):
+        rows, failed = cases[(name, "baseline")]
+        if not rows:
+            _missing(ax, f"{name}: no amplitude converged")
+            continue
+        X = np.array([r.amplitude for r in rows])
+        for key, st in MDOF_STYLE.items():
+            ax.plot(X, [getattr(r, key) for r in rows], ms=5, **{"lw": 1.3, **st})
+        mac = ax.twinx()
+        mac.plot(X, [r.mac for r in rows], color="0.55", ls="--", lw=1.0)
+        mac.set_ylabel("MAC with linear mode 1 (dashed)", color="0.4", fontsize=8)
+        mac.set_ylim(min(0.5, min(r.mac for r in rows) - 0.02), 1.005)
+        ax.locator_params(axis="x", nbins=4)
+        ax.set_xlabel("drive-point amplitude $X_1$ [m]")
+        ax.set_ylabel("damping ratio $\\zeta$ [-]")
+        ax.set_title(f"{name}, baseline, hb N_h = 15" + (f" ({len(failed)} amplitudes failed)" if failed else ""),
+                     fontsize=9)
+        ax.grid(alpha=0.3)
+    handles = [axes[0].plot([], [], **{"lw": 1.3, **st})[0] for st in MDOF_STYLE.values()]
+    fig.legend(handles, [st["label"] for st in MDOF_STYLE.values()], loc="outside lower center", ncol=6, fontsize=8)
+    fig.suptitle("Where the identifiers part ways: MDOF structures against the damping of the nonlinear mode",
+                 fontsize=11)
+    return fig, ("New. The three identifiers (model data: EPMC, modal power, FRF at the drive point and "
+                 "non-collocated; a test's view: modal power from three sensors and two modes) against the "
+                 "damping ratio of the nonlinear mode (hb's EPMC backbone at the same drive amplitude) on the "
+                 "MDOF presets, with the MAC of the fundamental deflection shape against the first linear mode: "
+                 "they agree while the shape holds and part ways as it changes (table: MDOF section).")

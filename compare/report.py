@@ -30,7 +30,7 @@ import numpy as np
 
 from systems.scenarios import SCENARIOS
 
-from . import branches, findings_doc, plots
+from . import branches, findings_doc, mdof, plots
 from .cases import run_curves
 from .convergence import study
 from .crosscheck import FULL, Plan, evaluate, run_caseset
@@ -50,6 +50,7 @@ class Report:
     findings: list
     seconds: dict = field(default_factory=dict)
     curves: object = None  # compare.cases.Curves of the Jenkins baseline curve, or None
+    mdof: dict | None = None  # compare.mdof.run_all: where the identifiers part ways on MDOF structures
 
     @property
     def checks(self) -> list:
@@ -115,8 +116,10 @@ def _run_all(pool, jobs, say, seconds):
     return out
 
 
-def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, scenarios=SCENARIOS) -> Report:
-    """Compute everything (see the module docstring). ``progress`` takes one line of text.
+def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, scenarios=SCENARIOS,
+          mdof_section: bool = True) -> Report:
+    """Compute everything (see the module docstring). ``progress`` takes one line of text;
+    ``mdof_section``: add the MDOF identifiers study (:mod:`compare.mdof`, hb only).
 
     The cases, the Jenkins curve organization and the convergence studies run as independent
     jobs in worker processes (two cores: about half the wall time); the checks, which need the
@@ -137,6 +140,8 @@ def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, sc
                 jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
         jobs.update({f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
                      for name in systems})
+        if mdof_section:
+            jobs["mdof: where the identifiers part ways"] = (mdof.run_all, (), {})
         done = _run_all(pool, jobs, say, seconds)
     convergence = {name: done[f"convergence study: {name}"] for name in systems}
     curves = done.get("curve organization: jenkins/baseline")
@@ -149,7 +154,7 @@ def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, sc
     seconds["findings"] = time.perf_counter() - t1
     seconds["total"] = time.perf_counter() - t0
     return Report(plan=plan, results=results, convergence=convergence, findings=findings, seconds=seconds,
-                  curves=curves)
+                  curves=curves, mdof=done.get("mdof: where the identifiers part ways"))
 
 
 # ---- rendering -------------------------------------------------------------------------------
@@ -171,6 +176,7 @@ FIGURES = [
     ("new_solver_disagreement", lambda r: plots.fig_disagreement(r.results)),
     ("new_convergence", lambda r: plots.fig_convergence(r.convergence)),
     ("new_pll_time_history", lambda r: plots.fig_pll_history(r.results)),
+    ("new_mdof_identifiers", lambda r: plots.fig_mdof(r.mdof)),
 ]
 
 
@@ -190,6 +196,7 @@ DATA_FILES = {
     "convergence.csv": "hb's convergence in N_h per system",
     "curves.csv": "the Jenkins baseline curve organization: every branch point of hb and shooting",
     "pll_history.csv": "the PLL time history of the figure",
+    "mdof.csv": "the MDOF structures: the identifiers and the nonlinear mode's damping per amplitude, the MAC",
 }
 
 
@@ -201,7 +208,17 @@ def figure_data(stem: str) -> list[str]:
         return ["curves.csv", "points.csv"]
     if "pll" in stem:
         return ["pll_history.csv"]
+    if "mdof" in stem:
+        return ["mdof.csv"]
     return ["points.csv"]
+
+
+MDOF_TEXT = ("On SDOF systems the three identifiers agree to round-off; on these MDOF structures the "
+             "changing mode shape (MAC of the fundamental deflection shape against the first linear mode), "
+             "the modal filter and non-collocated measurement separate them. Each identifier against the "
+             "damping ratio of the nonlinear mode itself (hb's EPMC backbone at the same drive amplitude), "
+             "hb at N_h = 15: the model's data (epmc, modal, frf at the drive point, frf_nc non-collocated) "
+             "and a test's view (epmc_s, modal_s: three sensors, the first two linear modes).")
 
 
 def render_markdown(report) -> str:
@@ -215,6 +232,9 @@ def render_markdown(report) -> str:
             truncation_text(report) + "\n", md_table(*truncation_table(report)),
             "\n## Findings\n"]
     out += [f"- [{src}] **{word}**: {text}" for src, word, text in findings_rows(report)]
+    if report.mdof:
+        out += ["\n## Where the identifiers part ways: MDOF structures\n", MDOF_TEXT + "\n",
+                md_table(mdof.SUMMARY_HEADER, mdof.summary_rows(report.mdof))]
     out += ["\n## Convergence of hb in N_h (relative omega error against the reference)\n",
             md_table(*convergence_table(report)),
             "\n## Every cross-check (failed first)\n", md_table(*checks_table(report.checks))]
@@ -270,6 +290,13 @@ def render_html(report, figures) -> str:
         ("findings", "Findings", "<ul>" + "".join(
             f"<li>[{html.escape(src)}] <b>{word}</b>: {html.escape(text)}</li>" for src, word, text in findings_rows(report))
          + "</ul>"),
+    ]
+    if report.mdof:
+        sections.append(("mdof", "Where the identifiers part ways: MDOF structures",
+                         f"<p>{html.escape(MDOF_TEXT)}</p>" + _html_table(mdof.SUMMARY_HEADER, mdof.summary_rows(report.mdof))
+                         + f'<p class="data">Data: {_data_links(["mdof.csv"])}; figure: '
+                         '<a href="#new_mdof_identifiers">new_mdof_identifiers</a></p>'))
+    sections += [
         ("convergence", "Convergence of hb in N_h", _html_table(*convergence_table(report))
          + f'<p class="data">Data: {_data_links(["convergence.csv"])}</p>'),
         ("figures", "Figures", "".join(
@@ -335,6 +362,7 @@ def _write_csvs(report, data: Path):
           ([curves.system, solver, branch, i, s.amplitude, s.omega, s.force_amplitude]
            for solver in ("hb", "shooting") for branch, b in getattr(curves, solver).items()
            for i, s in enumerate(b))))
+    _csv(data / "mdof.csv", mdof.CSV_COLUMNS, mdof.csv_rows(report.mdof or {}))
     history = _pll_history(report) or {}
     keys = [k for k in ("t", "omega", "eps", "amplitude", "force") if k in history]
     _csv(data / "pll_history.csv", keys or ["t", "omega", "eps", "amplitude", "force"],

@@ -89,7 +89,8 @@ def test_a_report_directory_is_replaced_by_the_next_report(tmp_path, monkeypatch
     assert (out / "summary.md").read_text() != "stale"
     assert _tree(tmp_path) == ["rep", "rep/.nfa-report", "rep/data", "rep/data/checks.csv",
                                "rep/data/convergence.csv", "rep/data/curves.csv", "rep/data/estimates.csv",
-                               "rep/data/pll_history.csv", "rep/data/points.csv", "rep/findings.md",
+                               "rep/data/mdof.csv", "rep/data/pll_history.csv", "rep/data/points.csv",
+                               "rep/findings.md",
                                "rep/index.html", "rep/summary.md"]
     assert "report in" in capsys.readouterr().out
 

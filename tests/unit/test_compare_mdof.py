@@ -19,3 +19,19 @@ def test_identifiers_part_ways_as_the_shape_changes_on_duffing2dof():
     assert 0.03 < 1 - high.modal / high.mode < 0.08
     assert 0.07 < 1 - high.frf / high.mode < 0.14
     assert "largest |identifier / mode - 1|" in format_table("duffing2dof", rows)
+
+
+def test_summary_rows_name_the_largest_departure_and_the_closest_identifier():
+    from compare.mdof import IDENTIFIERS, Row, csv_rows, summary_rows
+
+    def row(X, mac, **z):
+        vals = {k: 0.01 for k in IDENTIFIERS} | z
+        return Row(amplitude=X, omega=1.0, mode=0.01, mac=mac, **vals)
+
+    cases = {("s", "baseline"): ([row(0.1, 1.0), row(0.2, 0.9, modal=0.012, frf=0.008, epmc=0.0101)], []),
+             ("s", "ec"): ([], ["X1 = 0.1 m: ..."])}
+    ok, none = summary_rows(cases)
+    assert ok[:5] == ["s", "baseline", "0.1 .. 0.2", "0.9000", "frf_nc"]
+    assert ok[5:8] == ["1.00%", "20.00%", "20.00%"]
+    assert none[2] == "none converged"
+    assert len(list(csv_rows(cases))) == 2
