@@ -36,13 +36,26 @@ MAX_DEGREE = 9
 SLIP_DECADES = 3.0   # the Iwan joint's smallest slip displacement relative to phi_max
 
 
-def _check_dofs(e) -> None:
-    """``dof`` >= 0; ``dof2`` None (grounded) or another DOF >= 0."""
-    object.__setattr__(e, "dof", check_int("dof", e.dof, 0))
-    if e.dof2 is not None:
-        object.__setattr__(e, "dof2", check_int("dof2", e.dof2, 0))
-        if e.dof2 == e.dof:
-            raise InputError(f"dof2 must differ from dof (an element between two DOFs), got {e.dof2} twice")
+@dataclass(frozen=True, kw_only=True)
+class _Attached:
+    """Where an element acts: ``dof`` >= 0, and ``dof2`` None (grounded) or another DOF >= 0
+    (the law then acts on ``x[dof] - x[dof2]``). Subclasses check their parameters in
+    ``_check``."""
+
+    dof: int = 0
+    dof2: int | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "dof", check_int("dof", self.dof, 0))
+        if self.dof2 is not None:
+            object.__setattr__(self, "dof2", check_int("dof2", self.dof2, 0))
+            if self.dof2 == self.dof:
+                raise InputError(f"dof2 must differ from dof (an element between two DOFs), "
+                                 f"got {self.dof2} twice")
+        self._check()
+
+    def _check(self) -> None:
+        """Validate (and normalize) the law's own parameters: each element type's."""
 
 
 def _positive(e, *names: str) -> None:
@@ -51,7 +64,7 @@ def _positive(e, *names: str) -> None:
 
 
 @dataclass(frozen=True, kw_only=True)
-class CubicSpring:
+class CubicSpring(_Attached):
     """Cubic spring, paper Table 1 row 1: ``f = -k_nl r^3`` (softening for ``k_nl > 0``).
 
     k_nl : N/m^3, any finite value (negative ``k_nl`` hardens). parameters: ``[k_nl]``.
@@ -62,12 +75,9 @@ class CubicSpring:
     hysteretic: ClassVar[bool] = False
     rate_dependent: ClassVar[bool] = False
 
-    dof: int = 0
-    dof2: int | None = None
     k_nl: float
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         object.__setattr__(self, "k_nl", check_magnitude("k_nl", self.k_nl))
 
     @property
@@ -79,7 +89,7 @@ class CubicSpring:
 
 
 @dataclass(frozen=True, kw_only=True)
-class ContactSpring:
+class ContactSpring(_Attached):
     """Unilateral contact spring, paper Table 1 row 2: ``f = k_p (r - x_g)`` for ``r >= x_g``,
     else 0.
 
@@ -92,13 +102,10 @@ class ContactSpring:
     hysteretic: ClassVar[bool] = False
     rate_dependent: ClassVar[bool] = False
 
-    dof: int = 0
-    dof2: int | None = None
     k_p: float
     x_g: float
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         _positive(self, "k_p")
         object.__setattr__(self, "x_g", check_magnitude("x_g", check_nonnegative("x_g", self.x_g)))
 
@@ -111,7 +118,7 @@ class ContactSpring:
 
 
 @dataclass(frozen=True, kw_only=True)
-class JenkinsElement:
+class JenkinsElement(_Attached):
     """Jenkins element (spring ``k_T`` in series with a Coulomb slider), paper Eqs. 33-35.
 
     With the normal displacement held at ``y0 < 0`` by a static preload (no x-y coupling, paper
@@ -128,15 +135,12 @@ class JenkinsElement:
     hysteretic: ClassVar[bool] = True
     rate_dependent: ClassVar[bool] = False
 
-    dof: int = 0
-    dof2: int | None = None
     k_T: float
     mu: float
     k_N: float
     y0: float
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         _positive(self, "k_T", "mu", "k_N")
         y0 = check_finite("y0", self.y0)
         if y0 >= 0.0:
@@ -172,7 +176,7 @@ class JenkinsElement:
 
 
 @dataclass(frozen=True, kw_only=True)
-class QuadraticDamper:
+class QuadraticDamper(_Attached):
     """Quadratic (aerodynamic / orifice) damper: ``f = c_q |r'| r'``.
 
     c_q : N s^2/m^2, > 0. parameters: ``[c_q]``. Its equivalent viscous damping at amplitude
@@ -184,12 +188,9 @@ class QuadraticDamper:
     hysteretic: ClassVar[bool] = False
     rate_dependent: ClassVar[bool] = True
 
-    dof: int = 0
-    dof2: int | None = None
     c_q: float
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         _positive(self, "c_q")
 
     @property
@@ -201,7 +202,7 @@ class QuadraticDamper:
 
 
 @dataclass(frozen=True, kw_only=True)
-class PolynomialSpring:
+class PolynomialSpring(_Attached):
     """Polynomial stiffness ``f = sum_{k=1}^{K} a_k r^k`` (``a = (a_1, ..., a_K)``, ``K <= 9``).
 
     a_k : N/m^k, finite, not all zero; ``a_1`` adds to the underlying linear stiffness. The
@@ -213,12 +214,9 @@ class PolynomialSpring:
     hysteretic: ClassVar[bool] = False
     rate_dependent: ClassVar[bool] = False
 
-    dof: int = 0
-    dof2: int | None = None
     a: tuple
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         if np.ndim(self.a) != 1 or not 1 <= len(self.a) <= MAX_DEGREE:
             raise InputError(f"a must be a list of 1 to {MAX_DEGREE} coefficients (a_1 .. a_K), "
                              f"got {self.a!r}")
@@ -245,7 +243,7 @@ class PolynomialSpring:
 
 
 @dataclass(frozen=True, kw_only=True)
-class TanhCoulomb:
+class TanhCoulomb(_Attached):
     """Regularized Coulomb friction ``f = f_s tanh(r' / v_reg)``.
 
     f_s : N, > 0 (the friction force at sliding). v_reg : m/s, > 0 (the velocity over which
@@ -258,13 +256,10 @@ class TanhCoulomb:
     hysteretic: ClassVar[bool] = False
     rate_dependent: ClassVar[bool] = True
 
-    dof: int = 0
-    dof2: int | None = None
     f_s: float
     v_reg: float
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         _positive(self, "f_s", "v_reg")
 
     @property
@@ -276,7 +271,7 @@ class TanhCoulomb:
 
 
 @dataclass(frozen=True, kw_only=True)
-class IwanJoint:
+class IwanJoint(_Attached):
     """Discretized four-parameter Iwan joint (Segalman 2005): ``n_sliders`` Jenkins sliders in
     parallel on one displacement, ``f = sum_i k_i (r - w_i)`` with ``|k_i (r - w_i)| <= k_i phi_i``.
 
@@ -303,16 +298,13 @@ class IwanJoint:
     hysteretic: ClassVar[bool] = True
     rate_dependent: ClassVar[bool] = False
 
-    dof: int = 0
-    dof2: int | None = None
     k_T: float
     f_s: float
     chi: float = -0.5
     beta: float = 1.0
     n_sliders: int = 20
 
-    def __post_init__(self):
-        _check_dofs(self)
+    def _check(self):
         _positive(self, "k_T", "f_s")
         chi = check_finite("chi", self.chi)
         if not -1.0 < chi <= 0.0:
