@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import mdof
 from .tables import (convergence_table, findings_rows, md_table, reference_table, reference_text,
                      truncation_table, truncation_text)
 
@@ -80,6 +81,11 @@ def render(report) -> str:
     out += [f"- **{word}**: {text}" for src, word, text in words if src == "paper"]
     out += ["", "## Beyond the paper", ""]
     out += [f"- **{word}**: {text}" for src, word, text in words if src != "paper"]
+    if report.mdof:
+        out += ["", "### Where the identifiers part ways: MDOF structures", "",
+                "Each identifier's largest relative departure from the nonlinear mode's damping over the "
+                "amplitudes (hb, N_h = 15; the columns are explained below the block).", "",
+                md_table(mdof.SUMMARY_HEADER, mdof.summary_rows(report.mdof))]
     out += ["", END]
     return "\n".join(out) + "\n"
 

@@ -34,9 +34,9 @@ CASES = {
     "beam_cubic": (np.array([2e-4, 1e-3, 2e-3, 3e-3]), 18, (38, 18, 8)),
 }
 MODES = 2
-# the shaker in the loop (hb's EC problem has no condensation: the beam's coupled balance and its
-# stiff time check would take minutes a point)
-EC_CASES = ("duffing2dof", "chain3_joint")
+# the shaker in the loop (hb's EC balance is not condensed: the 40-DOF beam's point takes
+# 0.3-1.4 s, its time check on the beam's Craig-Bampton model)
+EC_CASES = ("duffing2dof", "chain3_joint", "beam_cubic")
 
 
 @dataclass(frozen=True)
