@@ -18,14 +18,14 @@ import numpy as np
 
 def _bare_plant_periods_per_second(system, periods: int) -> float:
     from shooting.engine import _rk
-    from shooting.plant import _structure
+    from shooting.plant import _layout as L, _structure
     from shooting.plant.model import StructureModel
     from shooting.pll.loop import PLLOptions
     from shooting.engine.tableaux import TABLEAUX
 
     m = StructureModel.from_system(system)
     fp, ip = m.params(1.0, [1], [0.01], harmonics=0, sensitivities=False)
-    ip[5] = -1
+    ip[L.IP_NHARM] = -1
     tab = TABLEAUX[PLLOptions().tableau]
     arrs = [np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")]
     S = PLLOptions().steps_per_period

@@ -2,7 +2,7 @@
 
 numpy only; imports run one way, ``systems <- {hb, shooting} <- compare``.
 """
-from .errors import ConvergenceError, InputError
+from .errors import InputError
 from .fourier import eq2_to_mean, mean_to_eq2
 from .oscillators import ContactSpring, CubicSpring, JenkinsElement, LinearModes, System
 from .presets import PAPER_SYSTEMS, PRESETS, make_system
@@ -10,7 +10,7 @@ from .shaker import DEFAULT_SHAKER, SHAKER_PRESETS, ShakerParams, make_shaker
 from .solution import Branch, PeriodicSolution, Status
 
 __all__ = [
-    "Branch", "ContactSpring", "ConvergenceError", "CubicSpring", "DEFAULT_SHAKER", "InputError",
+    "Branch", "ContactSpring", "CubicSpring", "DEFAULT_SHAKER", "InputError",
     "JenkinsElement", "LinearModes", "PAPER_SYSTEMS", "PRESETS", "PeriodicSolution",
     "SHAKER_PRESETS", "ShakerParams", "Status", "System", "eq2_to_mean", "make_shaker",
     "make_system", "mean_to_eq2",

@@ -15,11 +15,6 @@ class InputError(ValueError):
     """A parameter is outside its physical or numerical range."""
 
 
-class ConvergenceError(RuntimeError):
-    """A solver could not produce a trustworthy result (raised only where no partial result
-    can be returned; continuation and PLL runs report a status instead)."""
-
-
 def _is_real(value) -> bool:
     """A real number: Python or numpy, or a 0-d numeric array; not a bool or a string (``"1"``
     would be stored as text)."""

@@ -121,7 +121,7 @@ def _good(res, residual_tol: float) -> bool:
     return res.status is Status.CONVERGED and res.residual <= residual_tol
 
 
-def _leap(solve, amplitude, rs, ps, control: ArcStep, force_floor: float):
+def _leap(solve, rs, ps, control: ArcStep, force_floor: float):
     """Past a corner where the corrector fails at every short step, try amplitude solves at
     growing distances ``h = 4^k min_step`` (up to ``max_step``) ahead in X, in the secant's X
     direction, from the last orbit. Such a corner is slip onset: the slip interval grows like
@@ -187,7 +187,7 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.MAX_POINTS,
                                message=f"stopped after {max_points} points" + "".join(notes))
         if h < control.min_step:
-            leapt = _leap(solve, amplitude, rs, ps, control, force_floor) if len(xs) > 1 else None
+            leapt = _leap(solve, rs, ps, control, force_floor) if len(xs) > 1 else None
             if leapt is None:
                 return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.STEP_TOO_SMALL,
                                    message=f"step {h:.3g} fell below {control.min_step:.3g} after "

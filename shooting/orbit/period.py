@@ -105,7 +105,8 @@ class PeriodMap:
                               harmonics=N, sensitivities=sensitivities)
         self._fp, self._ip = fp, ip
         self._n_force = nf = int(ip[L.IP_NFORCE])
-        self._f_cos = slice(fp.size - 2 * nf, fp.size - nf)
+        f0 = L.fp_forces(model.n_dof, model.n_el)
+        self._f_cos = slice(f0, f0 + nf)
         ny, n = model.n_y, model.n_dof
         self.n_par = n_par = int(ip[L.IP_NPAR])
         self._u0 = np.zeros(ny + ny * n_par)

@@ -20,19 +20,19 @@ third shaker state is constant (not an unknown). ``Q`` accumulates the Fourier c
 (``systems.fourier``) of the signals ``[x (n), f_st, x_a, i]`` as in ``shooting.plant._structure``.
 
 Parameters: ``fp = [structure fp of shooting.plant._layout without forces, m_a, k_s1, c_s1, R, L, G,
-k_s2, c_s2, G_A, V_c, V_s]``; ``ip = [structure ip (no forces, N = -1, no sensitivities), N]``.
+k_s2, c_s2, G_A, V_c, V_s]`` (offsets ``_layout.fp_shaker`` and ``SH_*``); ``ip = [structure ip (no forces, N = -1, no sensitivities), N]``.
 The switching functions and the event handler are those of ``shooting.plant._structure`` (they read
 only ``x, v, w`` at the same positions).
 """
 import numpy as np
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN
+from ._layout import (FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN, SH_C_S1, SH_C_S2, SH_G, SH_G_A,
+                      SH_K_S1, SH_K_S2, SH_L, SH_M_A, SH_R, SH_V_C, SH_V_S, fp_shaker)
 from ..engine._rk import RHS_SIG
 from ._structure import accelerate, restoring_force
 
 _TWO_PI = 2.0 * np.pi
-N_SHAKER_PAR = 11
 
 
 # no allocation: compiled without reference counting, as shooting.plant._structure.rhs
@@ -42,11 +42,11 @@ def _ec_rhs(tau, u, fp, ip, modes, out):
     nh = ip[ip.shape[0] - 1]
     d = ip[IP_DRIVE]
     om = fp[FP_OMEGA]
-    so = FP_HDR + 3 * n * n + 2 * ne
-    m_a, k_s1, c_s1 = fp[so], fp[so + 1], fp[so + 2]
-    R, L, G = fp[so + 3], fp[so + 4], fp[so + 5]
-    k_s2, c_s2, G_A = fp[so + 6], fp[so + 7], fp[so + 8]
-    volt = fp[so + 9] * np.cos(tau) + fp[so + 10] * np.sin(tau)
+    so = fp_shaker(n, ne)
+    m_a, k_s1, c_s1 = fp[so + SH_M_A], fp[so + SH_K_S1], fp[so + SH_C_S1]
+    R, L, G = fp[so + SH_R], fp[so + SH_L], fp[so + SH_G]
+    k_s2, c_s2, G_A = fp[so + SH_K_S2], fp[so + SH_C_S2], fp[so + SH_G_A]
+    volt = fp[so + SH_V_C] * np.cos(tau) + fp[so + SH_V_S] * np.sin(tau)
     ny = 2 * n + nj
     s, sv = u[ny], u[ny + 1]
     f_st = k_s2 * s + c_s2 * sv

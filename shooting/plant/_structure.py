@@ -34,8 +34,9 @@ in the second half.
 import numpy as np
 from numba import njit
 
-from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF,
-                      IP_NEL, IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
+from ._layout import (CONTACT, CUBIC, EL_PARAMS, FP_MINV, FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL,
+                      IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS, fp_damping,
+                      fp_elements, fp_forces, fp_stiffness, ip_element, ip_harmonics)
 from ..engine._rk import APPLY_SIG, RHS_SIG
 
 
@@ -136,8 +137,8 @@ def restoring_force(u, fp, ip, modes, out):
     the structure (ideal exciter, shaker in the loop)."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     om = fp[FP_OMEGA]
-    co, ko = FP_HDR + n * n, FP_HDR + 2 * n * n
-    mo = FP_HDR + 3 * n * n
+    co, ko = fp_damping(n), fp_stiffness(n)
+    mo = fp_elements(n)
     for i in range(n):
         acc = 0.0
         for k in range(n):
@@ -145,9 +146,8 @@ def restoring_force(u, fp, ip, modes, out):
         out[i] = acc
     derive = ip[IP_STATE_MODES] != 0
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
-        p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
+        et, dof, slot, dof2 = ip_element(ip, ne, e)
+        p0, p1 = fp[mo + EL_PARAMS * e], fp[mo + EL_PARAMS * e + 1]
         w = u[2 * n + slot] if slot >= 0 else 0.0
         x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
         mode = element_state_mode(et, p0, p1, x, v, w) if derive else modes[e]
@@ -165,10 +165,11 @@ def accelerate(u, fp, ip, out):
     ``out[:n] = x' / omega`` (time in units of the phase ``tau``)."""
     n = ip[IP_NDOF]
     om = fp[FP_OMEGA]
+    mi = FP_MINV
     for i in range(n):
         acc = 0.0
         for k in range(n):
-            acc += fp[FP_HDR + i * n + k] * out[k]
+            acc += fp[mi + i * n + k] * out[k]
         out[n + i] = acc / om
     for i in range(n):
         out[i] = u[n + i] / om
@@ -180,8 +181,8 @@ def base_rhs(tau, u, fp, ip, modes, out):
     for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
-    fo = FP_HDR + 3 * n * n + 2 * ne
-    ho = IP_HDR + IP_EL_BLOCKS * ne
+    fo = fp_forces(n, ne)
+    ho = ip_harmonics(ne)
     restoring_force(u, fp, ip, modes, out)
     for k in range(nf):
         ph = ip[ho + k] * tau
@@ -200,8 +201,8 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
     n, ne, nj, ny, nb, npar = layout(ip)
     om = fp[FP_OMEGA]
     d = ip[IP_DRIVE]
-    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
-    mo = FP_HDR + 3 * n * n
+    mi, co, ko = FP_MINV, fp_damping(n), fp_stiffness(n)
+    mo = fp_elements(n)
     # force variation: -(C dv + K dx), plus the drive's cos(h_k tau) in the F_k columns
     for i in range(n):
         row = nb + i * npar
@@ -212,14 +213,14 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
             rx, rv = nb + k * npar, nb + (n + k) * npar
             for j in range(npar):
                 out[row + j] -= c_ik * u[rv + j] + k_ik * u[rx + j]
-    ho = IP_HDR + IP_EL_BLOCKS * ne
+    ho = ip_harmonics(ne)
     for k in range(npar - ny - 1):
         out[nb + d * npar + ny + 1 + k] += np.cos(ip[ho + k] * tau)
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
+        et, dof, slot, dof2 = ip_element(ip, ne, e)
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2), w, modes[e])
+        fx, fw = element_tangent(et, fp[mo + EL_PARAMS * e], fp[mo + EL_PARAMS * e + 1],
+                                 rel(u, 0, dof, dof2), w, modes[e])
         rx = nb + dof * npar
         if dof2 < 0 and slot < 0:     # the common grounded smooth element: one row, no pairs
             for j in range(npar):
@@ -273,22 +274,20 @@ def rhs(tau, u, fp, ip, modes, out):
 def events(tau, u, fp, ip, modes, g):
     """``g[e]``: switching function of element ``e`` in its current mode."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
-    mo = FP_HDR + 3 * n * n
+    mo = fp_elements(n)
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
+        et, dof, slot, dof2 = ip_element(ip, ne, e)
         w = u[2 * n + slot] if slot >= 0 else 0.0
-        g[e] = element_event(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2),
-                             rel(u, n, dof, dof2), w, modes[e])
+        g[e] = element_event(et, fp[mo + EL_PARAMS * e], fp[mo + EL_PARAMS * e + 1],
+                             rel(u, 0, dof, dof2), rel(u, n, dof, dof2), w, modes[e])
 
 
 @njit(APPLY_SIG, cache=True)
 def apply_event(tau, u, fp, ip, modes, k):
     """Switch element ``k``; with sensitivities, apply the saltation matrix (module docstring)."""
     n, ne, nj, ny, nb, npar = layout(ip)
-    mo = FP_HDR + 3 * n * n
-    et, dof, slot = ip[IP_HDR + k], ip[IP_HDR + ne + k], ip[IP_HDR + 2 * ne + k]
-    dof2 = ip[IP_HDR + 3 * ne + k]
+    mo = fp_elements(n)
+    et, dof, slot, dof2 = ip_element(ip, ne, k)
     w = u[2 * n + slot] if slot >= 0 else 0.0
     x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
     old = modes[k]
@@ -298,7 +297,8 @@ def apply_event(tau, u, fp, ip, modes, k):
     if npar == 0:
         modes[k] = new
         return
-    gx, gv, gw = element_event_grad(et, fp[mo + 2 * k], fp[mo + 2 * k + 1], x, v, w, old)
+    gx, gv, gw = element_event_grad(et, fp[mo + EL_PARAMS * k], fp[mo + EL_PARAMS * k + 1], x, v,
+                                    w, old)
     f_minus = np.empty(nb)
     f_plus = np.empty(nb)
     base_rhs(tau, u, fp, ip, modes, f_minus)

@@ -146,8 +146,8 @@ class StructureModel:
             raise InputError("force amplitudes must be finite")
         N = -1 if harmonics is None else check_int("harmonics", harmonics, 0)
         n, ne = self.n_dof, self.n_el
-        hk0 = L.IP_HDR + L.IP_EL_BLOCKS * ne
-        ip = np.zeros(hk0 + hk.size, dtype=np.int64)
+        hk0 = L.ip_harmonics(ne)
+        ip = np.zeros(L.ip_end(ne, hk.size), dtype=np.int64)
         ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_jenkins
         ip[L.IP_DRIVE], ip[L.IP_NFORCE], ip[L.IP_NHARM] = self.drive_dof, hk.size, N
         ip[L.IP_NPAR] = self.n_par(hk.size) if sensitivities else 0

@@ -25,6 +25,7 @@ from systems.errors import InputError
 from systems.shaker import ShakerParams
 
 from ..engine.tableaux import TABLEAUX
+from . import _layout as L
 from .model import StructureModel
 
 STABILITY_SAFETY = 0.8       # fraction of the stability-limited step (0.9 and 0.25 agree to 1e-14)
@@ -89,8 +90,9 @@ class ShakerModel:
     def params(self, omega: float, v, harmonics):
         fp, ip = self.structure.params(omega, (), (), harmonics=None, sensitivities=False)
         sh = self.shaker
-        fp = np.concatenate([fp, [sh.m_a, sh.k_s1, sh.c_s1, sh.R, sh.L, sh.G, sh.k_s2, sh.c_s2,
-                                  sh.G_A, float(v[0]), float(v[1])]])
+        # the structure's fp (no forces), then the SH_* block of shooting.plant._layout
+        fp = np.concatenate([fp, [getattr(sh, k) for k in L.SHAKER_FIELDS],
+                             [float(v[0]), float(v[1])]])
         ip = np.concatenate([ip, [-1 if harmonics is None else int(harmonics)]]).astype(np.int64)
         return np.ascontiguousarray(fp), np.ascontiguousarray(ip)
 

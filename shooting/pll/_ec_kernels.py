@@ -21,7 +21,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..plant._layout import FP_HDR, FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
+from ..plant._layout import (FP_OMEGA, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN, SH_C_S2, SH_K_S2,
+                             fp_shaker, ip_end)
 from ._kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
                            P_STEP, control_rates, frequency, level, noise_value, record_row)
 from ..engine._rk import RHS_SIG
@@ -32,7 +33,7 @@ from ..plant._shaker_kernels import _ec_rhs
 # see shooting.engine._rk.hot), which the integrator calls ~15 times per step.
 @njit(cache=True, _nrt=False)
 def _views(fp, ip):
-    off = IP_HDR + IP_EL_BLOCKS * ip[IP_NEL] + ip[IP_NFORCE]
+    off = ip_end(ip[IP_NEL], ip[IP_NFORCE])
     lay = ip[off:off + N_LAYOUT]
     fp0 = lay[L_FP0]
     return lay, fp[fp0:fp0 + N_PARAMS]
@@ -42,9 +43,9 @@ def _views(fp, ip):
 def stinger_force(u, fp, ip):
     """``f_st = k_s2 s + c_s2 s_v`` (N), the force gauge reading."""
     n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
-    so = FP_HDR + 3 * n * n + 2 * ne
+    so = fp_shaker(n, ne)
     ny = 2 * n + nj
-    return fp[so + 6] * u[ny] + fp[so + 7] * u[ny + 1]
+    return fp[so + SH_K_S2] * u[ny] + fp[so + SH_C_S2] * u[ny + 1]
 
 
 @njit(RHS_SIG, cache=True, _nrt=False)
@@ -62,7 +63,7 @@ def ec_loop_rhs(tau, u, fp, ip, modes, out):
     step = p[P_STEP]
     fm = stinger_force(u, fp, ip) + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
     xm = u[lay[L_RESP]] + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 1)
-    control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om)
+    control_rates(tau, u, out, lay, p, fm, xm, inv_om)
 
 
 @njit(cache=True, _nrt=False)

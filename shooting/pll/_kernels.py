@@ -167,7 +167,7 @@ def _views(fp, ip):
 
 
 @njit(cache=True, _nrt=False)
-def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
+def control_rates(tau, u, out, lay, p, fm, xm, inv_om):
     """Rates of the filters (measured force ``fm`` N and response ``xm`` m), the phase
     integrator ``z`` and the amplitude integrator ``z_a``, divided by ``Omega``; shared by
     every plant."""
@@ -202,7 +202,7 @@ def loop_rhs(tau, u, fp, ip, modes, out):
     step = p[P_STEP]
     fm = F * math.cos(tau) + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 0)
     xm = u[lay[L_RESP]] + noise_value(tau, fp, lay[L_NOISE], lay[L_NNOISE], step, 1)
-    control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om)
+    control_rates(tau, u, out, lay, p, fm, xm, inv_om)
 
 
 @njit(cache=True, _nrt=False)

@@ -126,7 +126,7 @@ class ShakerClosedLoop(ClosedLoop):
         lay[K.L_FP0], lay[K.L_NPLANT], lay[K.L_RESP], lay[K.L_H] = fp_s.size, n_y, st.response_dof, H
         lay[K.L_T], lay[K.L_CF], lay[K.L_CX] = self.i_t, self.i_cf, self.i_cx
         lay[K.L_Z], lay[K.L_ZA], lay[K.L_NOISE], lay[K.L_NNOISE] = self.i_z, self.i_za, -1, 0
-        lay[K.L_FORCE] = SL.FP_HDR + 3 * st.n_dof ** 2 + 2 * st.n_el + 9   # V_c of the EC fp
+        lay[K.L_FORCE] = SL.fp_shaker(st.n_dof, st.n_el) + SL.SH_V_C
         self._lay = lay
         # ip_s ends with the EC kernel's harmonics count (-1, no quadratures): keep it last
         self.ip = np.concatenate([ip_s[:-1], lay, ip_s[-1:]]).astype(np.int64)

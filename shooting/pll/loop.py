@@ -141,7 +141,7 @@ class ClosedLoop:
         lay[K.L_FP0], lay[K.L_NPLANT], lay[K.L_RESP], lay[K.L_H] = fp_s.size, n_y, m.response_dof, H
         lay[K.L_T], lay[K.L_CF], lay[K.L_CX] = self.i_t, self.i_cf, self.i_cx
         lay[K.L_Z], lay[K.L_ZA], lay[K.L_NOISE], lay[K.L_NNOISE] = self.i_z, self.i_za, -1, 0
-        lay[K.L_FORCE] = SL.FP_HDR + 3 * m.n_dof ** 2 + 2 * m.n_el
+        lay[K.L_FORCE] = SL.fp_forces(m.n_dof, m.n_el)
         self._lay = lay
         self.ip = np.concatenate([ip_s, lay, [ip_s.size]]).astype(np.int64)
         self.p = loop_parameters(K, self.gains, self.omega0, o)
