@@ -2,7 +2,7 @@
 
 Entry points per ``docs/dev/solver-api.md``: :func:`solve_point`, :func:`continuation`, options
 :class:`HBOptions` (step control in :class:`ContinuationOptions`). The pieces: :mod:`hb.basis`
-(layout, real-FFT AFT), :mod:`hb.forces` (force laws over samples), :mod:`hb.residual` (one class
+(layout, real-FFT AFT), :mod:`hb.laws` (one law per element type), :mod:`hb.residual` (one class
 per formulation), :mod:`hb.newton`, :mod:`hb.arclength` (generic pseudo-arclength),
 :mod:`hb.firstorder` (first-order guesses, paper Section 5), :mod:`hb.epmc` (the
 autonomous nonlinear mode, scenario ``"epmc"``), :mod:`hb.timecheck` with

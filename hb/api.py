@@ -153,7 +153,7 @@ class _Problem:
     def sample_check(self, z) -> float:
         """Scaled residual of ``z`` with twice the AFT samples."""
         q, fq, omega = self.res.unpack(z)
-        R2 = self.check.linear_operator(omega) @ q.ravel() + self.check.nonlinear(q)[0] - fq.ravel()
+        R2 = self.check.linear_operator(omega) @ q.ravel() + self.check.nonlinear(q, omega)[0] - fq.ravel()
         return float(np.max(np.abs(R2)) / self._r_ref(z))
 
     def verify(self, z) -> TimeCheck:

@@ -24,13 +24,16 @@ import numpy as np
 
 from systems.errors import InputError, check_int
 
+from .laws import check_elements, polynomial_degree
 
-def default_samples(harmonics: int, smooth: bool) -> int:
-    """Power of two ``>= 4N + 1`` for a polynomial force (alias-free cubic), and ``>= 64 (N+1)``
-    when a non-smooth element is present: its switches fall between samples and its ``n^-2``
-    coefficient tail aliases, an error measured to fall like ``S^-1.5 .. S^-2``; at N = 15 and
-    S = 1024 it is ~1e-5 relative in the force and ~1e-6 in omega (contact, Jenkins)."""
-    need = 4 * harmonics + 1 if smooth else 64 * (harmonics + 1)
+
+def default_samples(harmonics: int, smooth: bool, degree: int = 3) -> int:
+    """Power of two ``>= (K + 1) N + 1`` for a polynomial force of degree ``K`` (alias-free:
+    ``4N + 1`` for the cubic), and ``>= 64 (N+1)`` when a non-polynomial element is present: its
+    switches fall between samples and its ``n^-2`` coefficient tail aliases, an error measured to
+    fall like ``S^-1.5 .. S^-2``; at N = 15 and S = 1024 it is ~1e-5 relative in the force and
+    ~1e-6 in omega (contact, Jenkins)."""
+    need = (max(degree, 1) + 1) * harmonics + 1 if smooth else 64 * (harmonics + 1)
     return int(2 ** int(np.ceil(np.log2(need))))
 
 
@@ -175,12 +178,13 @@ class HBBasis:
 def problem_basis(system, harmonics: int, options) -> HBBasis:
     """The basis of a solve of ``system`` (``options``: ``hb.HBOptions``): odd harmonics only
     for an odd system unless ``odd_only`` says otherwise, ``n_samples`` or the default for the
-    elements' smoothness; ``InputError`` for too few samples or a ``mode`` beyond the DOFs."""
-    from systems.elements import CubicSpring
-
+    elements' smoothness (:func:`hb.laws.polynomial_degree`); ``InputError`` for too few samples,
+    a ``mode`` beyond the DOFs or an element type hb does not implement."""
+    check_elements(system)
     odd = system.odd if options.odd_only is None else bool(options.odd_only)
-    smooth = all(isinstance(e, CubicSpring) for e in system.elements)
-    S = options.n_samples if options.n_samples is not None else default_samples(harmonics, smooth)
+    degree = polynomial_degree(system)
+    S = options.n_samples if options.n_samples is not None else \
+        default_samples(harmonics, degree is not None, degree or 3)
     if S < 2 * harmonics + 1:
         raise InputError(f"n_samples must be >= 2 harmonics + 1 = {2 * harmonics + 1}, got {S}")
     if options.mode >= system.n_dof:

@@ -162,9 +162,10 @@ class CondensedResidual:
         """``L_c(omega)`` (n_x, n_x) on the retained DOFs' coefficients."""
         return self._real([(i0, n, Dc) for i0, n, _, Dc, _ in self._orders(omega, derivative=False)])
 
-    def nonlinear(self, q):
-        """Element forces and Jacobian in the retained DOFs' coefficients ``q`` (n_coef, n_R)."""
-        return self.inner.nonlinear(q)
+    def nonlinear(self, q, omega: float):
+        """Element forces, their Jacobian and omega derivative in the retained DOFs'
+        coefficients ``q`` (n_coef, n_R)."""
+        return self.inner.nonlinear(q, omega)
 
     def __call__(self, z):
         z = np.asarray(z, dtype=float)
@@ -173,7 +174,7 @@ class CondensedResidual:
         orders = self._orders(omega)
         L = self._real([(i0, n, Dc) for i0, n, _, Dc, _ in orders])
         dL = self._real([(i0, n, dDc) for i0, n, _, _, dDc in orders])
-        Fnl, Jnl = self.inner.nonlinear(q)
+        Fnl, Jnl, dFw = self.inner.nonlinear(q, omega)
         R = L @ x + Fnl - fq.ravel()
         Jx = L + Jnl
         inner = self.inner
@@ -181,5 +182,5 @@ class CondensedResidual:
         J[:, : self.n_free] = Jx[:, inner._free]
         J[:, self.n_free: -1] = 0.0
         J[inner._force_rows, np.arange(self.n_free, self.n_unknowns - 1)] = -1.0
-        J[:, -1] = dL @ x
+        J[:, -1] = dL @ x + dFw
         return R, J

@@ -62,9 +62,9 @@ class EPMCResidual:
     """The EPMC balance (module docstring) of ``system`` in ``basis``.
 
     ``__call__(z)`` returns ``R`` (n_x,) in N and ``J = dR/dz`` (n_x, n_x + 1), the analytic
-    Jacobian: the linear part, the AFT Jacobian of the elements (:mod:`hb.forces`, via
+    Jacobian: the linear part, the AFT Jacobian of the elements (:mod:`hb.laws`, via
     :meth:`hb.residual.PhaseResonanceResidual.nonlinear`), ``dR/dxi = -w (D (x) M) x`` and
-    ``dR/dw = (D (x) (C - xi M) - 2 w N^2 (x) M) x``.
+    ``dR/dw = (D (x) (C - xi M) - 2 w N^2 (x) M) x + dF_nl/dw``.
     """
 
     def __init__(self, system: System, basis: HBBasis):
@@ -107,17 +107,17 @@ class EPMCResidual:
         q, xi, omega = self.unpack(z)
         x = q.ravel()
         L = self.linear_operator(xi, omega)
-        Fnl, Jnl = self._pr.nonlinear(q)
+        Fnl, Jnl, dFw = self._pr.nonlinear(q, omega)
         R = L @ x + Fnl
         J = np.empty((self.n_equations, self.n_unknowns))
         J[:, : self.n_free] = (L + Jnl)[:, self._free]
         J[:, -2] = -omega * (self._LM @ x)
-        J[:, -1] = (self._L1 - xi * self._LM + 2.0 * omega * self._L2) @ x
+        J[:, -1] = (self._L1 - xi * self._LM + 2.0 * omega * self._L2) @ x + dFw
         return R, J
 
     def balance(self, q, xi: float, omega: float) -> np.ndarray:
         """``R`` at coefficients ``q`` (the sample check evaluates it with another basis)."""
-        return self.linear_operator(xi, omega) @ q.ravel() + self._pr.nonlinear(q)[0]
+        return self.linear_operator(xi, omega) @ q.ravel() + self._pr.nonlinear(q, omega)[0]
 
 
 @dataclass(frozen=True)

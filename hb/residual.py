@@ -8,7 +8,10 @@ balancing harmonics gives, per order ``n`` and with ``x = c cos + s sin``,
     sin:  (K - n^2 w^2 M) s_n - n w C c_n + F^nl_{n,s} = F_{n,s}
     mean: K c_0 + F^nl_0 = F_0,
 
-with ``F^nl`` from the AFT (:mod:`hb.forces`). Phase resonance at each order ``n`` of the
+with ``F^nl`` from the AFT of the element laws (:mod:`hb.laws`), which see the displacement
+samples ``r = E q`` and the velocity samples ``v = omega E D q`` of each element: a
+rate-dependent law (``dfdv``) adds ``omega dfdv E D`` to the force's Jacobian in ``q`` and
+``FFT(dfdv E D q)`` to its derivative in omega. Phase resonance at each order ``n`` of the
 resonant set, in the suite's quadrature convention (``x = X sin``, ``f = F cos``, the monophase
 form of Eq. 4 used in the paper's Section 6, Eqs. 55-60): ``X_{n,c} = F_{n,s} = 0`` at the drive
 DOF; every other force coefficient is zero. ``X_{n,c}`` is eliminated, so the unknowns are
@@ -23,21 +26,10 @@ from __future__ import annotations
 import numpy as np
 
 from systems.errors import InputError
-from systems.elements import ContactSpring, CubicSpring, JenkinsElement
 from systems.oscillators import System
 
-from . import forces
 from .basis import HBBasis
-
-
-def _element_law(e):
-    if isinstance(e, CubicSpring):
-        return lambda x, E: forces.cubic(x, E, e.k_nl)
-    if isinstance(e, ContactSpring):
-        return lambda x, E: forces.contact(x, E, e.k_p, e.x_g)
-    if isinstance(e, JenkinsElement):
-        return lambda x, E: forces.jenkins(x, E, e.k_T, e.slip_force)
-    raise InputError(f"no harmonic-balance force law for element {e!r}")
+from .laws import law_of
 
 
 class PhaseResonanceResidual:
@@ -70,7 +62,12 @@ class PhaseResonanceResidual:
         self._force_rows = self._fixed.copy()   # F_{n,c} enters the cos row of the drive DOF
         self._groups = {}
         for e in system.elements:   # grouped by the DOF pair the law acts on (None: ground)
-            self._groups.setdefault((e.dof, e.dof2), []).append(_element_law(e))
+            self._groups.setdefault((e.dof, e.dof2), []).append(
+                (law_of(e).force, e.parameters, e.rate_dependent))
+        # the samples of d/dtheta of the basis, for the velocity of rate-dependent laws
+        self._rate = any(e.rate_dependent for e in system.elements)
+        self._D = basis.derivative_matrix()
+        self._ED = basis.E @ self._D if self._rate else None
         self.n_free = self._free.size
         self.n_unknowns = self.n_free + len(resonant) + 1
         self.n_equations = basis.n_x
@@ -111,38 +108,53 @@ class PhaseResonanceResidual:
         """``L(omega)`` (n_x, n_x): the linear part of the balance, ``L0 + w L1 + w^2 L2``."""
         return self._L0 + omega * self._L1 + omega**2 * self._L2
 
-    def nonlinear(self, q: np.ndarray):
-        """Element force coefficients ``(n_x,)`` and their Jacobian ``(n_x, n_x)`` in ``q``."""
+    def nonlinear(self, q: np.ndarray, omega: float):
+        """Element force coefficients ``(n_x,)``, their Jacobian ``(n_x, n_x)`` in ``q`` and
+        their derivative ``(n_x,)`` in omega (zero unless a law is rate dependent)."""
         b, nd = self.basis, self.system.n_dof
         Fnl = np.zeros((b.n_coef, nd))
         Jnl = np.zeros((b.n_coef, nd, b.n_coef, nd))
+        dFw = np.zeros((b.n_coef, nd))
         if self._groups:
             samples = b.to_samples(q)
+            rates = b.to_samples(self._D @ q) if self._rate else None   # dx/dtheta
             for (i, j), laws in self._groups.items():
                 r = samples[:, i] if j is None else samples[:, i] - samples[:, j]
-                for law in laws:
-                    f, G = law(r, b.E)
-                    fc, Gc = b.from_samples(f), b.from_samples(G)
+                dr = None if rates is None else (rates[:, i] if j is None else rates[:, i] - rates[:, j])
+                for force, p, rate_dependent in laws:
+                    f, G, dfdv = force(p, r, omega * dr if rate_dependent else None, b.E)
+                    if dfdv is not None:
+                        Gv = (omega * dfdv)[:, None] * self._ED
+                        G = Gv if G is None else G + Gv
+                        dfw = b.from_samples(dfdv * dr)
+                        dFw[:, i] += dfw
+                        if j is not None:
+                            dFw[:, j] -= dfw
+                    fc = b.from_samples(f)
                     Fnl[:, i] += fc
+                    if j is not None:
+                        Fnl[:, j] -= fc
+                    if G is None:
+                        continue
+                    Gc = b.from_samples(G)
                     Jnl[:, i, :, i] += Gc
                     if j is not None:   # the force -f on dof2, and r = x_i - x_j: dr/dq_j = -1
-                        Fnl[:, j] -= fc
                         Jnl[:, i, :, j] -= Gc
                         Jnl[:, j, :, i] -= Gc
                         Jnl[:, j, :, j] += Gc
-        return Fnl.ravel(), Jnl.reshape(b.n_x, b.n_x)
+        return Fnl.ravel(), Jnl.reshape(b.n_x, b.n_x), dFw.ravel()
 
     def __call__(self, z):
         z = np.asarray(z, dtype=float)
         q, fq, omega = self.unpack(z)
         x = q.ravel()
         L = self.linear_operator(omega)
-        Fnl, Jnl = self.nonlinear(q)
+        Fnl, Jnl, dFw = self.nonlinear(q, omega)
         R = L @ x + Fnl - fq.ravel()
         Jx = L + Jnl
         J = np.empty((self.n_equations, self.n_unknowns))
         J[:, : self.n_free] = Jx[:, self._free]
         J[:, self.n_free: -1] = 0.0
         J[self._force_rows, np.arange(self.n_free, self.n_unknowns - 1)] = -1.0
-        J[:, -1] = (self._L1 + 2.0 * omega * self._L2) @ x
+        J[:, -1] = (self._L1 + 2.0 * omega * self._L2) @ x + dFw
         return R, J

@@ -111,7 +111,7 @@ class ECResidual:
         x = q.ravel()
         nc, I, D, N2 = self.nc, np.eye(self.nc), self.D, self.N2
         Lx = self.structure.linear_operator(w)
-        Fnl, Jnl = self.structure.nonlinear(q)
+        Fnl, Jnl, dFw = self.structure.nonlinear(q, w)
         S = sh.k_s2 * I + w * sh.c_s2 * D                        # stinger operator
         A = sh.k_s1 * I + w * sh.c_s1 * D - w**2 * sh.m_a * N2    # armature on its suspension
         E = sh.R * I + w * sh.L * D                               # coil
@@ -150,7 +150,7 @@ class ECResidual:
         dS = sh.c_s2 * D
         df = dS @ u
         col = np.empty(self.n_equations)
-        col[: self.n_x] = self.structure._L1 @ x + 2.0 * w * self.structure._L2 @ x
+        col[: self.n_x] = self.structure._L1 @ x + 2.0 * w * self.structure._L2 @ x + dFw
         col[self._drive_rows] -= df
         col[ra] = (sh.c_s1 * D - 2.0 * w * sh.m_a * N2) @ xa + df
         col[rc] = sh.L * (D @ cur) + sh.G * (D @ xa)
@@ -253,7 +253,7 @@ class CondensedECResidual:
         xd = x[self._drive_rows]
         f = Tb @ vv - Zb @ xd
         df = dTb @ vv - dZb @ xd
-        Fnl, Jnl = self.structure.nonlinear(q)
+        Fnl, Jnl, dFw = self.structure.nonlinear(q, w)
         Lx = self.structure.linear_operator(w)
         R = np.empty(self.n_equations)
         R[: self.n_x] = Lx @ x + Fnl
@@ -269,7 +269,7 @@ class CondensedECResidual:
         J[self._drive_rows, self.i_v:self.i_v + 2] = -Tv
         J[-1, self.i_v:self.i_v + 2] = Tv[self.s1]
         col = np.empty(self.n_equations)
-        col[: self.n_x] = self.structure._L1 @ x + 2.0 * w * self.structure._L2 @ x
+        col[: self.n_x] = self.structure._L1 @ x + 2.0 * w * self.structure._L2 @ x + dFw
         col[self._drive_rows] -= df
         col[-1] = df[self.s1]
         J[:, -1] = col

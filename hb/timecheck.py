@@ -12,7 +12,7 @@ Newton solve decide:
 
 ``time_defect``
     one period of time integration of the equations of motion (:mod:`hb.timeflow`: hb's own
-    pointwise force laws, not the AFT of :mod:`hb.forces`), driven by the force harmonics of
+    pointwise force laws, not the AFT of :mod:`hb.laws`), driven by the force harmonics of
     hb's record (in the EC scenario the stinger force, see below). The period is split into ``K``
     equal windows (``K`` the largest power of two up to ``WINDOWS`` dividing the sample count);
     each starts on hb's state at its first sample (displacements, velocities and the slider
@@ -58,8 +58,7 @@ import numpy as np
 from systems.oscillators import System
 from systems.solution import Status
 
-from . import forces
-from .residual import _element_law
+from .laws import element_force, slider_positions
 from .timeflow import DIVERGED, OK, TimeModel
 
 # DOP853 tolerances: rtol, and atol = ATOL_FRACTION * rtol * scale per component. Measured at
@@ -122,17 +121,14 @@ def _relative(x, e):
 
 def sampled_states(model: TimeModel, basis, q, omega: float):
     """hb's state at every AFT sample, (S, n_y), and the scale of each component (n_y,). The
-    slider position at a sample is the one hb's march (:func:`hb.forces.jenkins`) gives there,
-    ``w = x - f / k_T``."""
+    slider positions at a sample are those hb's march (:func:`hb.laws.slider_positions`) gives
+    there."""
     x = basis.to_samples(q)
     v = omega * basis.to_samples(basis.derivative_matrix() @ q)
     X, V = np.max(np.abs(x)), np.max(np.abs(v))
-    cols = [x, v]
-    for e in model.jenkins:
-        r = _relative(x, e)
-        f, _ = forces.jenkins(r, basis.E, e.k_T, e.slip_force)
-        cols.append((r - f / e.k_T)[:, None])
-    scale = np.concatenate([np.full(model.n, X), np.full(model.n, V), np.full(len(model.jenkins), X)])
+    cols = [x, v] + [slider_positions(e, _relative(x, e)) for e in model.hysteretic]
+    n_w = model.n_y - 2 * model.n
+    scale = np.concatenate([np.full(model.n, X), np.full(model.n, V), np.full(n_w, X)])
     return np.hstack(cols), np.where(scale > 0.0, scale, 1.0)
 
 
@@ -141,9 +137,10 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     hb's orbit ``q`` drives (module docstring). ``basis`` must resolve the force's spectrum above
     N_h: the record's check basis (twice the solve's samples)."""
     x = basis.to_samples(q)
+    v = omega * basis.to_samples(basis.derivative_matrix() @ q)
     f = np.zeros_like(x)
     for e in system.elements:
-        fe = _element_law(e)(_relative(x, e), basis.E)[0]
+        fe = element_force(e, _relative(x, e), _relative(v, e))
         f[:, e.dof] += fe
         if e.dof2 is not None:
             f[:, e.dof2] -= fe

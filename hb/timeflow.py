@@ -1,17 +1,23 @@
 """The equations of motion in the time domain, for the a-posteriori check of :mod:`hb.timecheck`.
 
-hb's own, pointwise representation of the physics (independent of ``shooting``): the state
-``y = [x (n), v (n), w (one per Jenkins element)]`` holds displacements, velocities and slider
-positions. Within a *mode* (contact open / closed; slider stuck / slipping up / down) the flow is
+hb's own, pointwise representation of the physics (independent of ``shooting``). Each element
+enters through the *units* of its law (:mod:`hb.laws`): smooth terms and switching ones (gaps,
+Jenkins sliders; a Jenkins element is one slider, an Iwan joint ``n``). The state
+``y = [x (n), v (n), w (one per slider)]`` holds displacements, velocities and slider positions.
+Within a *mode* (gap open / closed; slider stuck / slipping up / down) the flow is
 
-    y' = A(mode) y + c(mode) + f(t) + sum_e col_e k_nl,e x_e^3,
+    y' = A(mode) y + c(mode) + f(t) - sum_s col_s f_s(r_s, r_s'),
     f(t) = u_d M^-1 (F_0 + sum_k Fc_k cos(w_k t) + Fs_k sin(w_k t))   (the drive DOF's force)
 
-Laws (:mod:`systems.oscillators`), in the element's displacement ``r`` (``x_dof``, or
-``x_dof - x_dof2`` between two DOFs; the force acts on ``dof`` and, opposite, on ``dof2``): cubic
-``f = -k_nl r^3``; contact ``k_p (r - x_g)`` when closed; Jenkins ``k_T (r - w)`` in both modes,
-with ``w' = 0`` stuck and ``w' = r'`` slipping (so ``r - w = +-F_s / k_T`` holds while slipping). Switches: contact at ``x = x_g``; stick to slip
-when ``k_T (x - w)`` reaches ``+-F_s``; slip to stick when the velocity reverses.
+with ``col_s = M^-1 b_s`` and, in the unit's displacement ``r`` (``x_dof``, or ``x_dof - x_dof2``
+between two DOFs; the force acts on ``dof`` and, opposite, on ``dof2``), the smooth terms
+``f = sum_k a_k r^k`` (polynomial; the cubic spring is ``a = (0, 0, -k_nl)``), ``c_q |r'| r'``
+(quadratic damper) and ``f_s tanh(r' / v_reg)``, all in the pointwise sum; a gap
+``k_p (r - x_g)`` when closed; a slider ``k (r - w)`` in both modes, with ``w' = 0`` stuck and
+``w' = r'`` slipping (so ``r - w = +-F_s / k`` holds while slipping), both in ``A(mode)``.
+Switches: a gap at ``r = x_g``; stick to slip when ``k (r - w)`` reaches ``+-F_s``; slip to stick
+when the velocity reverses. A code the kernels do not implement ends the integration
+(``UNKNOWN_LAW``; the Python side refuses it first), never another unit's physics.
 
 The integrator (:func:`_integrate`) is DOP853 (the tableau of ``scipy.integrate.DOP853``, with
 scipy's error norm and step control) compiled with numba: switches are located by re-taking the
@@ -24,8 +30,11 @@ import numpy as np
 from numba import njit
 from scipy.integrate import DOP853
 
-from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.elements import MAX_DEGREE
+from systems.errors import InputError
 from systems.oscillators import System
+
+from .laws import law_of
 
 _A, _B, _C = DOP853.A, DOP853.B, DOP853.C
 _E3, _E5 = DOP853.E3, DOP853.E5
@@ -33,32 +42,49 @@ _STAGES = DOP853.n_stages
 _EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
 
 # integration outcomes
-OK, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS = 0, 1, 2, 3
+OK, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS, UNKNOWN_LAW = 0, 1, 2, 3, 4
 MAX_STEPS = 2_000_000
+# the kernels' unit codes
+SMOOTH = {"polynomial": 0, "quadratic_damper": 1, "tanh_coulomb": 2}
+SWITCHING = {"gap": 0, "slider": 1}
+MAX_PARAMETERS = MAX_DEGREE     # a smooth unit's parameters at most (the polynomial's a_1 .. a_K)
 
 
 class TimeModel:
     """The flow of ``system`` driven on its drive DOF by the force
-    ``mean + sum_k cos_k cos(orders_k omega t) + sin_k sin(orders_k omega t)`` (N)."""
+    ``mean + sum_k cos_k cos(orders_k omega t) + sin_k sin(orders_k omega t)`` (N).
+
+    Each element enters through the units of its law (:func:`hb.laws.Law.units`): smooth terms
+    evaluated pointwise, gaps and Jenkins sliders switching between modes."""
 
     def __init__(self, system: System, omega: float, orders, cos, sin, mean: float = 0.0):
         n = system.n_dof
         self.n, self.system = n, system
-        self.switching = [e for e in system.elements if isinstance(e, (ContactSpring, JenkinsElement))]
-        self.jenkins = [e for e in self.switching if isinstance(e, JenkinsElement)]
-        cubic = [e for e in system.elements if isinstance(e, CubicSpring)]
+        units = [(e, u) for e in system.elements for u in law_of(e).units(e.parameters)]
+        for _, u in units:
+            if u[0] not in SMOOTH and u[0] not in SWITCHING:
+                raise InputError(f"hb's time model has no unit {u[0]!r}")
+        smooth = [(e, u) for e, u in units if u[0] in SMOOTH]
+        self.switching = [(e, u) for e, u in units if u[0] in SWITCHING]
+        # the elements with sliders, in the order of their positions in the state
+        self.hysteretic = [e for e in system.elements if e.hysteretic]
         self.i_w = 2 * n
-        self.n_y = 2 * n + len(self.jenkins)
+        self.n_y = 2 * n + sum(u[0] == "slider" for _, u in self.switching)
         self.Minv = np.linalg.inv(np.asarray(system.M, dtype=float))
         drive = self._force_column(system.drive_dof)
         self.freqs = np.asarray(orders, dtype=float) * omega
         self.Bc = np.outer(drive, np.asarray(cos, dtype=float))
         self.Bs = np.outer(drive, np.asarray(sin, dtype=float))
-        self.cubic_cols = np.array([self._element_column(e) for e in cubic]).reshape(-1, self.n_y).T.copy()
-        self.cubic_idx = np.array([e.dof for e in cubic], dtype=np.int64)
-        self.cubic_idx2 = _second_dofs(cubic)
-        self.cubic_k = np.array([e.k_nl for e in cubic], dtype=float)
-        # A(mode) is affine in the activations: A0 plus dA[e] per active (closed / slipping) element
+        # smooth terms for the kernel: code, DOFs, parameters (padded) and their count
+        self.sm_cols = np.array([self._element_column(e) for e, _ in smooth]).reshape(-1, self.n_y).T.copy()
+        self.sm_code = np.array([SMOOTH[u[0]] for _, u in smooth], dtype=np.int64)
+        self.sm_dof = np.array([e.dof for e, _ in smooth], dtype=np.int64)
+        self.sm_dof2 = _second_dofs([e for e, _ in smooth])
+        self.sm_par = np.zeros((len(smooth), MAX_PARAMETERS))
+        self.sm_npar = np.array([len(u) - 1 for _, u in smooth], dtype=np.int64)
+        for m, (_, u) in enumerate(smooth):
+            self.sm_par[m, :len(u) - 1] = u[1:]
+        # A(mode) is affine in the activations: A0 plus dA[e] per active (closed / slipping) unit
         ne = len(self.switching)
         self.A0, c0 = self._matrices((0,) * ne)
         self.c0 = c0 + drive * mean
@@ -67,15 +93,15 @@ class TimeModel:
         for k in range(ne):
             Ak, ck = self._matrices(tuple(int(i == k) for i in range(ne)))
             self.dA[k], self.dc[k] = Ak - self.A0, ck - c0
-        # the switching elements for the kernel: kind (0 contact, 1 Jenkins), DOF, slider index,
-        # x_g or k_T, and F_s
-        self.kind = np.array([int(isinstance(e, JenkinsElement)) for e in self.switching], dtype=np.int64)
-        self.dof = np.array([e.dof for e in self.switching], dtype=np.int64)
-        self.dof2 = _second_dofs(self.switching)
-        sliders = np.cumsum(self.kind) - 1 + self.i_w
+        # the switching units for the kernel: kind (0 gap, 1 slider), DOF, slider index, x_g or
+        # the slider's k, and its F_s
+        self.kind = np.array([SWITCHING[u[0]] for _, u in self.switching], dtype=np.int64)
+        self.dof = np.array([e.dof for e, _ in self.switching], dtype=np.int64)
+        self.dof2 = _second_dofs([e for e, _ in self.switching])
+        sliders = np.cumsum(self.kind == 1) - 1 + self.i_w
         self.slider = np.where(self.kind == 1, sliders, -1).astype(np.int64)
-        self.par_a = np.array([e.k_T if isinstance(e, JenkinsElement) else e.x_g for e in self.switching])
-        self.par_b = np.array([e.slip_force if isinstance(e, JenkinsElement) else 0.0 for e in self.switching])
+        self.par_a = np.array([u[1] if u[0] == "slider" else u[2] for _, u in self.switching])
+        self.par_b = np.array([u[2] if u[0] == "slider" else 0.0 for _, u in self.switching])
 
     def _force_column(self, dof: int) -> np.ndarray:
         """State-space image of a unit force on DOF ``dof``."""
@@ -98,7 +124,7 @@ class TimeModel:
         return col
 
     def _matrices(self, active):
-        """``(A, c)`` with the switching elements ``active`` (closed / slipping) flagged 1."""
+        """``(A, c)`` with the switching units ``active`` (closed / slipping) flagged 1."""
         n, system = self.n, self.system
         F = np.zeros((n, self.n_y))           # structural force on each DOF: F @ y + f0
         f0 = np.zeros(n)
@@ -106,15 +132,17 @@ class TimeModel:
         F[:, n:2 * n] = -np.asarray(system.C)
         A = np.zeros((self.n_y, self.n_y))
         j = 0
-        for e, on in zip(self.switching, active):
+        for (e, u), on in zip(self.switching, active):
             b = self._direction(e)
-            if isinstance(e, ContactSpring):
+            if u[0] == "gap":
+                _, k_p, x_g = u
                 if on:
-                    F[:, :n] -= e.k_p * np.outer(b, b)
-                    f0 += e.k_p * e.x_g * b
+                    F[:, :n] -= k_p * np.outer(b, b)
+                    f0 += k_p * x_g * b
             else:
-                F[:, :n] -= e.k_T * np.outer(b, b)
-                F[:, self.i_w + j] += e.k_T * b
+                k = u[1]
+                F[:, :n] -= k * np.outer(b, b)
+                F[:, self.i_w + j] += k * b
                 if on:
                     A[self.i_w + j, n:2 * n] = b
                 j += 1
@@ -128,14 +156,14 @@ class TimeModel:
         """The mode of state ``y``: a contact is closed beyond its gap; a slider slips when its
         spring force is at the slip force (to ``tol``) and the velocity drives it on."""
         m = np.zeros(len(self.switching), dtype=np.int64)
-        for k, e in enumerate(self.switching):
+        for k, (e, u) in enumerate(self.switching):
             b = self._direction(e)
             r, dr = b @ y[:self.n], b @ y[self.n:2 * self.n]
-            if isinstance(e, ContactSpring):
-                m[k] = int(r > e.x_g)
+            if u[0] == "gap":
+                m[k] = int(r > u[2])
             else:
-                f = e.k_T * (r - y[self.slider[k]])
-                if abs(f) >= e.slip_force * (1.0 - tol) and f * dr > 0.0:
+                f = u[1] * (r - y[self.slider[k]])
+                if abs(f) >= u[2] * (1.0 - tol) and f * dr > 0.0:
                     m[k] = int(np.sign(f))
         return m
 
@@ -145,11 +173,14 @@ class TimeModel:
         y0 = np.array(y0, dtype=float)
         mode = self.mode_at(y0)
         y1 = np.empty_like(y0)
+        smooth = (self.sm_cols, self.sm_code, self.sm_dof, self.sm_dof2, self.sm_par, self.sm_npar, self.n)
         outcome = _integrate(t0, t1, y0, mode, y1, self.A0, self.c0, self.dA, self.dc, self.Bc, self.Bs,
-                             self.freqs, self.cubic_cols, self.cubic_idx, self.cubic_idx2, self.cubic_k,
-                             self.kind, self.dof, self.dof2, self.slider, self.par_a, self.par_b, self.n,
-                             np.asarray(scale, dtype=float), float(rtol), np.asarray(atol, dtype=float), float(blowup), float(max_step),
+                             self.freqs, smooth, self.kind, self.dof, self.dof2, self.slider, self.par_a,
+                             self.par_b, self.n, np.asarray(scale, dtype=float), float(rtol),
+                             np.asarray(atol, dtype=float), float(blowup), float(max_step),
                              _A, _B, _C, _E3, _E5)
+        if outcome == UNKNOWN_LAW:
+            raise RuntimeError("hb's time kernel met a unit code it does not implement")
         return y1, int(outcome)
 
 
@@ -191,7 +222,24 @@ def _assemble(mode, A0, c0, dA, dc, A, c):
 
 
 @njit(cache=True)
-def _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, out):
+def _smooth_force(code, par, npar, r, v):
+    """The force of one smooth unit at displacement ``r`` and velocity ``v`` (NaN for a code
+    that is not one of ``SMOOTH``: it stops the integration, never another law's physics)."""
+    if code == 0:                             # polynomial sum_k a_k r^k, Horner
+        f = 0.0
+        for k in range(npar - 1, -1, -1):
+            f = f * r + par[k]
+        return f * r
+    elif code == 1:                           # quadratic damper c_q |v| v
+        return par[0] * abs(v) * v
+    elif code == 2:                           # f_s tanh(v / v_reg)
+        return par[0] * np.tanh(v / par[1])
+    return np.nan
+
+
+@njit(cache=True)
+def _rhs(t, y, A, c, Bc, Bs, freqs, sm, out):
+    cols, code, sdof, sdof2, par, npar, n = sm
     ny = y.shape[0]
     for i in range(ny):
         s = c[i]
@@ -202,14 +250,14 @@ def _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, out):
         co, si = np.cos(freqs[k] * t), np.sin(freqs[k] * t)
         for i in range(ny):
             out[i] += Bc[i, k] * co + Bs[i, k] * si
-    for m in range(cidx.shape[0]):
-        f = ck[m] * _rel(y, 0, cidx[m], cidx2[m]) ** 3
+    for m in range(code.shape[0]):
+        f = _smooth_force(code[m], par[m], npar[m], _rel(y, 0, sdof[m], sdof2[m]), _rel(y, n, sdof[m], sdof2[m]))
         for i in range(ny):
-            out[i] += ccols[i, m] * f
+            out[i] -= cols[i, m] * f
 
 
 @njit(cache=True)
-def _step(t, y, f0, h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp):
+def _step(t, y, f0, h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ynew, fnew, tmp):
     """One DOP853 step of length ``h``: ``ynew``, ``fnew = f(t + h, ynew)``, stages in ``K``."""
     ny = y.shape[0]
     ns = TB.shape[0]
@@ -221,13 +269,13 @@ def _step(t, y, f0, h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, 
             for r in range(s):
                 acc += TA[s, r] * K[r, i]
             tmp[i] = y[i] + h * acc
-        _rhs(t + TC[s] * h, tmp, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, K[s])
+        _rhs(t + TC[s] * h, tmp, A, c, Bc, Bs, freqs, sm, K[s])
     for i in range(ny):
         acc = 0.0
         for r in range(ns):
             acc += TB[r] * K[r, i]
         ynew[i] = y[i] + h * acc
-    _rhs(t + h, ynew, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, fnew)
+    _rhs(t + h, ynew, A, c, Bc, Bs, freqs, sm, fnew)
     for i in range(ny):
         K[ns, i] = fnew[i]
 
@@ -260,20 +308,22 @@ def _switch(y, mode, kind, dof, dof2, slider, pa, pb, n, g, direction):
         d, d2 = dof[e], dof2[e]
         direction[2 * e + 1] = 0.0
         g[2 * e + 1] = 0.0
-        if kind[e] == 0:                      # contact: the gap
+        if kind[e] == 0:                      # gap
             g[2 * e] = _rel(y, 0, d, d2) - pa[e]
             direction[2 * e] = -1.0 if mode[e] != 0 else 1.0
-        elif mode[e] == 0:                    # stuck: the spring force reaches +F_s or -F_s
+        elif kind[e] == 1 and mode[e] == 0:   # slider stuck: the spring force reaches +F_s or -F_s
             f = pa[e] * (_rel(y, 0, d, d2) - y[slider[e]])
             g[2 * e], direction[2 * e] = f - pb[e], 1.0
             g[2 * e + 1], direction[2 * e + 1] = f + pb[e], -1.0
-        else:                                 # slipping: the velocity reverses
+        elif kind[e] == 1:                    # slider slipping: the velocity reverses
             g[2 * e] = _rel(y, n, d, d2)
             direction[2 * e] = -1.0 if mode[e] > 0 else 1.0
+        else:                                 # not a unit of SWITCHING (refused by _integrate)
+            g[2 * e], direction[2 * e] = np.nan, 0.0
 
 
 @njit(cache=True)
-def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ytry, ftry, tmp,
+def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ytry, ftry, tmp,
             mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs):
     """The fraction of the step ``h`` from ``(t, y)`` at which switching function ``s`` changes
     sign (from ``glo`` at 0 to ``ghi`` at 1): Illinois false position, each trial a full DOP853
@@ -282,7 +332,7 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cid
     side = 0
     for _ in range(60):
         th = (lo * ghi - hi * glo) / (ghi - glo)
-        _step(t, y, f, th * h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ytry, ftry, tmp)
+        _step(t, y, f, th * h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ytry, ftry, tmp)
         _switch(ytry, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
         gm = gt[s]
         if (gm < 0.0) == (glo < 0.0):
@@ -301,8 +351,14 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cid
 
 
 @njit(cache=True)
-def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx, cidx2, ck, kind, dof, dof2, slider,
+def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, sm, kind, dof, dof2, slider,
                pa, pb, n, scale, rtol, atol, blowup, max_step, TA, TB, TC, E3, E5):
+    for e in range(kind.shape[0]):
+        if kind[e] != 0 and kind[e] != 1:
+            return UNKNOWN_LAW
+    for m in range(sm[1].shape[0]):
+        if sm[1][m] < 0 or sm[1][m] > 2:
+            return UNKNOWN_LAW
     ny = y0.shape[0]
     ns = TB.shape[0]
     ng = 2 * kind.shape[0]
@@ -322,7 +378,7 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx,
     g1 = np.empty(ng)
     gt = np.empty(ng)
     dirs = np.empty(ng)
-    _rhs(t0, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, f)
+    _rhs(t0, y, A, c, Bc, Bs, freqs, sm, f)
     t = t0
     span = t1 - t0
     h = min(max_step, span)
@@ -336,7 +392,7 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx,
         if h < 1e-14 * span:
             _copy(y, y1)
             return STEP_UNDERFLOW
-        _step(t, y, f, h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp)
+        _step(t, y, f, h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ynew, fnew, tmp)
         err = _error_norm(K, h, y, ynew, rtol, atol, E3, E5)
         if not err <= 1.0:                    # rejected (or NaN): shorten and retry
             h *= max(0.2, 0.9 * err ** _EXPONENT) if np.isfinite(err) else 0.2
@@ -347,24 +403,24 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, ccols, cidx,
         first, theta = -1, 2.0
         for s in range(ng):
             if (dirs[s] > 0.0 and g0[s] < 0.0 <= g1[s]) or (dirs[s] < 0.0 and g0[s] > 0.0 >= g1[s]):
-                th = _locate(s, g0[s], g1[s], t, y, f, h, span, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC,
+                th = _locate(s, g0[s], g1[s], t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC,
                              K, ytry, ftry, tmp, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
                 if th < theta:
                     first, theta = s, th
         if first >= 0:
-            _step(t, y, f, theta * h, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, TA, TB, TC, K, ynew, fnew, tmp)
+            _step(t, y, f, theta * h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ynew, fnew, tmp)
             t += theta * h
             e = first // 2
             if kind[e] == 0:
                 mode[e] = 1 - mode[e]
-            elif mode[e] == 0:
+            elif mode[e] == 0:                # kind 1, the only other (checked on entry)
                 sgn = 1 if first % 2 == 0 else -1
                 mode[e] = sgn if sgn * _rel(ynew, n, dof[e], dof2[e]) > 0.0 else 0  # a grazing slip stays stuck
             else:
                 mode[e] = 0
             _assemble(mode, A0, c0, dA, dc, A, c)
             _copy(ynew, y)
-            _rhs(t, y, A, c, Bc, Bs, freqs, ccols, cidx, cidx2, ck, f)
+            _rhs(t, y, A, c, Bc, Bs, freqs, sm, f)
         else:
             t = t1 if last else t + h
             _copy(ynew, y)
