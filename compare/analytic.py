@@ -36,8 +36,11 @@ import numpy as np
 from scipy.optimize import brentq, root
 
 from systems.errors import InputError
-from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.elements import ELEMENT_TYPES, ContactSpring, CubicSpring, JenkinsElement
 from systems.oscillators import System
+
+# The element kinds the paper's approximations cover (Sections 5, 6.1; Appendices A, B)
+PAPER_KINDS = ("cubic", "contact", "jenkins")
 
 # Newton/hybrid solves of Eqs. 57-60 and the mean balance are accepted when the residual is
 # below this fraction of the linear restoring force k X (roundoff-level for O(1) parameters).
@@ -92,13 +95,19 @@ def _amplitudes(name: str, X) -> np.ndarray:
     return a
 
 
+def _names(kinds) -> str:
+    return " or ".join(ELEMENT_TYPES[k].__name__ for k in kinds)
+
+
 def _sdof(system: System, kinds: tuple):
+    """``(m, c, k, element)`` of an SDOF system with one element whose ``kind`` is in ``kinds``."""
     if not isinstance(system, System):
         raise InputError(f"system must be a systems.System, got {type(system).__name__}")
-    if system.n_dof != 1 or len(system.elements) != 1 or not isinstance(system.elements[0], kinds):
-        names = " or ".join(k.__name__ for k in kinds)
-        raise InputError(f"system must be an SDOF system with one {names} element, "
-                         f"got {system.name!r} with {system.n_dof} DOFs and elements {system.elements!r}")
+    if system.n_dof != 1 or len(system.elements) != 1 or system.elements[0].kind not in kinds:
+        kinds_there = [e.kind for e in system.elements]
+        raise InputError(f"system must be an SDOF system with one {_names(kinds)} element (element types "
+                         f"{', '.join(kinds)}: the approximations of the paper), got {system.name!r} with "
+                         f"{system.n_dof} DOFs and element types {kinds_there}")
     return float(system.M[0, 0]), float(system.C[0, 0]), float(system.K[0, 0]), system.elements[0]
 
 
@@ -154,15 +163,14 @@ def force_coefficients(element, X, *, mean=0.0):
     X0 = np.broadcast_to(np.array(mean, dtype=float), X.shape).copy()
     if not np.all(np.isfinite(X0)):
         raise InputError("mean must be finite")
-    if isinstance(element, ContactSpring):
+    if getattr(element, "kind", None) not in PAPER_KINDS:
+        raise InputError(f"element must be a {_names(PAPER_KINDS)} (element types {', '.join(PAPER_KINDS)}: "
+                         f"the approximations of the paper), got {element!r}")
+    if element.kind == "contact":
         return _contact(element, X, X0)
     if np.any(X0 != 0.0):
-        raise InputError(f"mean must be 0 for a {type(element).__name__} (odd force law), got {mean!r}")
-    if isinstance(element, CubicSpring):
-        return _cubic(element, X)
-    if isinstance(element, JenkinsElement):
-        return _jenkins(element, X)
-    raise InputError(f"element must be a CubicSpring, ContactSpring or JenkinsElement, got {element!r}")
+        raise InputError(f"mean must be 0 for a {element.kind} element (odd force law), got {mean!r}")
+    return {"cubic": _cubic, "jenkins": _jenkins}[element.kind](element, X)
 
 
 def _balance(m, c, k, X, X0, f_c, f_s) -> FirstOrder:
@@ -181,7 +189,7 @@ def first_order(system: System, X) -> FirstOrder:
     X : m, fundamental amplitudes, scalar or (n,), positive. Undefined (``valid`` False) where
     ``w^2 <= 0``, e.g. the softening Duffing for ``X >= sqrt(4 k / (3 k_nl))``.
     """
-    m, c, k, el = _sdof(system, (CubicSpring, ContactSpring, JenkinsElement))
+    m, c, k, el = _sdof(system, PAPER_KINDS)
     X = _amplitudes("X", X)
     _, f_c, f_s = force_coefficients(el, X)
     return _balance(m, c, k, X, np.zeros_like(X), f_c, f_s)
@@ -194,7 +202,7 @@ def contact_first_order_with_mean(system: System, X) -> FirstOrder:
 
     X : m, scalar or (n,), positive. ``FirstOrder.mean`` holds ``X_0`` (m).
     """
-    m, c, k, el = _sdof(system, (ContactSpring,))
+    m, c, k, el = _sdof(system, ("contact",))
     X = _amplitudes("X", X)
     X0 = np.zeros_like(X)
     for i, a in enumerate(X):
@@ -219,7 +227,7 @@ def duffing_balance13(system: System, omega, X1, X3c, X3s):
     harmonics 1 and 3 are balanced. ``F_1s`` is the left side of Eq. 57 (zero at phase
     resonance), ``F_1c`` of Eq. 58, ``F_3s`` of Eq. 59, ``F_3c`` of Eq. 60. Arguments broadcast.
     """
-    m, c, k, el = _sdof(system, (CubicSpring,))
+    m, c, k, el = _sdof(system, ("cubic",))
     kn = el.k_nl
     w, a, b, d = (np.asarray(v, dtype=float) for v in (omega, X1, X3c, X3s))
     f1s = k * a - m * w ** 2 * a - 0.75 * kn * a ** 3 - 1.5 * kn * a * b ** 2 + 0.75 * kn * a ** 2 * d \
@@ -240,7 +248,7 @@ def duffing_second_order(system: System, X1, *, resonant=(1, 3)) -> SecondOrder:
     ``F1 = c w X1`` and ``F3c = 3 c w X3s``. resonant=(1,): ``F3c = F3s = 0``; unknowns
     ``w, X3c, X3s`` from Eqs. 57, 59 and 60, then ``F1`` from Eq. 58.
     """
-    m, c, k, el = _sdof(system, (CubicSpring,))
+    m, c, k, el = _sdof(system, ("cubic",))
     X1 = _amplitudes("X1", X1)
     resonant = tuple(resonant)
     if resonant not in ((1, 3), (1,)):

@@ -130,7 +130,8 @@ def _reference(system_name: str, scenario: str, pts, harmonics: int, follow: dic
 
 
 def _smooth(system) -> bool:
-    return all(type(e).__name__ == "CubicSpring" for e in system.elements)
+    """Every element a polynomial law (the element kit's ``smooth``): sampled alias-free."""
+    return all(e.smooth == "polynomial" for e in system.elements)
 
 
 def _metrics(res: CaseResult | None, system) -> list[dict]:

@@ -410,14 +410,19 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, sm, kind, do
         if first >= 0:
             _step(t, y, f, theta * h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ynew, fnew, tmp)
             t += theta * h
-            e = first // 2
-            if kind[e] == 0:
-                mode[e] = 1 - mode[e]
-            elif mode[e] == 0:                # kind 1, the only other (checked on entry)
-                sgn = 1 if first % 2 == 0 else -1
-                mode[e] = sgn if sgn * _rel(ynew, n, dof[e], dof2[e]) > 0.0 else 0  # a grazing slip stays stuck
-            else:
-                mode[e] = 0
+            # every unit whose function crossed by the located point switches with the first:
+            # the sliders of an Iwan joint share one function while slipping (the velocity)
+            _switch(ynew, mode, kind, dof, dof2, slider, pa, pb, n, g1, dirs)
+            for s in range(ng):
+                if s == first or (dirs[s] > 0.0 and g0[s] < 0.0 <= g1[s]) or (dirs[s] < 0.0 and g0[s] > 0.0 >= g1[s]):
+                    e = s // 2
+                    if kind[e] == 0:
+                        mode[e] = 1 - mode[e]
+                    elif mode[e] == 0:        # kind 1, the only other (checked on entry)
+                        sgn = 1 if s % 2 == 0 else -1
+                        mode[e] = sgn if sgn * _rel(ynew, n, dof[e], dof2[e]) > 0.0 else 0  # a grazing slip stays stuck
+                    else:
+                        mode[e] = 0
             _assemble(mode, A0, c0, dA, dc, A, c)
             _copy(ynew, y)
             _rhs(t, y, A, c, Bc, Bs, freqs, sm, f)

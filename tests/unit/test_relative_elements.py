@@ -59,7 +59,7 @@ def test_hb_jacobian_of_a_joint_against_finite_differences(kind):
         fd[:, k] = (r(z + dz)[0] - r(z - dz)[0]) / (2 * h)
     np.testing.assert_allclose(J, fd, atol=1e-6 * np.abs(J).max())
     # the joint's force is internal: the nonlinear balance of the two DOFs sums to zero
-    Fnl, _ = r.nonlinear(r.unpack(z)[0])
+    Fnl, _, _ = r.nonlinear(r.unpack(z)[0], z[-1])
     assert np.abs(Fnl.reshape(-1, 2).sum(axis=1)).max() < 1e-14 * np.abs(Fnl).max()
 
 
