@@ -80,10 +80,9 @@ def _cubic_describing(p, A, omega):
 def _polynomial(p, r, v, E):
     f = np.zeros_like(r)
     df = np.zeros_like(r)
-    for k in range(len(p), 0, -1):        # Horner, with its derivative
+    for a in (*p[::-1], 0.0):             # Horner on (a_K, .., a_1, 0), with the derivative
         df = df * r + f
-        f = f * r + p[k - 1]
-    f = f * r
+        f = f * r + a
     return f, df[:, None] * E, None
 
 
