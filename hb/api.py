@@ -37,6 +37,7 @@ from systems.solution import Branch, PeriodicSolution, Status
 from .basis import HBBasis, problem_basis
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
+from .laws import check_elements
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -187,6 +188,7 @@ class _Problem:
 def _problem(system, scenario, harmonics, resonant, shaker, options):
     if not isinstance(system, System):
         raise InputError(f"system must be a systems.System, got {type(system).__name__}")
+    check_elements(system)      # an element type without a law in hb.laws: refused before any numerics
     check_scenario(scenario)
     if scenario != "ec" and shaker is not None:
         raise InputError("shaker applies only to scenario 'ec'")

@@ -24,7 +24,7 @@ import numpy as np
 
 from systems.errors import InputError, check_int
 
-from .laws import check_elements, polynomial_degree
+from .laws import polynomial_degree
 
 
 def default_samples(harmonics: int, smooth: bool, degree: int = 3) -> int:
@@ -179,8 +179,7 @@ def problem_basis(system, harmonics: int, options) -> HBBasis:
     """The basis of a solve of ``system`` (``options``: ``hb.HBOptions``): odd harmonics only
     for an odd system unless ``odd_only`` says otherwise, ``n_samples`` or the default for the
     elements' smoothness (:func:`hb.laws.polynomial_degree`); ``InputError`` for too few samples,
-    a ``mode`` beyond the DOFs or an element type hb does not implement."""
-    check_elements(system)
+    a ``mode`` beyond the DOFs or an element type hb does not implement (:func:`hb.laws.law_of`)."""
     odd = system.odd if options.odd_only is None else bool(options.odd_only)
     degree = polynomial_degree(system)
     S = options.n_samples if options.n_samples is not None else \

@@ -265,7 +265,7 @@ def check_elements(system) -> None:
 
 def element_force(e, r, v) -> np.ndarray:
     """Force samples (S,) of element ``e`` at displacement samples ``r`` and velocity samples
-    ``v`` (m/s; used only by a rate-dependent element) over one period."""
+    ``v`` (m/s; used, and required, only by a rate-dependent element) over one period."""
     return law_of(e).force(e.parameters, r, v if e.rate_dependent else None, np.zeros((r.shape[0], 0)))[0]
 
 

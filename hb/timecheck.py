@@ -137,10 +137,11 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     hb's orbit ``q`` drives (module docstring). ``basis`` must resolve the force's spectrum above
     N_h: the record's check basis (twice the solve's samples)."""
     x = basis.to_samples(q)
-    v = omega * basis.to_samples(basis.derivative_matrix() @ q)
+    rate = any(e.rate_dependent for e in system.elements)
+    v = omega * basis.to_samples(basis.derivative_matrix() @ q) if rate else None
     f = np.zeros_like(x)
     for e in system.elements:
-        fe = element_force(e, _relative(x, e), _relative(v, e))
+        fe = element_force(e, _relative(x, e), None if v is None else _relative(v, e))
         f[:, e.dof] += fe
         if e.dof2 is not None:
             f[:, e.dof2] -= fe
