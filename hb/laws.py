@@ -21,7 +21,7 @@ Each law receives the element's ``parameters`` vector ``p`` (order documented pe
 
 ``units(p)``
     the law's pointwise representation in the time domain of :mod:`hb.timeflow`: smooth terms
-    ``("polynomial", a_1..a_K)``, ``("quadratic_damper", c_q)``, ``("tanh_coulomb", f_s, v_reg)``
+    ``("power", a, k)`` (``a r^k``), ``("quadratic_damper", c_q)``, ``("tanh_coulomb", f_s, v_reg)``
     and switching ones ``("gap", k_p, x_g)``, ``("slider", k, F_s)`` (a Jenkins slider: its
     position is a state of the flow).
 
@@ -239,8 +239,9 @@ def _sliders_units(p):
 
 
 LAWS: dict[str, Law] = {
-    "cubic": Law(_cubic, _cubic_describing, lambda p: (("polynomial", 0.0, 0.0, -p[0]),), degree=lambda p: 3),
-    "polynomial": Law(_polynomial, _polynomial_describing, lambda p: (("polynomial", *p),),
+    "cubic": Law(_cubic, _cubic_describing, lambda p: (("power", -p[0], 3),), degree=lambda p: 3),
+    "polynomial": Law(_polynomial, _polynomial_describing,
+                      lambda p: tuple(("power", a, k) for k, a in enumerate(p, start=1) if a != 0.0),
                       degree=_polynomial_degree),
     "contact": Law(_contact, _contact_describing, lambda p: (("gap", p[0], p[1]),)),
     "quadratic_damper": Law(_quadratic_damper, _quadratic_damper_describing,

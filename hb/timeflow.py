@@ -11,7 +11,8 @@ Within a *mode* (gap open / closed; slider stuck / slipping up / down) the flow 
 
 with ``col_s = M^-1 b_s`` and, in the unit's displacement ``r`` (``x_dof``, or ``x_dof - x_dof2``
 between two DOFs; the force acts on ``dof`` and, opposite, on ``dof2``), the smooth terms
-``f = sum_k a_k r^k`` (polynomial; the cubic spring is ``a = (0, 0, -k_nl)``), ``c_q |r'| r'``
+``f = a r^k`` (a power: the cubic spring is ``-k_nl r^3``, a polynomial one power per nonzero
+coefficient), ``c_q |r'| r'``
 (quadratic damper) and ``f_s tanh(r' / v_reg)``, all in the pointwise sum; a gap
 ``k_p (r - x_g)`` when closed; a slider ``k (r - w)`` in both modes, with ``w' = 0`` stuck and
 ``w' = r'`` slipping (so ``r - w = +-F_s / k`` holds while slipping), both in ``A(mode)``.
@@ -30,7 +31,6 @@ import numpy as np
 from numba import njit
 from scipy.integrate import DOP853
 
-from systems.elements import MAX_DEGREE
 from systems.errors import InputError
 from systems.oscillators import System
 
@@ -45,9 +45,9 @@ _EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
 OK, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS, UNKNOWN_LAW = 0, 1, 2, 3, 4
 MAX_STEPS = 2_000_000
 # the kernels' unit codes
-SMOOTH = {"polynomial": 0, "quadratic_damper": 1, "tanh_coulomb": 2}
+SMOOTH = {"power": 0, "quadratic_damper": 1, "tanh_coulomb": 2}
 SWITCHING = {"gap": 0, "slider": 1}
-MAX_PARAMETERS = MAX_DEGREE     # a smooth unit's parameters at most (the polynomial's a_1 .. a_K)
+MAX_PARAMETERS = 2              # a smooth unit's parameters at most
 
 
 class TimeModel:
@@ -75,15 +75,15 @@ class TimeModel:
         self.freqs = np.asarray(orders, dtype=float) * omega
         self.Bc = np.outer(drive, np.asarray(cos, dtype=float))
         self.Bs = np.outer(drive, np.asarray(sin, dtype=float))
-        # smooth terms for the kernel: code, DOFs, parameters (padded) and their count
+        # smooth terms for the kernel: their force columns, rows [code, dof, dof2 (-1: ground),
+        # power k (a power's; else 0)] and parameters (a power's coefficient; padded)
         self.sm_cols = np.array([self._element_column(e) for e, _ in smooth]).reshape(-1, self.n_y).T.copy()
-        self.sm_code = np.array([SMOOTH[u[0]] for _, u in smooth], dtype=np.int64)
-        self.sm_dof = np.array([e.dof for e, _ in smooth], dtype=np.int64)
-        self.sm_dof2 = _second_dofs([e for e, _ in smooth])
+        self.sm_int = np.array([[SMOOTH[u[0]], e.dof, -1 if e.dof2 is None else e.dof2,
+                                 u[2] if u[0] == "power" else 0] for e, u in smooth], dtype=np.int64).reshape(-1, 4)
         self.sm_par = np.zeros((len(smooth), MAX_PARAMETERS))
-        self.sm_npar = np.array([len(u) - 1 for _, u in smooth], dtype=np.int64)
         for m, (_, u) in enumerate(smooth):
-            self.sm_par[m, :len(u) - 1] = u[1:]
+            par = u[1:2] if u[0] == "power" else u[1:]
+            self.sm_par[m, :len(par)] = par
         # A(mode) is affine in the activations: A0 plus dA[e] per active (closed / slipping) unit
         ne = len(self.switching)
         self.A0, c0 = self._matrices((0,) * ne)
@@ -173,9 +173,8 @@ class TimeModel:
         y0 = np.array(y0, dtype=float)
         mode = self.mode_at(y0)
         y1 = np.empty_like(y0)
-        smooth = (self.sm_cols, self.sm_code, self.sm_dof, self.sm_dof2, self.sm_par, self.sm_npar, self.n)
         outcome = _integrate(t0, t1, y0, mode, y1, self.A0, self.c0, self.dA, self.dc, self.Bc, self.Bs,
-                             self.freqs, smooth, self.kind, self.dof, self.dof2, self.slider, self.par_a,
+                             self.freqs, self.sm_cols, self.sm_int, self.sm_par, self.kind, self.dof, self.dof2, self.slider, self.par_a,
                              self.par_b, self.n, np.asarray(scale, dtype=float), float(rtol),
                              np.asarray(atol, dtype=float), float(blowup), float(max_step),
                              _A, _B, _C, _E3, _E5)
@@ -221,25 +220,24 @@ def _assemble(mode, A0, c0, dA, dc, A, c):
                     A[i, j] += dA[e, i, j]
 
 
-@njit(cache=True)
-def _smooth_force(code, par, npar, r, v):
-    """The force of one smooth unit at displacement ``r`` and velocity ``v`` (NaN for a code
-    that is not one of ``SMOOTH``: it stops the integration, never another law's physics)."""
-    if code == 0:                             # polynomial sum_k a_k r^k, Horner
-        f = 0.0
-        for k in range(npar - 1, -1, -1):
-            f = f * r + par[k]
-        return f * r
+@njit(cache=True, inline="always")
+def _smooth_force(y, n, rows, par, m):
+    """The force of smooth unit ``m`` at state ``y`` (NaN for a code that is not one of
+    ``SMOOTH``: it stops the integration, never another law's physics)."""
+    code, d, d2 = rows[m, 0], rows[m, 1], rows[m, 2]
+    if code == 0:                             # a power a r^k (k = rows[m, 3])
+        return par[m, 0] * _rel(y, 0, d, d2) ** rows[m, 3]
     elif code == 1:                           # quadratic damper c_q |v| v
-        return par[0] * abs(v) * v
+        v = _rel(y, n, d, d2)
+        return par[m, 0] * abs(v) * v
     elif code == 2:                           # f_s tanh(v / v_reg)
-        return par[0] * np.tanh(v / par[1])
+        return par[m, 0] * np.tanh(_rel(y, n, d, d2) / par[m, 1])
     return np.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rhs(t, y, A, c, Bc, Bs, freqs, sm, out):
-    cols, code, sdof, sdof2, par, npar, n = sm
+    cols, rows, par, n = sm
     ny = y.shape[0]
     for i in range(ny):
         s = c[i]
@@ -250,8 +248,8 @@ def _rhs(t, y, A, c, Bc, Bs, freqs, sm, out):
         co, si = np.cos(freqs[k] * t), np.sin(freqs[k] * t)
         for i in range(ny):
             out[i] += Bc[i, k] * co + Bs[i, k] * si
-    for m in range(code.shape[0]):
-        f = _smooth_force(code[m], par[m], npar[m], _rel(y, 0, sdof[m], sdof2[m]), _rel(y, n, sdof[m], sdof2[m]))
+    for m in range(rows.shape[0]):
+        f = _smooth_force(y, n, rows, par, m)
         for i in range(ny):
             out[i] -= cols[i, m] * f
 
@@ -351,14 +349,15 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC, 
 
 
 @njit(cache=True)
-def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, sm, kind, dof, dof2, slider,
-               pa, pb, n, scale, rtol, atol, blowup, max_step, TA, TB, TC, E3, E5):
+def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, sm_cols, sm_int, sm_par, kind, dof, dof2,
+               slider, pa, pb, n, scale, rtol, atol, blowup, max_step, TA, TB, TC, E3, E5):
     for e in range(kind.shape[0]):
         if kind[e] != 0 and kind[e] != 1:
             return UNKNOWN_LAW
-    for m in range(sm[1].shape[0]):
-        if sm[1][m] < 0 or sm[1][m] > 2:
+    for m in range(sm_int.shape[0]):
+        if sm_int[m, 0] < 0 or sm_int[m, 0] > 2:
             return UNKNOWN_LAW
+    sm = (sm_cols, sm_int, sm_par, n)         # the smooth units, passed on as one
     ny = y0.shape[0]
     ns = TB.shape[0]
     ng = 2 * kind.shape[0]

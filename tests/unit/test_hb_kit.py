@@ -238,12 +238,16 @@ def test_unknown_element_type_is_refused_before_any_numerics(unknown_kind, call,
         call(unknown_kind)
 
 
-@pytest.mark.parametrize("name,table", [("jenkins", "kind"), ("duffing", "sm_code")])
+@pytest.mark.parametrize("name,table", [("jenkins", "kind"), ("duffing", "sm_int")])
 def test_time_kernel_fails_loudly_on_an_unknown_code(name, table):
     """The kernels' dispatch ends in an explicit branch: an unknown unit code stops the
     integration with an error, never another unit's physics."""
     model = TimeModel(make_system(name), 1.0, [1.0], [0.1], [0.0])
-    getattr(model, table)[:] = 7
+    codes = getattr(model, table)      # the switching kinds, or the smooth rows' code column
+    if codes.ndim == 2:
+        codes[:, 0] = 7
+    else:
+        codes[:] = 7
     with pytest.raises(RuntimeError, match="does not implement"):
         model.integrate(0.0, 1.0, np.zeros(model.n_y), np.ones(model.n_y), rtol=1e-10,
                         atol=np.full(model.n_y, 1e-12), blowup=1e3, max_step=0.1)
