@@ -33,7 +33,7 @@ def default_samples(harmonics: int, smooth: bool, degree: int = 3) -> int:
     switches fall between samples and its ``n^-2`` coefficient tail aliases, an error measured to
     fall like ``S^-1.5 .. S^-2``; at N = 15 and S = 1024 it is ~1e-5 relative in the force and
     ~1e-6 in omega (contact, Jenkins)."""
-    need = (max(degree, 1) + 1) * harmonics + 1 if smooth else 64 * (harmonics + 1)
+    need = (degree + 1) * harmonics + 1 if smooth else 64 * (harmonics + 1)
     return int(2 ** int(np.ceil(np.log2(need))))
 
 

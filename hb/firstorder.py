@@ -29,7 +29,7 @@ from systems.oscillators import System
 from .laws import law_of
 
 
-def describing(element, A: float, omega: float = 0.0):
+def describing(element, A: float, omega: float):
     """Fundamental ``(F_s, F_c)`` in N of ``element``'s force for ``r = A sin(theta)`` (A in m)
     at ``omega`` (rad/s; used by rate-dependent laws only)."""
     fs, fc = law_of(element).describing(element.parameters, abs(A), omega)

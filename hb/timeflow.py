@@ -12,8 +12,8 @@ Within a *mode* (gap open / closed; slider stuck / slipping up / down) the flow 
 with ``col_s = M^-1 b_s`` and, in the unit's displacement ``r`` (``x_dof``, or ``x_dof - x_dof2``
 between two DOFs; the force acts on ``dof`` and, opposite, on ``dof2``), the smooth terms
 ``f = a r^k`` (a power: the cubic spring is ``-k_nl r^3``, a polynomial one power per nonzero
-coefficient), ``c_q |r'| r'``
-(quadratic damper) and ``f_s tanh(r' / v_reg)``, all in the pointwise sum; a gap
+coefficient), ``c_q |r'| r'`` (quadratic damper) and ``f_s tanh(r' / v_reg)``, all in the
+pointwise sum; a gap
 ``k_p (r - x_g)`` when closed; a slider ``k (r - w)`` in both modes, with ``w' = 0`` stuck and
 ``w' = r'`` slipping (so ``r - w = +-F_s / k`` holds while slipping), both in ``A(mode)``.
 Switches: a gap at ``r = x_g``; stick to slip when ``k (r - w)`` reaches ``+-F_s``; slip to stick
