@@ -248,9 +248,10 @@ class CondensedResidual:
         """``L_c(omega)`` (n_x, n_x) on the retained DOFs' coefficients."""
         return self._real(self._orders(omega, derivative=False)[1])
 
-    def nonlinear(self, q):
-        """Element forces and Jacobian in the retained DOFs' coefficients ``q`` (n_coef, n_R)."""
-        return self.inner.nonlinear(q)
+    def nonlinear(self, q, omega: float):
+        """Element forces, their Jacobian and omega derivative in the retained DOFs'
+        coefficients ``q`` (n_coef, n_R)."""
+        return self.inner.nonlinear(q, omega)
 
     def __call__(self, z):
         z = np.asarray(z, dtype=float)
@@ -258,7 +259,7 @@ class CondensedResidual:
         x = q.ravel()
         _, Dc, dDc = self._orders(omega)
         L, dL = self._real(Dc), self._real(dDc)
-        Fnl, Jnl = self.inner.nonlinear(q)
+        Fnl, Jnl, dFw = self.inner.nonlinear(q, omega)
         R = L @ x + Fnl - fq.ravel()
         Jx = L + Jnl
         inner = self.inner
@@ -266,5 +267,5 @@ class CondensedResidual:
         J[:, : self.n_free] = Jx[:, inner._free]
         J[:, self.n_free: -1] = 0.0
         J[inner._force_rows, np.arange(self.n_free, self.n_unknowns - 1)] = -1.0
-        J[:, -1] = dL @ x
+        J[:, -1] = dL @ x + dFw
         return R, J
