@@ -1,6 +1,6 @@
 """Speed of the simulated PLL: periods per second and the wall time of a 12-level experiment.
 
-Baseline measured in the same run: the shooting structure kernel alone (``shooting.engine._rk`` with
+Baseline measured in the same run: the shooting structure kernel alone (``shooting.engine.integrator`` with
 ``shooting.plant._structure.rhs``, same tableau and fixed steps, no controller), so the printed ratio
 is the cost of the closed loop (filters, PI, records) over the bare plant. With the shaker in
 the loop (``shooting.pll.ec_loop``, default ``sandia_50lbf``): periods per second of a two-level
@@ -17,28 +17,28 @@ import numpy as np
 
 
 def _bare_plant_periods_per_second(system, periods: int) -> float:
-    from shooting.engine import _rk
+    from shooting.engine.integrator import IntegratorOptions, integrate
     from shooting.plant import _layout as L, _structure
     from shooting.plant.model import StructureModel
     from shooting.pll.loop import PLLOptions
-    from shooting.engine.tableaux import TABLEAUX
 
     m = StructureModel.from_system(system)
     fp, ip = m.params(1.0, [1], [0.01], harmonics=0, sensitivities=False)
     ip[L.IP_NHARM] = -1
-    tab = TABLEAUX[PLLOptions().tableau]
-    arrs = [np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")]
     S = PLLOptions().steps_per_period
     h = 2 * np.pi / S
     tau = np.arange(1, 8 * periods + 1) * (2 * np.pi / 8)
-    out = np.zeros((tau.size, m.n_y))
-    modes = np.zeros(m.n_el, dtype=np.int64)
-    args = (_structure.rhs, _structure.events, _structure.apply_event, m.n_el, m.n_y, 0.0,
-            2 * np.pi * periods, np.zeros(m.n_y), fp, ip, modes, *arrs, float(tab.error_order),
-            1e-12, 1e-12, h, h, 1 << 40, tau, out, np.zeros(5, dtype=np.int64))
-    _rk.integrate(*args)  # compile / load
+    options = IntegratorOptions(tableau=PLLOptions().tableau, fixed_step=h, max_steps=1 << 40)
+
+    def run():
+        modes = np.zeros(m.n_el, dtype=np.int64)
+        integrate(_structure.rhs, _structure.events, _structure.apply_event, m.n_el, m.n_y, 0.0,
+                  2 * np.pi * periods, np.zeros(m.n_y), fp, ip, modes, options=options,
+                  t_out=tau, n_lead=m.n_y)
+
+    run()  # compile / load
     t0 = time.perf_counter()
-    _rk.integrate(*args)
+    run()
     return periods / (time.perf_counter() - t0)
 
 

@@ -1,8 +1,7 @@
 """numba kernels of the explicit embedded Runge-Kutta integrator with event location.
 
-The integrator is generic over the right-hand side: ``integrate_fourier`` (and ``integrate``,
-the same kernel without quadrature) calls three functions with fixed signatures through
-pointers, so one cached compilation serves every model (``function_addresses`` gives the
+The integrator is generic over the right-hand side: ``integrate_fourier`` (the Fourier
+quadrature optional) calls three functions with fixed signatures through pointers, so one cached compilation serves every model (``function_addresses`` gives the
 pointers; the call through one costs a few ns against ~50-150 ns for an evaluation),
 
     rhs(t, u, fp, ip, modes, out)       out = du/dt                       (RHS_SIG)
@@ -53,7 +52,7 @@ APPLY_SIG = types.void(types.float64, F1, F1, I1, I1, types.int64)
 RHS_TYPE = types.FunctionType(RHS_SIG)
 APPLY_TYPE = types.FunctionType(APPLY_SIG)
 
-# stats entries written by integrate()
+# stats entries written by integrate_fourier()
 ST_STEPS, ST_REJECTED, ST_EVENTS, ST_FEV, ST_STATUS = 0, 1, 2, 3, 4
 STATUS_OK, STATUS_MAX_STEPS, STATUS_STEP_TOO_SMALL = 0, 1, 2
 
@@ -67,6 +66,10 @@ _EPS = 2.220446049250313e-16
 # function call each; numba's pruning pass does not reach into these branchy loops, and the
 # counting cost as much as the arithmetic (~15 right-hand side calls per step, six arrays each).
 hot = njit(cache=True, _nrt=False)
+# The roles of one attempt (step, error control, events, quadrature) are separate functions
+# for reading; numba inlines them into run() (its IR, before LLVM), so the loop compiles as one
+# function, as written in one piece before: called, they cost up to 6 % with events.
+role = njit(cache=True, _nrt=False, inline="always")
 
 # slopes of the switching functions: difference over this fraction of the step (a fraction
 # well above rounding, small against the curvature of g over a step)
@@ -250,6 +253,153 @@ def _extremum(events, k, t, u, h, K, dense, n_lead, sgn, fp, ip, modes, buf, dbu
     return -1.0, 0.0
 
 
+# --- the step: stages of an attempt, of the dense output, of a retake to an event ------------
+
+
+@role
+def _attempt(rhs, t, u, h, fp, ip, modes, tableau, K, tmp, unew):
+    """One attempted step from ``K[0] = f(t, u)``: the main stages ``K[1:s]``, ``unew = u + h
+    sum b_i K_i`` and ``K[s] = f(t + h, unew)`` (first same as last). Returns the evaluations."""
+    a, c, b = tableau[0], tableau[1], tableau[2]
+    s = b.shape[0]
+    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, 1, s, tmp)
+    _combine(u, h, b, K, s, unew)
+    rhs(t + h, unew, fp, ip, modes, K[s])
+    return s
+
+
+@role
+def _dense_stages(rhs, t, u, h, fp, ip, modes, tableau, K, tmp):
+    """The extra stages of the dense output, ``K[s + 1:]`` (``K[:s + 1]`` known). Returns the
+    evaluations."""
+    a, c, b = tableau[0], tableau[1], tableau[2]
+    s = b.shape[0]
+    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, a.shape[0], tmp)
+    return a.shape[0] - s - 1
+
+
+@role
+def _retake(rhs, t, u, h, fp, ip, modes, tableau, K, tmp, unew, dense_too):
+    """The step retaken to end at an event (``h`` to it): ``unew`` and, when ``dense_too`` (for
+    the quadrature), every stage of its dense output. Returns the evaluations."""
+    a, c, b = tableau[0], tableau[1], tableau[2]
+    s = b.shape[0]
+    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, 1, s, tmp)
+    _combine(u, h, b, K, s, unew)
+    if not dense_too:
+        return s - 1
+    rhs(t + h, unew, fp, ip, modes, K[s])
+    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, a.shape[0], tmp)
+    return s - 1 + a.shape[0] - s
+
+
+# --- error control ----------------------------------------------------------------------------
+
+
+@role
+def _attempt_size(t, h, t0, t1, h_fixed, grid):
+    """``(h, t_target)`` of the next attempt: the next grid point with fixed steps, else ``h``
+    shortened to land on ``t1`` (and not leave a sliver before it)."""
+    if h_fixed > 0.0:
+        t_target = min(t0 + (grid + 1) * h_fixed, t1)
+        return t_target - t, t_target
+    if t + h >= t1 or t1 - (t + h) < 1e-12 * h:
+        return t1 - t, t1
+    return h, t1
+
+
+@role
+def _shrink(h, err, expo):
+    """Step after a rejected attempt of scaled error ``err > 1`` (or not finite)."""
+    if np.isfinite(err):
+        return h * max(_MIN_FACTOR, _SAFETY * err ** expo)
+    return h * _MIN_FACTOR
+
+
+@role
+def _grow(h, err, expo):
+    """Step after an accepted attempt of scaled error ``err <= 1``."""
+    if err == 0.0:
+        return h * _MAX_FACTOR
+    return h * min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err ** expo))
+
+
+# --- events -----------------------------------------------------------------------------------
+
+
+@role
+def _event_start(events, t, u, f, h, n_event_state, fp, ip, modes, ev):
+    """The switching functions ``g0`` and their slopes ``dg0`` at the start ``(t, u)`` of a step
+    (``f = u'`` there; slopes over ``DELTA h``)."""
+    g0, g1, gbuf, dg0, dg1, buf, dbuf = ev
+    events(t, u, fp, ip, modes, g0)
+    _slopes(events, t, u, f, DELTA * h, n_event_state, g0, fp, ip, modes, buf, gbuf, dg0)
+
+
+@role
+def _earliest_event(rhs, events, n_events, n_event_state, t, u, h, unew, fp, ip, modes,
+                    tableau, K, tmp, k_new, ev):
+    """The first event of the attempt ``[t, t + h]`` (``unew``, ``K[s]`` at its end; module
+    docstring: a crossing, a dip, or the rebound of the function ``k_new`` that switched at
+    ``t``). Fills ``g1, dg1`` at the end and, when an event is a candidate, the dense stages.
+    Returns ``(theta, k, have_dense, nfev)``: the event's fraction of the step (``k = -1``:
+    none), whether ``K`` holds the dense stages, the evaluations spent."""
+    dense = tableau[5]
+    s = tableau[2].shape[0]
+    g0, g1, gbuf, dg0, dg1, buf, dbuf = ev
+    events(t + h, unew, fp, ip, modes, g1)
+    _slopes(events, t + h, unew, K[s], DELTA * h, n_event_state, g1, fp, ip, modes, buf, gbuf,
+            dg1)
+    nfev = 0
+    have_dense = False
+    k_ev = -1
+    theta = 2.0
+    for k in range(n_events):
+        crossing = g0[k] > 0.0 and g1[k] <= 0.0
+        # a function that has just switched starts at zero (either side, by rounding)
+        # and rises: its crossing is the one after its maximum
+        rebound = (k == k_new and not g0[k] > 0.0 and g1[k] <= 0.0
+                   and dg0[k] > 0.0 and dg1[k] < 0.0)
+        dip = g0[k] > 0.0 and g1[k] > 0.0 and dg0[k] < 0.0 and dg1[k] > 0.0
+        if not (crossing or rebound or dip):
+            continue
+        if not have_dense:
+            nfev += _dense_stages(rhs, t, u, h, fp, ip, modes, tableau, K, tmp)
+            have_dense = True
+        th = 2.0
+        if crossing:
+            th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, 1.0, g0[k], g1[k],
+                         fp, ip, modes, buf, gbuf)
+        elif rebound:
+            tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, 1.0, fp, ip, modes,
+                               buf, dbuf, gbuf)
+            if tm > 0.0:
+                th = _locate(events, k, t, u, h, K, dense, n_event_state, tm, 1.0, gm, g1[k],
+                             fp, ip, modes, buf, gbuf)
+        else:
+            tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, -1.0, fp, ip, modes,
+                               buf, dbuf, gbuf)
+            if tm > 0.0:
+                th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, tm, g0[k], gm,
+                             fp, ip, modes, buf, gbuf)
+        if th < theta:
+            theta, k_ev = th, k
+    return theta, k_ev, have_dense, nfev
+
+
+@role
+def _switch(rhs, events, apply_event, k, t, u, h, n_event_state, fp, ip, modes, K, ev):
+    """Apply event ``k`` at ``t`` (may edit ``u`` and ``modes``) and restart from there:
+    ``K[0] = f(t, u)``, ``g0``, ``dg0``. Returns the evaluations."""
+    apply_event(t, u, fp, ip, modes, k)
+    rhs(t, u, fp, ip, modes, K[0])
+    _event_start(events, t, u, K[0], h, n_event_state, fp, ip, modes, ev)
+    return 1
+
+
+# --- quadrature and outputs -------------------------------------------------------------------
+
+
 @hot
 def _write_outputs(t_out, u_out, io, t, h, u, K, dense, upto):
     """Interpolate every output time in ``(t, upto]`` (inside the step ``[t, t + h]``)."""
@@ -274,18 +424,31 @@ def _dense_weights(dense, th, w):
         w[i] = wi
 
 
+@role
+def _quadrature_start(dense, quadrature, qwork):
+    """``W1[:, g]``: the interpolation weights at the nodes of a one-panel step."""
+    gx = quadrature[2]
+    W1, rot = qwork[0], qwork[3]
+    for g in range(gx.shape[0]):
+        _dense_weights(dense, gx[g], rot[0])
+        for i in range(dense.shape[0]):
+            W1[i, g] = rot[0, i]
+
+
 @njit(cache=True, _nrt=False, fastmath={"reassoc", "contract"})
-def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W1, Wp, vals,
-                  rot):
+def _fourier_step(t, h, u, K, dense, quadrature, qwork):
     """Add the step's share ``int_t^{t+h} u_q [1, cos k s, sin k s] ds`` to ``coef``
-    (2 n_harm + 1, len(q_index)); ``K`` holds every dense-output stage of the step. ``W1``
-    (n_ext, n_gauss): the interpolation weights at the nodes of a one-panel step, node index
-    last; work arrays ``Wp`` (same shape), ``vals`` (len(q_index), n_gauss), ``rot`` (4,
-    n_gauss).
+    (2 n_harm + 1, len(q_index)); ``K`` holds every dense-output stage of the step.
+    ``quadrature = (q_index, n_harm, gx, gw, max_phase, coef)`` (:func:`run`); ``qwork = (W1,
+    Wp, vals, rot)``: ``W1`` (n_ext, n_gauss) the interpolation weights at the nodes of a
+    one-panel step, node index last (:func:`_quadrature_start`); work arrays ``Wp`` (same
+    shape), ``vals`` (len(q_index), n_gauss), ``rot`` (4, n_gauss).
 
     Every inner loop runs over the nodes, contiguous, and the sums over the nodes stay in
     registers with one update of ``coef`` per harmonic and component (reassociated: the
     reductions vectorize)."""
+    q_index, n_harm, gx, gw, max_phase, coef = quadrature
+    W1, Wp, vals, rot = qwork
     n_st = dense.shape[0]
     nq = q_index.shape[0]
     ng = gx.shape[0]
@@ -334,32 +497,16 @@ def _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W
                 coef[n_harm + k, q] += asn
 
 
-@hot
-def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, modes,
-        tableau, control, t_out, u_out, quadrature, stats, work):
-    """The integrator: arguments of :func:`integrate` with ``tableau = (a, c, b, e, e_aux,
-    dense, error_order)`` and ``control = (rtol, atol, h0, h_fixed, max_steps, n_err)`` as
-    tuples (an inlined call takes fewer than 30 arguments; ``n_err``: the leading components
-    whose error controls the step), plus ``quadrature = (q_index, n_harm, gx, gw,
-    max_phase, coef)``: the Fourier integrals of ``u[q_index]`` are added to ``coef``
-    (2 n_harm + 1, len(q_index)); gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
-    max_phase : radians of ``cos(n_harm t)`` per panel. ``u`` (the state at ``t0``) is advanced
-    in place to ``t1``; ``work``: zeros of :func:`work_size`."""
-    a, c, b, e, e_aux, dense, error_order = tableau
-    rtol, atol, h0, h_fixed, max_steps, n_err = control
-    q_index, n_harm, gx, gw, max_phase, coef = quadrature
-    n = u.shape[0]
-    s = b.shape[0]
-    n_ext = a.shape[0]
-    has_aux = False
-    for i in range(e_aux.shape[0]):
-        if e_aux[i] != 0.0:
-            has_aux = True
-    expo = -1.0 / (error_order + 1.0)
-    fixed = h_fixed > 0.0
+# --- the loop ---------------------------------------------------------------------------------
+
+
+@role
+def _work_views(work, n, n_ext, n_events, n_st, n_gx, nq):
+    """``work`` (zeros of :func:`work_size`) cut into the stages ``K`` (n_ext, n), the state
+    buffers ``(tmp, unew)``, the event buffers ``ev = (g0, g1, gbuf, dg0, dg1, buf, dbuf)``
+    (switching functions set to 1, state-sized ``buf, dbuf``) and the quadrature's ``qwork =
+    (W1, Wp, vals, rot)``."""
     ng = max(n_events, 1)
-    nq = q_index.shape[0]
-    n_st, n_gx = dense.shape[0], gx.shape[0]
     K = work[:n_ext * n].reshape((n_ext, n))
     o = n_ext * n
     tmp, unew, buf, dbuf = (work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 3 * n],
@@ -380,11 +527,59 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
     vals = work[o:o + nq * n_gx].reshape((nq, n_gx))
     o += nq * n_gx
     rot = work[o:o + 4 * max(n_gx, n_st)].reshape((4, max(n_gx, n_st)))
-    quad = nq > 0
-    for g in range(n_gx):
-        _dense_weights(dense, gx[g], rot[0])
-        for i in range(n_st):
-            W1[i, g] = rot[0, i]
+    return K, tmp, unew, (g0, g1, gbuf, dg0, dg1, buf, dbuf), (W1, Wp, vals, rot)
+
+
+@role
+def _has_aux(e_aux):
+    """DOP853's second (3rd-order) error estimate is present."""
+    for i in range(e_aux.shape[0]):
+        if e_aux[i] != 0.0:
+            return True
+    return False
+
+
+@role
+def _next(u, unew, K, s, ev, ng):
+    """After an accepted step without event: ``u = unew``, ``K[0] = K[s]`` (first same as
+    last), the switching functions and slopes at its end become the next step's start."""
+    g0, g1, gbuf, dg0, dg1, buf, dbuf = ev
+    for m in range(u.shape[0]):
+        u[m] = unew[m]
+        K[0, m] = K[s, m]
+    for k in range(ng):
+        g0[k] = g1[k]
+        dg0[k] = dg1[k]
+
+
+@hot
+def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, modes,
+        tableau, control, t_out, u_out, quadrature, stats, work):
+    """The integrator (module docstring): ``u`` (the state at ``t0``) is advanced in place to
+    ``t1``. ``tableau = (a, c, b, e, e_aux, dense, error_order)`` (``shooting.engine.tableaux``);
+    ``control = (rtol, atol, h0, h_fixed, max_steps, n_err)``, ``n_err`` the leading
+    components whose error controls the step; ``quadrature = (q_index, n_harm, gx, gw,
+    max_phase, coef)``: the Fourier integrals of ``u[q_index]`` are added to ``coef``
+    (2 n_harm + 1, len(q_index)), gx, gw the Gauss-Legendre nodes and weights on ``[0, 1]``,
+    max_phase the radians of ``cos(n_harm t)`` per panel; ``t_out``, ``u_out``, ``modes``,
+    ``stats`` as in :func:`integrate_fourier`; ``work``: zeros of :func:`work_size`.
+
+    Each pass of the loop is one attempt: the step (:func:`_attempt`), its error control
+    (:func:`_error_norm`, :func:`_shrink`, :func:`_grow`), its events
+    (:func:`_earliest_event`, :func:`_retake`, :func:`_switch`) and the quadrature and
+    outputs on its dense output (:func:`_fourier_step`, :func:`_write_outputs`)."""
+    a, c, b, e, e_aux, dense, error_order = tableau
+    rtol, atol, h0, h_fixed, max_steps, n_err = control
+    n = u.shape[0]
+    s = b.shape[0]
+    has_aux = _has_aux(e_aux)
+    expo = -1.0 / (error_order + 1.0)
+    fixed = h_fixed > 0.0
+    ng = max(n_events, 1)
+    quad = quadrature[0].shape[0] > 0
+    K, tmp, unew, ev, qwork = _work_views(work, n, a.shape[0], n_events, dense.shape[0],
+                                          quadrature[2].shape[0], quadrature[0].shape[0])
+    _quadrature_start(dense, quadrature, qwork)
     for k in range(stats.shape[0]):
         stats[k] = 0
     t = t0
@@ -392,8 +587,7 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
     nfev = 1
     h = h_fixed if fixed else min(h0, t1 - t0)
     if n_events > 0:
-        events(t, u, fp, ip, modes, g0)
-        _slopes(events, t, u, K[0], DELTA * h, n_event_state, g0, fp, ip, modes, buf, gbuf, dg0)
+        _event_start(events, t, u, K[0], h, n_event_state, fp, ip, modes, ev)
     io = 0
     while io < t_out.shape[0] and t_out[io] <= t0:
         for m in range(u_out.shape[1]):
@@ -401,30 +595,19 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
         io += 1
     grid = 0
     k_new = -1
-    t_target = t1
     attempts = 0
     while t < t1:
         if attempts >= max_steps:
             stats[ST_STATUS] = STATUS_MAX_STEPS
             break
         attempts += 1
-        if fixed:
-            t_target = min(t0 + (grid + 1) * h_fixed, t1)
-            h = t_target - t
-        elif t + h >= t1 or t1 - (t + h) < 1e-12 * h:
-            h = t1 - t
-        _stages(rhs, t, u, h, fp, ip, modes, a, c, K, 1, s, tmp)
-        _combine(u, h, b, K, s, unew)
-        rhs(t + h, unew, fp, ip, modes, K[s])
-        nfev += s
+        h, t_target = _attempt_size(t, h, t0, t1, h_fixed, grid)
+        nfev += _attempt(rhs, t, u, h, fp, ip, modes, tableau, K, tmp, unew)
         err = 0.0
         if not fixed:
             err = _error_norm(u, unew, h, K, e, e_aux, has_aux, rtol, atol, n_err)
             if not (err <= 1.0):
-                if np.isfinite(err):
-                    h *= max(_MIN_FACTOR, _SAFETY * err ** expo)
-                else:
-                    h *= _MIN_FACTOR
+                h = _shrink(h, err, expo)
                 stats[ST_REJECTED] += 1
                 if h < 1e-14 * max(1.0, abs(t)):
                     stats[ST_STATUS] = STATUS_STEP_TOO_SMALL
@@ -434,47 +617,16 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
         k_ev = -1
         theta = 2.0
         if n_events > 0:
-            events(t + h, unew, fp, ip, modes, g1)
-            _slopes(events, t + h, unew, K[s], DELTA * h, n_event_state, g1, fp, ip, modes, buf,
-                    gbuf, dg1)
-            for k in range(n_events):
-                crossing = g0[k] > 0.0 and g1[k] <= 0.0
-                # a function that has just switched starts at zero (either side, by rounding)
-                # and rises: its crossing is the one after its maximum
-                rebound = (k == k_new and not g0[k] > 0.0 and g1[k] <= 0.0
-                           and dg0[k] > 0.0 and dg1[k] < 0.0)
-                dip = g0[k] > 0.0 and g1[k] > 0.0 and dg0[k] < 0.0 and dg1[k] > 0.0
-                if not (crossing or rebound or dip):
-                    continue
-                if not have_dense:
-                    _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
-                    nfev += n_ext - s - 1
-                    have_dense = True
-                th = 2.0
-                if crossing:
-                    th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, 1.0, g0[k],
-                                 g1[k], fp, ip, modes, buf, gbuf)
-                elif rebound:
-                    tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, 1.0, fp,
-                                       ip, modes, buf, dbuf, gbuf)
-                    if tm > 0.0:
-                        th = _locate(events, k, t, u, h, K, dense, n_event_state, tm, 1.0, gm,
-                                     g1[k], fp, ip, modes, buf, gbuf)
-                else:
-                    tm, gm = _extremum(events, k, t, u, h, K, dense, n_event_state, -1.0, fp,
-                                       ip, modes, buf, dbuf, gbuf)
-                    if tm > 0.0:
-                        th = _locate(events, k, t, u, h, K, dense, n_event_state, 0.0, tm,
-                                     g0[k], gm, fp, ip, modes, buf, gbuf)
-                if th < theta:
-                    theta, k_ev = th, k
+            theta, k_ev, have_dense, spent = _earliest_event(
+                rhs, events, n_events, n_event_state, t, u, h, unew, fp, ip, modes, tableau, K,
+                tmp, k_new, ev)
+            nfev += spent
         if k_ev >= 0:
             h_e = theta * h
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h_e)
             if theta >= 1.0:
                 if quad:
-                    _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef,
-                                  W1, Wp, vals, rot)
+                    _fourier_step(t, h, u, K, dense, quadrature, qwork)
                 for m in range(n):
                     u[m] = unew[m]
                 if fixed:
@@ -484,37 +636,25 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
                     t = t + h
             elif h_e > 4.0 * _EPS * max(1.0, abs(t)):
                 # retake the step to land on the event with the method's full order
-                _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, 1, s, tmp)
-                _combine(u, h_e, b, K, s, unew)
-                nfev += s - 1
+                nfev += _retake(rhs, t, u, h_e, fp, ip, modes, tableau, K, tmp, unew, quad)
                 if quad:
-                    rhs(t + h_e, unew, fp, ip, modes, K[s])
-                    _stages(rhs, t, u, h_e, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
-                    nfev += n_ext - s
-                    _fourier_step(t, h_e, u, K, dense, q_index, n_harm, gx, gw, max_phase,
-                                  coef, W1, Wp, vals, rot)
+                    _fourier_step(t, h_e, u, K, dense, quadrature, qwork)
                 for m in range(n):
                     u[m] = unew[m]
                 t = t + h_e
-            apply_event(t, u, fp, ip, modes, k_ev)
+            nfev += _switch(rhs, events, apply_event, k_ev, t, u, h, n_event_state, fp, ip,
+                            modes, K, ev)
             k_new = k_ev
-            rhs(t, u, fp, ip, modes, K[0])
-            events(t, u, fp, ip, modes, g0)
-            _slopes(events, t, u, K[0], DELTA * h, n_event_state, g0, fp, ip, modes, buf, gbuf,
-                    dg0)
-            nfev += 1
             stats[ST_EVENTS] += 1
             stats[ST_STEPS] += 1
             continue
         want_out = io < t_out.shape[0] and t_out[io] <= t + h
         if (want_out or quad) and not have_dense:
-            _stages(rhs, t, u, h, fp, ip, modes, a, c, K, s + 1, n_ext, tmp)
-            nfev += n_ext - s - 1
+            nfev += _dense_stages(rhs, t, u, h, fp, ip, modes, tableau, K, tmp)
         if want_out:
             io = _write_outputs(t_out, u_out, io, t, h, u, K, dense, t + h)
         if quad:
-            _fourier_step(t, h, u, K, dense, q_index, n_harm, gx, gw, max_phase, coef, W1,
-                          Wp, vals, rot)
+            _fourier_step(t, h, u, K, dense, quadrature, qwork)
         if fixed:
             grid += 1
             t = t_target
@@ -522,19 +662,11 @@ def run(rhs, events, apply_event, n_events, n_event_state, t0, t1, u, fp, ip, mo
             t = t1
         else:
             t = t + h
-        for m in range(n):
-            u[m] = unew[m]
-            K[0, m] = K[s, m]
+        _next(u, unew, K, s, ev, ng)
         k_new = -1
-        for k in range(ng):
-            g0[k] = g1[k]
-            dg0[k] = dg1[k]
         stats[ST_STEPS] += 1
         if not fixed:
-            if err == 0.0:
-                h *= _MAX_FACTOR
-            else:
-                h *= min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err ** expo))
+            h = _grow(h, err, expo)
     stats[ST_FEV] = nfev
 
 
@@ -560,11 +692,22 @@ _apply_at = function_at(APPLY_TYPE)
 def integrate_fourier(funcs, n_events, n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e,
                       e_aux, dense, error_order, rtol, atol, h0, h_fixed, max_steps, n_err,
                       t_out, u_out, q_index, n_harm, gx, gw, max_phase, coef, stats):
-    """:func:`integrate` with the three functions as their addresses ``funcs``
-    (:func:`function_addresses`) and the step size controlled by the error of ``u[:n_err]``
-    only, plus the Fourier integrals of ``u[q_index]`` (module docstring) added to ``coef``
-    (2 n_harm + 1, len(q_index)). gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
-    max_phase : radians of ``cos(n_harm t)`` per panel."""
+    """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
+
+    funcs : the addresses of ``rhs``, ``events``, ``apply_event`` (:func:`function_addresses`).
+    a, c, b, e, e_aux, dense : the tableau (``shooting.engine.tableaux``).  error_order : order
+    of the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed``
+    (the error estimate is ignored; events still split steps); otherwise steps adapt to
+    ``rtol``, ``atol`` of ``u[:n_err]`` starting from ``h0``.  t_out : sorted output times in
+    ``[t0, t1]``; ``u_out`` (len(t_out), n_lead) receives the leading ``n_lead`` components
+    there (dense output).  modes : updated in place by the events.  stats : int64 (5,), see
+    ``ST_*``. The Fourier integrals of ``u[q_index]`` (module docstring) are added to ``coef``
+    (2 n_harm + 1, len(q_index)); gx, gw : Gauss-Legendre nodes and weights on ``[0, 1]``;
+    max_phase : radians of ``cos(n_harm t)`` per panel; an empty ``q_index``: none.
+
+    One explicit signature, so one compiled entry point (``integrator._entry_point``) that
+    callers with prepared arrays call without the dispatcher's type resolution; the
+    validated front end is ``shooting.engine.integrator.integrate``."""
     u = u0.copy()
     work = np.zeros(work_size(u.shape[0], a.shape[0], n_events, gx.shape[0], dense.shape[0],
                               q_index.shape[0]))
@@ -592,29 +735,3 @@ def function_addresses(rhs, events, apply_event) -> np.ndarray:
                      for get in (_get_wrapper_address, _get_jit_address)]
         _FUNCTIONS[key] = (rhs, events, apply_event, np.array(addresses, dtype=np.int64))
     return _FUNCTIONS[key][3]
-
-
-_NO_INDEX = np.zeros(0, dtype=np.int64)
-_NO_NODES = np.zeros(0)
-_NO_COEF = np.zeros((1, 0))
-
-
-def integrate(rhs, events, apply_event, n_events, n_event_state, t0, t1, u0, fp, ip, modes,
-              a, c, b, e, e_aux, dense, error_order,
-              rtol, atol, h0, h_fixed, max_steps, t_out, u_out, stats):
-    """Integrate ``u' = rhs`` from ``t0`` to ``t1 > t0``; return ``u(t1)``.
-
-    a, c, b, e, e_aux, dense : the tableau (see ``shooting.engine.tableaux``).  error_order : order of
-    the embedded estimate.  h_fixed > 0 selects fixed steps on the grid ``t0 + j h_fixed`` (the
-    error estimate is ignored; events still split steps); otherwise steps adapt to ``rtol``,
-    ``atol`` starting from ``h0``.  t_out : sorted output times in ``[t0, t1]``; ``u_out``
-    (len(t_out), n_lead) receives the leading ``n_lead`` components there (dense output).
-    modes : updated in place by the events.  stats : int64 (5,), see ``ST_*``.
-
-    :func:`integrate_fourier` without quadrature (one compiled kernel serves both).
-    """
-    return integrate_fourier(function_addresses(rhs, events, apply_event), n_events,
-                             n_event_state, t0, t1, u0, fp, ip, modes, a, c, b, e, e_aux, dense,
-                             error_order, rtol, atol, h0, h_fixed, max_steps, u0.shape[0],
-                             t_out, u_out,
-                             _NO_INDEX, 0, _NO_NODES, _NO_NODES, 1.0, _NO_COEF, stats)

@@ -105,22 +105,46 @@ def _entry_point(dispatcher):
     return _ENTRY_POINTS[key][1]
 
 
+_NO_INDEX = np.zeros(0, dtype=np.int64)
+_NO_NODES = np.zeros(0)
+_NO_COEF = np.zeros((1, 0))
+
+
+def _check_array(name: str, a, dtype) -> None:
+    """The kernels take exactly these types (one explicit signature): say so before calling."""
+    if not (isinstance(a, np.ndarray) and a.ndim == 1 and a.dtype == dtype
+            and a.flags.c_contiguous and a.flags.writeable):
+        raise InputError(f"{name} must be a writable contiguous 1-D {np.dtype(dtype).name} array, "
+                         f"got {type(a).__name__} {getattr(a, 'dtype', '')}")
+
+
 def integrate(rhs, events, apply_event, n_events: int, n_event_state: int, t0: float, t1: float,
               u0, fp, ip, modes, *, options: IntegratorOptions, t_out=None, n_lead: int = 0):
     """Integrate ``u' = rhs(t, u)`` from ``t0`` to ``t1`` with event location.
 
     rhs, events, apply_event : njit functions with the ``shooting.engine._rk`` signatures.
-    n_events : number of switching functions written by ``events`` (0: none).
-    u0 : shape (n,).  fp, ip, modes : float64 / int64 parameter arrays; ``modes`` is updated
-    in place to the discrete state at ``t1``.  t_out : sorted times in ``[t0, t1]`` for dense
-    output of the leading ``n_lead`` components.
+    n_events : number of switching functions written by ``events`` (0: none), read from
+    ``u[:n_event_state]``.  u0 : shape (n,), the state at ``t0`` (a caller continues a run
+    from the ``u(t1)`` returned).  fp, ip, modes : float64 / int64 parameter arrays; ``modes``
+    is updated in place to the discrete state at ``t1``.  t_out : sorted times in
+    ``[t0, t1]`` for dense output of the leading ``n_lead`` components.
 
-    Returns ``(u(t1), u_out of shape (len(t_out), n_lead), IntegrationStats)``.
+    Returns ``(u(t1), u_out of shape (len(t_out), n_lead), IntegrationStats)``; with
+    ``stats.ok`` false, ``u`` is the state where the integrator stopped, before ``t1``.
     """
     from . import _rk
 
     if not t1 > t0:
         raise InputError(f"t1 must exceed t0, got t0={t0!r}, t1={t1!r}")
+    u0 = np.ascontiguousarray(u0, dtype=float)
+    if u0.ndim != 1:
+        raise InputError(f"u0 must be 1-D, got shape {u0.shape}")
+    check_int("n_events", n_events, 0)
+    check_int("n_event_state", n_event_state, 0, u0.size)
+    check_int("n_lead", n_lead, 0, u0.size)
+    _check_array("fp", fp, np.float64)
+    _check_array("ip", ip, np.int64)
+    _check_array("modes", modes, np.int64)
     t_out = np.ascontiguousarray(np.zeros(0) if t_out is None else t_out, dtype=float)
     if t_out.size and (np.any(np.diff(t_out) < 0) or t_out[0] < t0 or t_out[-1] > t1):
         raise InputError("t_out must be sorted and inside [t0, t1]")
@@ -128,10 +152,12 @@ def integrate(rhs, events, apply_event, n_events: int, n_event_state: int, t0: f
     stats = np.zeros(5, dtype=np.int64)
     n_ev = n_events if options.locate_events else 0
     h0 = options.first_step if options.first_step is not None else (t1 - t0) / 100.0
-    u_end = _rk.integrate(rhs, events, apply_event, n_ev, n_event_state, float(t0), float(t1),
-                          np.ascontiguousarray(u0, dtype=float), fp, ip, modes,
-                          *_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
-                          options.fixed_step or 0.0, options.max_steps, t_out, u_out, stats)
+    u_end = _rk.integrate_fourier(_rk.function_addresses(rhs, events, apply_event), n_ev,
+                                  n_event_state, float(t0), float(t1), u0, fp, ip, modes,
+                                  *_tableau_arrays(options.tableau), options.rtol, options.atol,
+                                  h0, options.fixed_step or 0.0, options.max_steps, u0.size,
+                                  t_out, u_out, _NO_INDEX, 0, _NO_NODES, _NO_NODES, 1.0,
+                                  _NO_COEF, stats)
     return u_end, u_out, IntegrationStats(steps=int(stats[0]), rejected=int(stats[1]),
                                           events=int(stats[2]), fev=int(stats[3]),
                                           status=int(stats[4]))

@@ -1,5 +1,5 @@
 """numba right-hand side of the structure driven by the electrodynamic shaker (paper Section 6),
-in normalized time ``tau = omega t``, for ``shooting.engine._rk.integrate``.
+in normalized time ``tau = omega t``, for ``shooting.engine.integrator``.
 
 State ``u = [x (n), v (n), w (n_j), s, s_v, i, Q ((2N+1) (n+3))]``: the structure's
 displacements, velocities (m/s) and sliders as in ``shooting.plant._structure``, then the stinger

@@ -1,5 +1,5 @@
 """numba kernels of the structural model in normalized time ``tau = omega t`` (one period is
-``tau in [0, 2 pi]``), for ``shooting.engine._rk.integrate``.
+``tau in [0, 2 pi]``), for ``shooting.engine.integrator``.
 
 State ``u = [x (n), v (n), w (n_j), S (n_y n_p)]`` with ``v = dx/dt`` in m/s:
 

@@ -60,9 +60,10 @@ from systems import InputError, System
 from systems.fourier import time_shift
 from systems.shaker import ShakerParams
 
+from ..engine.integrator import integrate
 from ..plant import _layout as SL
 from ..plant.shaker import ShakerModel
-from .loop import ClosedLoop, PLLOptions, loop_parameters, tableau_arrays
+from .loop import ClosedLoop, PLLOptions, fixed_steps, loop_parameters, stop_reason
 from .design import (DEFAULT_LP_RATIO, equivalent_shaker_plant, override_gains, shaker_gains,
                          shaker_plant)
 from .design import PLLGains
@@ -134,7 +135,7 @@ class ShakerClosedLoop(ClosedLoop):
         self.p[K.P_CLOSE_AT] = OPEN_START / self.gains.omega_lp
         self.u = np.zeros(self.n_u)
         self.modes = np.zeros(st.n_el, dtype=np.int64)
-        self._tableau = tableau_arrays(o.tableau)
+        self.failure: str | None = None
         self.time_step = self.ec_model.fixed_step(1.0, o.tableau)
         self.last_steps = 0
 
@@ -235,7 +236,6 @@ class ShakerClosedLoop(ClosedLoop):
         :meth:`ClosedLoop.advance` does (``rec`` force columns: the stinger force, N; level:
         the voltage, V). noise : None or (2, n_periods steps_per_period + 2) on the measured
         force (N) and displacement (m), on the grid of ``PLLOptions.steps_per_period``."""
-        from ..engine._rk import integrate as _integrate
         from ..plant._structure import apply_event, events
 
         K, E = self._K, self._E
@@ -244,9 +244,9 @@ class ShakerClosedLoop(ClosedLoop):
             raise InputError(f"samples_per_period must divide steps_per_period={S0} or be the "
                              f"current step count, got {samples_per_period}")
         lay = self._lay
-        fp, tau, U, stats = self._segment(n_periods, samples_per_period, noise, n_periods * S0)
+        fp, tau = self._segment(n_periods, samples_per_period, noise, n_periods * S0)
+        U = np.zeros((tau.size, self.n_u))
         tau1 = tau[-1]
-        a, c, b, e, e_aux, dense, order = self._tableau
         u = np.ascontiguousarray(self.u)
         steps = 0
         for k in range(n_periods * CHUNKS_PER_PERIOD):
@@ -259,12 +259,14 @@ class ShakerClosedLoop(ClosedLoop):
             rows = np.flatnonzero((tau > t0) & (tau <= t1))
             S = self.steps_per_period(float(self._K.frequency(u, lay, self.p)))
             h = 2.0 * np.pi / S
-            out = np.zeros((rows.size, self.n_u))
-            u = _integrate(E.ec_loop_rhs, events, apply_event, self.model.n_el, self.model.n_y,
-                           t0, t1, u, fp, self.ip, self.modes, a, c, b, e, e_aux, dense, order,
-                           1e-12, 1e-12, h, h, 1 << 40, tau[rows], out, stats)
-            U[rows] = out
-            steps += int(stats[0])
+            u, U[rows], stats = integrate(E.ec_loop_rhs, events, apply_event, self.model.n_el,
+                                          self.model.n_y, t0, t1, u, fp, self.ip, self.modes,
+                                          options=fixed_steps(self.options.tableau, h, t1 - t0),
+                                          t_out=tau[rows], n_lead=self.n_u)
+            if not stats.ok:
+                self.failure = stop_reason(stats)
+                u[:], U[rows] = np.nan, np.nan
+            steps += stats.steps
         self.last_steps = steps
         self.u = u
         rec = np.zeros((tau.size, K.N_RECORD))

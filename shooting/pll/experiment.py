@@ -248,7 +248,7 @@ class _Runner:
             U, rec = self._period(o.record_per_period)
             periods += 1
             if not np.all(np.isfinite(cl.u)):
-                return Status.NOT_FINITE, periods, max_eps, "the simulation diverged"
+                return Status.NOT_FINITE, periods, max_eps, cl.failure or "the simulation diverged"
             om = rec[:, R_OMEGA]
             eps_max = float(np.abs(rec[:, R_EPS]).max())
             max_eps = max(max_eps, eps_max)

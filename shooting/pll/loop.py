@@ -3,8 +3,8 @@
 The equations are stated in ``shooting.pll._kernels`` (reference ``shared/reference/pll.md``;
 Hippold et al., MSSP 220 (2024) 111670). The plant is the shooting structure model
 (``shooting.plant.model``, ``shooting.plant._structure``: the same force laws, switching events and slider
-states as the shooting solver); the integrator is ``shooting.engine._rk`` with fixed steps of
-``2 pi / S`` in the excitation phase ``tau``, with events located inside the steps.
+states as the shooting solver); the integrator is ``shooting.engine.integrator`` with fixed
+steps of ``2 pi / S`` in the excitation phase ``tau``, with events located inside the steps.
 
 :class:`ClosedLoop` advances the loop by whole periods of ``tau`` and returns sampled records;
 the experiment logic (levels, settling, capture) is ``shooting.pll.experiment``.
@@ -19,12 +19,16 @@ from systems import InputError, System
 from systems.errors import check_finite, check_int, check_positive
 from systems.limits import check_samples
 
-from ..plant import _layout as SL
+from ..engine.integrator import IntegrationStats, IntegratorOptions, integrate
 from ..engine.tableaux import TABLEAUX
+from ..plant import _layout as SL
 from ..plant.model import StructureModel
 from .design import DESIGNS, PLLGains, design_gains, linear_plant, override_gains
 
 DETECTORS = ("lms", "demod")
+# A fixed step is split at every event inside it; more attempts than this per step is
+# chattering: the integrator stops with its step-limit status (the level reports it).
+MAX_ATTEMPTS_PER_STEP = 8
 TARGETS = {"displacement": np.pi / 2, "velocity": 0.0, "acceleration": -np.pi / 2}
 
 
@@ -98,12 +102,17 @@ def loop_parameters(K, gains: PLLGains, omega0: float, o: PLLOptions) -> np.ndar
     return p
 
 
-def tableau_arrays(name: str) -> tuple:
-    """``(a, c, b, e, e_aux, dense, error_order)`` of a tableau as writable arrays (the kernel
-    signature takes mutable arrays; the tableau is frozen)."""
-    tab = TABLEAUX[name]
-    return tuple(np.array(getattr(tab, k)) for k in ("a", "c", "b", "e", "e_aux", "dense")) \
-        + (float(tab.error_order),)
+def fixed_steps(tableau: str, h: float, interval: float) -> IntegratorOptions:
+    """Fixed steps ``h`` over ``interval`` (both in tau) with ``MAX_ATTEMPTS_PER_STEP`` attempts
+    a step; the tolerances do not enter fixed steps."""
+    return IntegratorOptions(tableau=tableau, fixed_step=h,
+                             max_steps=MAX_ATTEMPTS_PER_STEP * (int(interval / h) + 2))
+
+
+def stop_reason(stats: IntegrationStats) -> str:
+    """What stopped an integration early (``IntegrationStats.status``)."""
+    return ("the integrator reached its step limit (events chattering)" if stats.status == 1
+            else "the integrator's step size underflowed")
 
 
 class ClosedLoop:
@@ -147,7 +156,7 @@ class ClosedLoop:
         self.p = loop_parameters(K, self.gains, self.omega0, o)
         self.u = np.zeros(self.n_u)
         self.modes = np.zeros(m.n_el, dtype=np.int64)
-        self._tableau = tableau_arrays(o.tableau)
+        self.failure: str | None = None  # why an integration stopped early (the state is NaN)
 
     # --- what the experiment needs to know about the plant -------------------------------
     scenario = "baseline"
@@ -250,7 +259,7 @@ class ClosedLoop:
     def _segment(self, n_periods: int, samples_per_period: int, noise, n_noise: int):
         """Set up one integration segment of :meth:`advance`: the noise layout (``noise`` None or
         (2, n_noise + 2), on a grid of ``n_noise`` steps), the float parameters and the uniform
-        phase samples. Returns ``(fp, tau, U, stats)``, ``U`` zeros at the samples."""
+        phase samples. Returns ``(fp, tau)``."""
         K, lay = self._K, self._lay
         if noise is None:
             lay[K.L_NOISE], lay[K.L_NNOISE] = -1, 0
@@ -266,7 +275,7 @@ class ClosedLoop:
         fp = np.ascontiguousarray(np.concatenate([self._fp_plant, self.p, extra]))
         tau = np.arange(1, n_periods * samples_per_period + 1) * (2.0 * np.pi / samples_per_period)
         tau[-1] = 2.0 * np.pi * n_periods
-        return fp, tau, np.zeros((tau.size, self.n_u)), np.zeros(5, dtype=np.int64)
+        return fp, tau
 
     def advance(self, n_periods: int, samples_per_period: int, noise=None):
         """Integrate ``n_periods`` periods of ``tau``; return ``(tau, U, rec)``.
@@ -277,21 +286,21 @@ class ClosedLoop:
         U : (n_periods * samples_per_period, n_u) states at ``tau_j = 2 pi j / samples`` for
         j = 1..; rec : (same, N_RECORD) records (``shooting.pll._kernels.R_*``).
         """
-        from ..engine._rk import integrate as _integrate
         from ..plant._structure import apply_event, events
 
         K = self._K
         S = self.options.steps_per_period
         if S % samples_per_period:
             raise InputError(f"samples_per_period must divide steps_per_period={S}, got {samples_per_period}")
-        fp, tau, U, stats = self._segment(n_periods, samples_per_period, noise, n_periods * S)
-        tau1 = tau[-1]
-        a, c, b, e, e_aux, dense, order = self._tableau
-        n_y = self.model.n_y
-        u = _integrate(K.loop_rhs, events, apply_event, self.model.n_el, n_y, 0.0, tau1,
-                       np.ascontiguousarray(self.u), fp, self.ip, self.modes,
-                       a, c, b, e, e_aux, dense, order,
-                       1e-12, 1e-12, self.p[K.P_STEP], self.p[K.P_STEP], 1 << 40, tau, U, stats)
+        fp, tau = self._segment(n_periods, samples_per_period, noise, n_periods * S)
+        h = float(self.p[K.P_STEP])
+        u, U, stats = integrate(K.loop_rhs, events, apply_event, self.model.n_el, self.model.n_y,
+                                0.0, tau[-1], self.u, fp, self.ip, self.modes,
+                                options=fixed_steps(self.options.tableau, h, tau[-1]), t_out=tau,
+                                n_lead=self.n_u)
+        if not stats.ok:
+            self.failure = stop_reason(stats)
+            u[:], U[:] = np.nan, np.nan
         self.u = u
         rec = np.zeros((tau.size, K.N_RECORD))
         K.signals(tau, U, fp, self.ip, rec)

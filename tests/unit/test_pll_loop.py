@@ -76,3 +76,20 @@ def test_options_validation():
         cl.advance(1, 7)
     with pytest.raises(InputError, match="noise must have shape"):
         cl.advance(1, 16, noise=np.zeros((2, 3)))
+
+
+def test_a_stopped_integration_ends_the_level_with_its_reason(monkeypatch):
+    """The loop integrates through the validated front end; a run the integrator stops early
+    (here a step budget far below one period) is not passed on as a state: the level ends
+    NOT_FINITE with the integrator's reason."""
+    import shooting.pll.loop as loop
+    from shooting.engine.integrator import IntegratorOptions
+    from shooting.pll.experiment import run_experiment
+    from systems import Status
+
+    monkeypatch.setattr(loop, "fixed_steps", lambda tableau, h, interval: IntegratorOptions(
+        tableau=tableau, fixed_step=h, max_steps=10))
+    run = run_experiment(_linear(), [0.01])
+    (lv,) = run.levels
+    assert lv.status is Status.NOT_FINITE and lv.solution is None
+    assert "step limit" in lv.message
