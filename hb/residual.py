@@ -67,7 +67,8 @@ class PhaseResonanceResidual:
         # the samples of d/dtheta of the basis, for the velocity of rate-dependent laws
         self._rate = any(e.rate_dependent for e in system.elements)
         self._D = basis.derivative_matrix()
-        self._ED = basis.E @ self._D if self._rate else None
+        # D on the flattened coefficients x = q.ravel(): the velocity's coefficients are omega Dx x
+        self._Dx = np.kron(self._D, np.eye(system.n_dof)) if self._rate else None
         self.n_free = self._free.size
         self.n_unknowns = self.n_free + len(resonant) + 1
         self.n_equations = basis.n_x
@@ -111,10 +112,29 @@ class PhaseResonanceResidual:
     def nonlinear(self, q: np.ndarray, omega: float):
         """Element force coefficients ``(n_x,)``, their Jacobian ``(n_x, n_x)`` in ``q`` and
         their derivative ``(n_x,)`` in omega (zero unless a law is rate dependent)."""
+        Fnl, Jx, Jv, dFw = self.tangents(q, omega)
+        if Jv is not None:       # v = omega E D q
+            Jx = Jx + omega * Jv @ self._Dx
+        return Fnl, Jx, dFw
+
+    def tangents(self, q: np.ndarray, omega: float):
+        """``(F, J_x, J_v, dF/domega)``: the force coefficients, their Jacobian through the
+        displacement, the coefficient operator of ``df/dv`` (None when no law is rate
+        dependent; a velocity perturbation with coefficients ``u`` gives ``J_v u``) and the
+        omega derivative. :mod:`hb.hill` needs ``J_v`` apart."""
         b, nd = self.basis, self.system.n_dof
         Fnl = np.zeros((b.n_coef, nd))
-        Jnl = np.zeros((b.n_coef, nd, b.n_coef, nd))
+        Jx = np.zeros((b.n_coef, nd, b.n_coef, nd))
+        Jv = np.zeros_like(Jx) if self._rate else None
         dFw = np.zeros((b.n_coef, nd))
+
+        def scatter(J, Gc, i, j):
+            J[:, i, :, i] += Gc
+            if j is not None:   # the force -f on dof2, and r = x_i - x_j: dr/dq_j = -1
+                J[:, i, :, j] -= Gc
+                J[:, j, :, i] -= Gc
+                J[:, j, :, j] += Gc
+
         if self._groups:
             samples = b.to_samples(q)
             rates = b.to_samples(self._D @ q) if self._rate else None   # dx/dtheta
@@ -124,8 +144,7 @@ class PhaseResonanceResidual:
                 for force, p, rate_dependent in laws:
                     f, G, dfdv = force(p, r, omega * dr if rate_dependent else None, b.E)
                     if dfdv is not None:
-                        Gv = (omega * dfdv)[:, None] * self._ED
-                        G = Gv if G is None else G + Gv
+                        scatter(Jv, b.from_samples(dfdv[:, None] * b.E), i, j)
                         dfw = b.from_samples(dfdv * dr)
                         dFw[:, i] += dfw
                         if j is not None:
@@ -134,15 +153,10 @@ class PhaseResonanceResidual:
                     Fnl[:, i] += fc
                     if j is not None:
                         Fnl[:, j] -= fc
-                    if G is None:
-                        continue
-                    Gc = b.from_samples(G)
-                    Jnl[:, i, :, i] += Gc
-                    if j is not None:   # the force -f on dof2, and r = x_i - x_j: dr/dq_j = -1
-                        Jnl[:, i, :, j] -= Gc
-                        Jnl[:, j, :, i] -= Gc
-                        Jnl[:, j, :, j] += Gc
-        return Fnl.ravel(), Jnl.reshape(b.n_x, b.n_x), dFw.ravel()
+                    if G is not None:
+                        scatter(Jx, b.from_samples(G), i, j)
+        shape = (b.n_x, b.n_x)
+        return Fnl.ravel(), Jx.reshape(shape), None if Jv is None else Jv.reshape(shape), dFw.ravel()
 
     def __call__(self, z):
         z = np.asarray(z, dtype=float)

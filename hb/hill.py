@@ -1,0 +1,114 @@
+"""Stability of hb's orbits by Hill's method (issue 13, item 4): the Floquet exponents of an orbit
+from the harmonic balance of its linearization, independent of shooting's monodromy matrix.
+
+A perturbation of the periodic orbit ``x(t)`` is sought as ``y(t) = e^{lambda t} p(theta)``,
+``theta = omega t``, with ``p`` periodic in the full basis of ``N_h`` harmonics (mean and every
+order, also for an odd orbit: a perturbation may break its symmetry). Balancing the linearized
+equation of motion ``M y'' + C y' + K y + df/dx y + df/dv y' = 0`` harmonic by harmonic gives the
+quadratic eigenproblem of Hill's matrix
+
+    (lambda^2 D2 + lambda D1 + D0) p = 0,   D2 = I (x) M,   D1 = I (x) C + 2 omega D (x) M + J_v,
+    D0 = L(omega) + J_x + omega J_v (D (x) I)
+
+(``D`` the derivative in theta on the coefficients, ``L`` the balance's linear operator, ``J_x``
+and ``J_v`` the coefficient operators of ``df/dx`` and ``df/dv`` along the orbit: hb's own AFT
+Jacobian, :meth:`hb.residual.PhaseResonanceResidual.tangents`; for a hysteretic law ``J_x`` is
+the tangent of its march, the linearization that exists in the stick and slip phases). Its
+``2 n (2 N_h + 1)`` eigenvalues are the ``2 n`` Floquet exponents, each repeated at
+``lambda + i k omega``; the truncation makes the copies far from ``k = 0`` inaccurate.
+
+Sorting (:func:`physical`): a copy shifted by ``k`` has its eigenvector shifted by ``k`` orders in
+the complex exponentials ``e^{i m theta}``; the ``2 n`` eigenvectors whose weight is centred
+closest to ``m = 0`` are the physical ones (Lazarus & Thomas 2010, the symmetric-eigenvector
+criterion). ``tests/unit/test_hb_hill.py`` tests it on a linear oscillator (exact exponents)
+and against shooting's Floquet multipliers along the Duffing and Jenkins curves.
+
+The multipliers are ``mu = exp(lambda T)``, ``T = 2 pi / omega``; the orbit is stable when every
+``|mu| <= 1 + STABLE_TOL``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import eig
+
+from systems.solution import PeriodicSolution
+
+from .basis import HBBasis
+from .residual import PhaseResonanceResidual
+
+# |mu| above 1 by less than this is neutral within the truncation of a converged orbit (the
+# multipliers of a forced orbit are off the unit circle by the damping: 1 - |mu| ~ 1e-2..1 on the
+# presets); the trivial multiplier of an autonomous orbit is excluded by the caller
+STABLE_TOL = 1e-6
+# Hill's matrix is dense in n_dof (2 N_h + 1): beyond this many unknowns (its eigenproblem costs
+# O(size^3)) the stability is not computed
+MAX_SIZE = 4000
+
+
+@dataclass(frozen=True)
+class HillResult:
+    """``exponents`` (2 n_dof,) in 1/s, physical copies, sorted by decreasing real part;
+    ``multipliers = exp(exponents T)``; ``stable``; ``spread``: how far from the centre (in
+    harmonic orders) the chosen eigenvectors' weight lies, at most (0: exactly centred)."""
+
+    exponents: np.ndarray
+    multipliers: np.ndarray
+    stable: bool
+    spread: float
+
+
+def _weights_centre(vecs: np.ndarray, basis: HBBasis, n_dof: int) -> np.ndarray:
+    """Centre of each eigenvector's weight over the exponentials ``e^{i m theta}``, |m| <= N_h."""
+    x = vecs[: basis.n_x].reshape(basis.n_coef, n_dof, -1)        # displacement part
+    w0 = np.sum(np.abs(x[0]) ** 2, axis=0)
+    orders = basis.orders
+    c = x[[basis.cos_index(int(n)) for n in orders]]
+    s = x[[basis.sin_index(int(n)) for n in orders]]
+    wp = np.sum(np.abs(c - 1j * s) ** 2, axis=1)                    # e^{+i n theta}
+    wm = np.sum(np.abs(c + 1j * s) ** 2, axis=1)                    # e^{-i n theta}
+    total = w0 + wp.sum(axis=0) + wm.sum(axis=0)
+    return (orders[:, None] * (wp - wm)).sum(axis=0) / total
+
+
+def physical(lam: np.ndarray, vecs: np.ndarray, basis: HBBasis, n_dof: int):
+    """The ``2 n_dof`` exponents whose eigenvectors are centred closest to order 0 (module
+    docstring), and the largest such distance."""
+    centre = _weights_centre(vecs, basis, n_dof)
+    pick = np.argsort(np.abs(centre), kind="stable")[: 2 * n_dof]
+    return lam[pick], float(np.max(np.abs(centre[pick])))
+
+
+def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillResult | None:
+    """Floquet exponents of hb's orbit ``sol`` of ``system`` (module docstring); None when
+    Hill's matrix would exceed ``MAX_SIZE`` unknowns. ``n_samples``: AFT samples (default the
+    record's)."""
+    N = sol.harmonics
+    S = int(n_samples or sol.settings.get("n_samples") or 8 * (N + 1))
+    n = system.n_dof
+    basis = HBBasis(n, N, S, False)
+    if 2 * basis.n_x > MAX_SIZE:
+        return None
+    res = PhaseResonanceResidual(system, basis, (1,))
+    q = basis.from_record(sol.x_cos, sol.x_sin)
+    omega = sol.omega
+    _, Jx, Jv, _ = res.tangents(q, omega)
+    D = basis.derivative_matrix()
+    M, C = (np.asarray(a, dtype=float) for a in (system.M, system.C))
+    eye = np.eye(basis.n_coef)
+    D2 = np.kron(eye, M)
+    D1 = np.kron(eye, C) + 2.0 * omega * np.kron(D, M)
+    D0 = res.linear_operator(omega) + Jx
+    if Jv is not None:
+        D1 = D1 + Jv
+        D0 = D0 + omega * Jv @ np.kron(D, np.eye(n))
+    nx = basis.n_x
+    A = np.block([[np.zeros((nx, nx)), np.eye(nx)], [-D0, -D1]])
+    B = np.block([[np.eye(nx), np.zeros((nx, nx))], [np.zeros((nx, nx)), D2]])
+    lam, vecs = eig(A, B)
+    lam, spread = physical(lam, vecs, basis, n)
+    lam = lam[np.argsort(-lam.real, kind="stable")]
+    mu = np.exp(lam * 2.0 * np.pi / omega)
+    return HillResult(exponents=lam, multipliers=mu, stable=bool(np.max(np.abs(mu)) <= 1.0 + STABLE_TOL),
+                      spread=spread)
