@@ -23,7 +23,7 @@ with it to the truncation estimate (``settings["time_defect"]``, ``["truncation_
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from systems.solution import Branch, PeriodicSolution, Status
 from .basis import HBBasis, problem_basis
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
+from .hill import hill
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -305,7 +306,22 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
             X0 = _voltage_guess_amplitude(p, target)
         z0 = p.first_order_guess(X0)
     r = p.solve(z0, index, target)
-    return p.record(r.z, r.status, r.residual, r.iterations)
+    return with_stability(system, p.record(r.z, r.status, r.residual, r.iterations))
+
+
+def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
+    """``sol`` with ``stable`` and ``floquet`` from Hill's method (:mod:`hb.hill`) when it is a
+    converged forced orbit (baseline, MPPR) Hill's method applies to; else ``sol`` as it is
+    (``stable`` None: EC couples the shaker's states, EPMC is autonomous, a hysteretic element
+    or a large Hill matrix is not covered; ``settings["stability"]`` says which)."""
+    if not sol.converged or sol.scenario not in ("baseline", "mppr"):
+        return sol
+    h = hill(system, sol)
+    if h is None:
+        return replace(sol, settings={**sol.settings, "stability": "not computed: " + (
+            "a hysteretic element" if any(e.hysteretic for e in system.elements) else "Hill's matrix too large")})
+    return replace(sol, stable=h.stable, floquet=h.multipliers,
+                   settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
 
 
 def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,

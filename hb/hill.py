@@ -12,8 +12,8 @@ quadratic eigenproblem of Hill's matrix
 
 (``D`` the derivative in theta on the coefficients, ``L`` the balance's linear operator, ``J_x``
 and ``J_v`` the coefficient operators of ``df/dx`` and ``df/dv`` along the orbit: hb's own AFT
-Jacobian, :meth:`hb.residual.PhaseResonanceResidual.tangents`; for a hysteretic law ``J_x`` is
-the tangent of its march, the linearization that exists in the stick and slip phases). Its
+Jacobian, :meth:`hb.residual.PhaseResonanceResidual.tangents`; not for hysteretic laws, see
+:func:`hill`). Its
 ``2 n (2 N_h + 1)`` eigenvalues are the ``2 n`` Floquet exponents, each repeated at
 ``lambda + i k omega``; the truncation makes the copies far from ``k = 0`` inaccurate.
 
@@ -31,8 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import eig
-
 from systems.solution import PeriodicSolution
 
 from .basis import HBBasis
@@ -42,9 +40,9 @@ from .residual import PhaseResonanceResidual
 # multipliers of a forced orbit are off the unit circle by the damping: 1 - |mu| ~ 1e-2..1 on the
 # presets); the trivial multiplier of an autonomous orbit is excluded by the caller
 STABLE_TOL = 1e-6
-# Hill's matrix is dense in n_dof (2 N_h + 1): beyond this many unknowns (its eigenproblem costs
-# O(size^3)) the stability is not computed
-MAX_SIZE = 4000
+# Hill's matrix is dense in n_dof (2 N_h + 1): beyond this size (its eigenproblem costs O(size^3):
+# 8 ms for Duffing at N_h = 15, size 62; 154 s for the 40-DOF beam, 2480) it is not computed
+MAX_SIZE = 600
 
 
 @dataclass(frozen=True)
@@ -82,8 +80,12 @@ def physical(lam: np.ndarray, vecs: np.ndarray, basis: HBBasis, n_dof: int):
 
 def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillResult | None:
     """Floquet exponents of hb's orbit ``sol`` of ``system`` (module docstring); None when
-    Hill's matrix would exceed ``MAX_SIZE`` unknowns. ``n_samples``: AFT samples (default the
-    record's)."""
+    Hill's matrix would exceed ``MAX_SIZE`` unknowns, or when an element is hysteretic (a
+    slider's tangent remembers its last slip: for ``e^{lambda t}`` perturbations that memory
+    carries ``e^{-lambda (t - t_slip)}``, which the periodic AFT tangent lacks). ``n_samples``:
+    AFT samples (default the record's)."""
+    if any(e.hysteretic for e in system.elements):
+        return None
     N = sol.harmonics
     S = int(n_samples or sol.settings.get("n_samples") or 8 * (N + 1))
     n = system.n_dof
@@ -97,16 +99,15 @@ def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillRes
     D = basis.derivative_matrix()
     M, C = (np.asarray(a, dtype=float) for a in (system.M, system.C))
     eye = np.eye(basis.n_coef)
-    D2 = np.kron(eye, M)
     D1 = np.kron(eye, C) + 2.0 * omega * np.kron(D, M)
     D0 = res.linear_operator(omega) + Jx
     if Jv is not None:
         D1 = D1 + Jv
         D0 = D0 + omega * Jv @ np.kron(D, np.eye(n))
     nx = basis.n_x
-    A = np.block([[np.zeros((nx, nx)), np.eye(nx)], [-D0, -D1]])
-    B = np.block([[np.eye(nx), np.zeros((nx, nx))], [np.zeros((nx, nx)), D2]])
-    lam, vecs = eig(A, B)
+    Minv = np.kron(eye, np.linalg.inv(M))               # D2^-1: block diagonal
+    A = np.block([[np.zeros((nx, nx)), np.eye(nx)], [-Minv @ D0, -Minv @ D1]])
+    lam, vecs = np.linalg.eig(A)
     lam, spread = physical(lam, vecs, basis, n)
     lam = lam[np.argsort(-lam.real, kind="stable")]
     mu = np.exp(lam * 2.0 * np.pi / omega)
