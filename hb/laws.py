@@ -21,9 +21,10 @@ Each law receives the element's ``parameters`` vector ``p`` (order documented pe
 
 ``units(p)``
     the law's pointwise representation in the time domain of :mod:`hb.timeflow`: smooth terms
-    ``("power", a, k)`` (``a r^k``), ``("quadratic_damper", c_q)``, ``("tanh_coulomb", f_s, v_reg)``
-    and switching ones ``("gap", k_p, x_g)``, ``("slider", k, F_s)`` (a Jenkins slider: its
-    position is a state of the flow).
+    ``("power", a, k)`` (``a r^k``), ``("quadratic_damper", c_q)``, ``("tanh_coulomb", f_s, v_reg)``,
+    evaluated by :func:`smooth_unit_force` (the codes ``SMOOTH_UNITS``: a new smooth law adds its
+    unit here), and switching ones ``("gap", k_p, x_g)``, ``("slider", k, F_s)`` (a Jenkins
+    slider: its position is a state of the flow).
 
 ``sliders(p) -> (k, F_s)`` (hysteretic laws only): the stiffness and slip force of each Jenkins
 slider, in the order of their positions in the flow's state (:func:`slider_positions`).
@@ -236,6 +237,25 @@ def _sliders_describing(p, A, omega):
 
 def _sliders_units(p):
     return tuple(("slider", ki, fi) for ki, fi in zip(*_split(p)))
+
+
+# --- the smooth units pointwise, for the time check (hb.timeflow): their codes and force ----------
+
+SMOOTH_UNITS = {"power": 0, "quadratic_damper": 1, "tanh_coulomb": 2}
+
+
+@njit(cache=True, inline="always")
+def smooth_unit_force(code, a, b, k, r, v):
+    """The force of a smooth unit (``SMOOTH_UNITS``) at displacement ``r`` (m) and velocity
+    ``v`` (m/s): ``a r^k``, ``a |v| v`` or ``a tanh(v / b)``; NaN for any other code (it stops
+    the integration, never another law's physics)."""
+    if code == 0:
+        return a * r**k
+    elif code == 1:
+        return a * abs(v) * v
+    elif code == 2:
+        return a * np.tanh(v / b)
+    return np.nan
 
 
 LAWS: dict[str, Law] = {

@@ -34,7 +34,7 @@ from scipy.integrate import DOP853
 from systems.errors import InputError
 from systems.oscillators import System
 
-from .laws import law_of
+from .laws import SMOOTH_UNITS, law_of, smooth_unit_force
 
 _A, _B, _C = DOP853.A, DOP853.B, DOP853.C
 _E3, _E5 = DOP853.E3, DOP853.E5
@@ -44,8 +44,7 @@ _EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
 # integration outcomes
 OK, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS, UNKNOWN_LAW = 0, 1, 2, 3, 4
 MAX_STEPS = 2_000_000
-# the kernels' unit codes
-SMOOTH = {"power": 0, "quadratic_damper": 1, "tanh_coulomb": 2}
+# the kernels' switching unit codes (the smooth ones are hb.laws.SMOOTH_UNITS)
 SWITCHING = {"gap": 0, "slider": 1}
 MAX_PARAMETERS = 2              # a smooth unit's parameters at most
 
@@ -62,9 +61,9 @@ class TimeModel:
         self.n, self.system = n, system
         units = [(e, u) for e in system.elements for u in law_of(e).units(e.parameters)]
         for _, u in units:
-            if u[0] not in SMOOTH and u[0] not in SWITCHING:
+            if u[0] not in SMOOTH_UNITS and u[0] not in SWITCHING:
                 raise InputError(f"hb's time model has no unit {u[0]!r}")
-        smooth = [(e, u) for e, u in units if u[0] in SMOOTH]
+        smooth = [(e, u) for e, u in units if u[0] in SMOOTH_UNITS]
         self.switching = [(e, u) for e, u in units if u[0] in SWITCHING]
         # the elements with sliders, in the order of their positions in the state
         self.hysteretic = [e for e in system.elements if e.hysteretic]
@@ -78,7 +77,7 @@ class TimeModel:
         # smooth terms for the kernel: their force columns, rows [code, dof, dof2 (-1: ground),
         # power k (a power's; else 0)] and parameters (a power's coefficient; padded)
         self.sm_cols = np.array([self._element_column(e) for e, _ in smooth]).reshape(-1, self.n_y).T.copy()
-        self.sm_int = np.array([[SMOOTH[u[0]], e.dof, -1 if e.dof2 is None else e.dof2,
+        self.sm_int = np.array([[SMOOTH_UNITS[u[0]], e.dof, -1 if e.dof2 is None else e.dof2,
                                  u[2] if u[0] == "power" else 0] for e, u in smooth], dtype=np.int64).reshape(-1, 4)
         self.sm_par = np.zeros((len(smooth), MAX_PARAMETERS))
         for m, (_, u) in enumerate(smooth):
@@ -222,17 +221,10 @@ def _assemble(mode, A0, c0, dA, dc, A, c):
 
 @njit(cache=True, inline="always")
 def _smooth_force(y, n, rows, par, m):
-    """The force of smooth unit ``m`` at state ``y`` (NaN for a code that is not one of
-    ``SMOOTH``: it stops the integration, never another law's physics)."""
-    code, d, d2 = rows[m, 0], rows[m, 1], rows[m, 2]
-    if code == 0:                             # a power a r^k (k = rows[m, 3])
-        return par[m, 0] * _rel(y, 0, d, d2) ** rows[m, 3]
-    elif code == 1:                           # quadratic damper c_q |v| v
-        v = _rel(y, n, d, d2)
-        return par[m, 0] * abs(v) * v
-    elif code == 2:                           # f_s tanh(v / v_reg)
-        return par[m, 0] * np.tanh(_rel(y, n, d, d2) / par[m, 1])
-    return np.nan
+    """The force of smooth unit ``m`` at state ``y`` (:func:`hb.laws.smooth_unit_force`)."""
+    d, d2 = rows[m, 1], rows[m, 2]
+    return smooth_unit_force(rows[m, 0], par[m, 0], par[m, 1], rows[m, 3],
+                             _rel(y, 0, d, d2), _rel(y, n, d, d2))
 
 
 @njit(cache=True, inline="always")
