@@ -21,11 +21,12 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
+from ._layout import FP_OMEGA, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN
 from ._pll_kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
                            P_STEP, control_rates, frequency, level, noise_value, record_row)
 from ._rk import RHS_SIG
 from ._shaker_kernels import _ec_rhs
+from ._structure import force_offset
 
 
 # Nothing here allocates: every kernel compiles without reference counting (``_nrt=False``,
@@ -41,8 +42,8 @@ def _views(fp, ip):
 @njit(cache=True, _nrt=False)
 def stinger_force(u, fp, ip):
     """``f_st = k_s2 s + c_s2 s_v`` (N), the force gauge reading."""
-    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
-    so = FP_HDR + 3 * n * n + 2 * ne
+    n, nj = ip[IP_NDOF], ip[IP_NJEN]
+    so = force_offset(ip)
     ny = 2 * n + nj
     return fp[so + 6] * u[ny] + fp[so + 7] * u[ny + 1]
 

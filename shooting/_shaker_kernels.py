@@ -27,9 +27,9 @@ only ``x, v, w`` at the same positions).
 import numpy as np
 from numba import njit
 
-from ._layout import FP_HDR, FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN
+from ._layout import FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NJEN
 from ._rk import RHS_SIG
-from ._structure import accelerate, restoring_force
+from ._structure import accelerate, force_offset, restoring_force
 
 _TWO_PI = 2.0 * np.pi
 N_SHAKER_PAR = 11
@@ -38,11 +38,11 @@ N_SHAKER_PAR = 11
 # no allocation: compiled without reference counting, as shooting._structure.rhs
 @njit(cache=True, _nrt=False)
 def _ec_rhs(tau, u, fp, ip, modes, out):
-    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
+    n, nj = ip[IP_NDOF], ip[IP_NJEN]
     nh = ip[ip.shape[0] - 1]
     d = ip[IP_DRIVE]
     om = fp[FP_OMEGA]
-    so = FP_HDR + 3 * n * n + 2 * ne
+    so = force_offset(ip)
     m_a, k_s1, c_s1 = fp[so], fp[so + 1], fp[so + 2]
     R, L, G = fp[so + 3], fp[so + 4], fp[so + 5]
     k_s2, c_s2, G_A = fp[so + 6], fp[so + 7], fp[so + 8]

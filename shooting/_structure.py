@@ -15,27 +15,28 @@ and of its sensitivity rows are quadratures of the dense output done by the inte
 
 Element laws in the element's displacement ``x`` (``x_dof``, or ``x_dof - x_dof2`` for an element
 between two DOFs; its force acts on ``dof`` and, opposite, on ``dof2``) and velocity ``v``
-(restoring force ``f_e``), with the discrete mode fixed inside a step:
+(restoring force ``f_e(x, v)``, with the discrete modes fixed inside a step): one place per
+element, ``shooting._elements``. The switching elements have switching units (the contact one,
+a slider bank one per slider), each with its own mode, switching function and event.
 
-- cubic (``p = [k_nl]``): ``f = -k_nl x^3``; no events.
-- contact (``p = [k_p, x_g]``): mode 1 (closed) ``f = k_p (x - x_g)``, mode 0 ``f = 0``;
-  switching function ``g = x_g - x`` (open) or ``x - x_g`` (closed).
-- Jenkins (``p = [k_T, F_s]``): stick (mode 0) ``f = k_T (x - w)``, ``w' = 0``,
-  ``g = F_s - |k_T (x - w)|``; slip (mode +-1) ``f = +-F_s``, ``w' = x'``, ``g = +-v``.
-
-An event switches the mode and, with sensitivities, applies the saltation matrix
+An event switches the unit's mode and, with sensitivities, applies the saltation matrix
 ``S+ = S- + (f+ - f-) (grad g . S-) / (grad g . f-)`` (the vector field jumps at stick -> slip,
-where ``w'`` jumps from 0 to ``x'``; it is continuous at the other switches).
+where ``w'`` jumps from 0 to ``x'``; it is continuous at the other switches). Units whose
+switching function is at or past zero after an event switch with it (with their own saltation):
+the sliders of one displacement that slip together stop together at ``v = 0``, and the event
+located for one of them leaves the others on the far side of their common root.
 
-Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``n_el``
-entries (the element modes) or ``2 n_el``: then ``apply_event`` also counts each element's events
-in the second half.
+Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``n_m``
+entries (the unit modes) or ``2 n_m``: then ``apply_event`` also counts each unit's events in
+the second half.
 """
 import numpy as np
 from numba import njit
 
-from ._layout import (CONTACT, CUBIC, FP_HDR, FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF,
-                      IP_NEL, IP_NFORCE, IP_NJEN, IP_NPAR, IP_STATE_MODES, JENKINS)
+from . import _elements as E
+from ._layout import (B_COUNT, B_DOF, B_DOF2, B_MODE, B_PAR, B_SLOT, B_TYPE, B_UNITS, FP_HDR,
+                      FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NEPAR,
+                      IP_NFORCE, IP_NJEN, IP_NMODE, IP_NPAR, IP_STATE_MODES)
 from ._rk import APPLY_SIG, RHS_SIG
 
 
@@ -49,84 +50,31 @@ def layout(ip):
 
 
 @njit(inline="always")
+def element(ip, e):
+    """``(code, dof, dof2, slot, first unit, parameter offset in fp, count)`` of element ``e``
+    (``shooting._layout``); ``slot`` is the state index ``2 n + eslot`` of its first slider."""
+    ne = ip[IP_NEL]
+    b = IP_HDR + e
+    slot = ip[b + B_SLOT * ne]
+    n = ip[IP_NDOF]
+    return (ip[b + B_TYPE * ne], ip[b + B_DOF * ne], ip[b + B_DOF2 * ne],
+            2 * n + slot if slot >= 0 else -1, ip[b + B_MODE * ne],
+            FP_HDR + 3 * n * n + ip[b + B_PAR * ne], ip[b + B_COUNT * ne])
+
+
+@njit(inline="always")
+def force_offset(ip):
+    """Index in ``fp`` of the first forced harmonic's cosine amplitude."""
+    n = ip[IP_NDOF]
+    return FP_HDR + 3 * n * n + ip[IP_NEPAR]
+
+
+@njit(inline="always")
 def rel(u, row, d, d2):
     """``u[row + d] - u[row + d2]`` (``d2 < 0``: grounded, ``u[row + d]``): an element's
     displacement (row 0), velocity (row n) or, with ``row`` a sensitivity row offset and
     ``d, d2`` scaled to rows, its sensitivity."""
     return u[row + d] - u[row + d2] if d2 >= 0 else u[row + d]
-
-
-@njit(cache=True)
-def element_force(et, p0, p1, x, w, mode):
-    """Restoring force (N) of one element at its DOF displacement ``x`` and slider ``w``."""
-    if et == CUBIC:
-        return -p0 * x * x * x
-    if et == CONTACT:
-        return p0 * (x - p1) if mode == 1 else 0.0
-    if mode == 0:
-        return p0 * (x - w)
-    return mode * p1
-
-
-@njit(cache=True)
-def element_tangent(et, p0, p1, x, w, mode):
-    """``(df/dx, df/dw)`` of :func:`element_force`."""
-    if et == CUBIC:
-        return -3.0 * p0 * x * x, 0.0
-    if et == CONTACT:
-        return (p0, 0.0) if mode == 1 else (0.0, 0.0)
-    if mode == 0:
-        return p0, -p0
-    return 0.0, 0.0
-
-
-@njit(cache=True)
-def element_event(et, p0, p1, x, v, w, mode):
-    """Switching function of the element's current mode; positive inside the mode."""
-    if et == CUBIC:
-        return 1.0
-    if et == CONTACT:
-        return p1 - x if mode == 0 else x - p1
-    if mode == 0:
-        return p1 - abs(p0 * (x - w))
-    return mode * v
-
-
-@njit(cache=True)
-def element_event_grad(et, p0, p1, x, v, w, mode):
-    """``(dg/dx, dg/dv, dg/dw)`` of :func:`element_event`."""
-    if et == CONTACT:
-        return (-1.0, 0.0, 0.0) if mode == 0 else (1.0, 0.0, 0.0)
-    if et == JENKINS:
-        if mode == 0:
-            sg = 1.0 if x - w >= 0.0 else -1.0
-            return -sg * p0, 0.0, sg * p0
-        return 0.0, float(mode), 0.0
-    return 0.0, 0.0, 0.0
-
-
-@njit(cache=True)
-def element_next_mode(et, x, w, mode):
-    """Mode after the element's event: contact toggles; Jenkins stick -> slip in the direction
-    of the spring force, slip -> stick."""
-    if et == CONTACT:
-        return 1 - mode
-    if mode == 0:
-        return 1 if x - w >= 0.0 else -1
-    return 0
-
-
-@njit(cache=True)
-def element_state_mode(et, p0, p1, x, v, w):
-    """The mode implied by the state alone: contact closed iff ``x >= x_g``; Jenkins slipping
-    iff ``|k_T (x - w)| >= F_s`` and the mass moves away from the slider."""
-    if et == CONTACT:
-        return 1 if x >= p1 else 0
-    if et == JENKINS:
-        f = p0 * (x - w)
-        if abs(f) >= p1 and v * f > 0.0:
-            return 1 if f > 0.0 else -1
-    return 0
 
 
 @njit(inline="always")
@@ -137,7 +85,6 @@ def restoring_force(u, fp, ip, modes, out):
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     om = fp[FP_OMEGA]
     co, ko = FP_HDR + n * n, FP_HDR + 2 * n * n
-    mo = FP_HDR + 3 * n * n
     for i in range(n):
         acc = 0.0
         for k in range(n):
@@ -145,18 +92,12 @@ def restoring_force(u, fp, ip, modes, out):
         out[i] = acc
     derive = ip[IP_STATE_MODES] != 0
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
-        p0, p1 = fp[mo + 2 * e], fp[mo + 2 * e + 1]
-        w = u[2 * n + slot] if slot >= 0 else 0.0
-        x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
-        mode = element_state_mode(et, p0, p1, x, v, w) if derive else modes[e]
-        f = element_force(et, p0, p1, x, w, mode)
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        f = E.force(et, fp, po, cnt, rel(u, 0, dof, dof2), rel(u, n, dof, dof2), u, ws, modes,
+                    mo, derive, out, om)
         out[dof] -= f
         if dof2 >= 0:
             out[dof2] += f
-        if slot >= 0:
-            out[2 * n + slot] = (v if mode != 0 else 0.0) / om
 
 
 @njit(inline="always")
@@ -178,9 +119,9 @@ def accelerate(u, fp, ip, out):
 def base_rhs(tau, u, fp, ip, modes, out):
     """``out[:n_y]``: the equations of motion (module docstring). ``out[:n]`` serves as scratch
     for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
-    n, ne = ip[IP_NDOF], ip[IP_NEL]
+    ne = ip[IP_NEL]
     nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
-    fo = FP_HDR + 3 * n * n + 2 * ne
+    fo = force_offset(ip)
     ho = IP_HDR + IP_EL_BLOCKS * ne
     restoring_force(u, fp, ip, modes, out)
     for k in range(nf):
@@ -196,12 +137,12 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
     """``out[n_y:]``: the variational equations; needs ``out[:n_y]`` from :func:`base_rhs`.
     The x-rows hold the net force variation until ``M^-1`` is applied. Rows are contiguous in
     the columns (the parameters), so every inner loop runs over the columns and each element's
-    tangent is evaluated once."""
+    tangent is evaluated once. A rate-dependent element adds ``df/dv`` times the velocity rows
+    (the state's v is in m/s: no omega term of its own)."""
     n, ne, nj, ny, nb, npar = layout(ip)
     om = fp[FP_OMEGA]
     d = ip[IP_DRIVE]
     mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
-    mo = FP_HDR + 3 * n * n
     # force variation: -(C dv + K dx), plus the drive's cos(h_k tau) in the F_k columns
     for i in range(n):
         row = nb + i * npar
@@ -216,30 +157,34 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
     for k in range(npar - ny - 1):
         out[nb + d * npar + ny + 1 + k] += np.cos(ip[ho + k] * tau)
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
-        w = u[2 * n + slot] if slot >= 0 else 0.0
-        fx, fw = element_tangent(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2), w, modes[e])
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        fx, fv = E.tangent(et, fp, po, cnt, rel(u, 0, dof, dof2), rel(u, n, dof, dof2), modes, mo)
         rx = nb + dof * npar
-        if dof2 < 0 and slot < 0:     # the common grounded smooth element: one row, no pairs
-            for j in range(npar):
-                out[rx + j] -= fx * u[rx + j]
+        if dof2 < 0 and ws < 0:     # the common grounded element without sliders: one row
+            rv = nb + (n + dof) * npar
+            if fv == 0.0:
+                for j in range(npar):
+                    out[rx + j] -= fx * u[rx + j]
+            else:
+                for j in range(npar):
+                    out[rx + j] -= fx * u[rx + j] + fv * u[rv + j]
             continue
         # sensitivity rows as offsets from row 0 of S: rel() then differences dof and dof2
         sx, sx2 = dof * npar, dof2 * npar if dof2 >= 0 else -1
         sv, sv2 = (n + dof) * npar, (n + dof2) * npar if dof2 >= 0 else -1
-        rw = nb + (2 * n + slot) * npar
-        slips = slot >= 0 and modes[e] != 0
+        units = cnt if ws >= 0 else 0   # the sliders of a slider bank: df/dw_i, their own rows
         for j in range(npar):
-            df = fx * rel(u, nb + j, sx, sx2)
-            if slot >= 0:
-                df += fw * u[rw + j]
-                out[rw + j] = (rel(u, nb + j, sv, sv2) if slips else 0.0) / om
+            df = fx * rel(u, nb + j, sx, sx2) + fv * rel(u, nb + j, sv, sv2)
+            for i in range(units):
+                mode = modes[mo + i]
+                rw = nb + (ws + i) * npar
+                df += E.tangent_w(et, fp, po, cnt, i, mode) * u[rw + j]
+                out[rw + j] = (rel(u, nb + j, sv, sv2) if mode != 0 else 0.0) / om
             out[rx + j] -= df
             if dof2 >= 0:
                 out[nb + dof2 * npar + j] += df
-        if slot >= 0:
-            out[rw + ny] -= out[2 * n + slot] / om  # d/domega of the 1/omega time scale
+        for i in range(units):
+            out[nb + (ws + i) * npar + ny] -= out[ws + i] / om  # d/domega of the 1/omega scale
     # v-rows: M^-1 force variation / omega; x-rows: dv / omega (minus the omega derivative of
     # the time scale in the omega column)
     for i in range(n):
@@ -262,7 +207,7 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
 def rhs(tau, u, fp, ip, modes, out):
     """Equations of motion and (when ``n_p > 0``) variational equations; with
     ``ip[IP_STATE_MODES]`` set, the equations of motion with the modes re-derived from the state
-    at every evaluation (:func:`element_state_mode`; no event location: the vector field is
+    at every evaluation (``shooting._elements``; no event location: the vector field is
     non-smooth inside steps; ``modes`` is not read)."""
     base_rhs(tau, u, fp, ip, modes, out)
     if ip[IP_NPAR] > 0 and ip[IP_STATE_MODES] == 0:
@@ -271,51 +216,89 @@ def rhs(tau, u, fp, ip, modes, out):
 
 @njit(RHS_SIG, cache=True, _nrt=False)
 def events(tau, u, fp, ip, modes, g):
-    """``g[e]``: switching function of element ``e`` in its current mode."""
+    """``g[k]``: switching function of unit ``k`` in its current mode."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
-    mo = FP_HDR + 3 * n * n
     for e in range(ne):
-        et, dof, slot = ip[IP_HDR + e], ip[IP_HDR + ne + e], ip[IP_HDR + 2 * ne + e]
-        dof2 = ip[IP_HDR + 3 * ne + e]
-        w = u[2 * n + slot] if slot >= 0 else 0.0
-        g[e] = element_event(et, fp[mo + 2 * e], fp[mo + 2 * e + 1], rel(u, 0, dof, dof2),
-                             rel(u, n, dof, dof2), w, modes[e])
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        if mo < 0:
+            continue
+        x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
+        for i in range(ip[IP_HDR + B_UNITS * ne + e]):
+            w = u[ws + i] if ws >= 0 else 0.0
+            g[mo + i] = E.event(et, fp, po, cnt, i, x, v, w, modes[mo + i])
 
 
-@njit(APPLY_SIG, cache=True)
-def apply_event(tau, u, fp, ip, modes, k):
-    """Switch element ``k``; with sensitivities, apply the saltation matrix (module docstring)."""
+@njit(cache=True)
+def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
+    """Switch unit ``i`` of element ``e``; with sensitivities, apply the saltation matrix
+    (module docstring)."""
     n, ne, nj, ny, nb, npar = layout(ip)
-    mo = FP_HDR + 3 * n * n
-    et, dof, slot = ip[IP_HDR + k], ip[IP_HDR + ne + k], ip[IP_HDR + 2 * ne + k]
-    dof2 = ip[IP_HDR + 3 * ne + k]
-    w = u[2 * n + slot] if slot >= 0 else 0.0
+    et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+    k = mo + i
+    ws = ws + i if ws >= 0 else -1    # the unit's slider
+    w = u[ws] if ws >= 0 else 0.0
     x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
     old = modes[k]
-    new = element_next_mode(et, x, w, old)
-    if modes.shape[0] >= 2 * ne:  # callers with n_el modes only (no counters) are allowed
-        modes[ne + k] += 1
+    new = E.next_mode(et, x, w, old)
+    nm = ip[IP_NMODE]
+    if modes.shape[0] >= 2 * nm:  # callers with n_m modes only (no counters) are allowed
+        modes[nm + k] += 1
     if npar == 0:
         modes[k] = new
         return
-    gx, gv, gw = element_event_grad(et, fp[mo + 2 * k], fp[mo + 2 * k + 1], x, v, w, old)
-    f_minus = np.empty(nb)
-    f_plus = np.empty(nb)
+    gx, gv, gw = E.event_grad(et, fp, po, cnt, i, x, v, w, old)
     base_rhs(tau, u, fp, ip, modes, f_minus)
     modes[k] = new
     base_rhs(tau, u, fp, ip, modes, f_plus)
     den = gx * rel(f_minus, 0, dof, dof2) + gv * rel(f_minus, n, dof, dof2)
-    if slot >= 0:
-        den += gw * f_minus[2 * n + slot]
+    if ws >= 0:
+        den += gw * f_minus[ws]
     if den == 0.0:
         return  # grazing contact: no transversal crossing, the jump term is undefined
     sx, sx2 = dof * npar, dof2 * npar if dof2 >= 0 else -1
     sv, sv2 = (n + dof) * npar, (n + dof2) * npar if dof2 >= 0 else -1
     for j in range(npar):
         dh = gx * rel(u, nb + j, sx, sx2) + gv * rel(u, nb + j, sv, sv2)
-        if slot >= 0:
-            dh += gw * u[nb + (2 * n + slot) * npar + j]
+        if ws >= 0:
+            dh += gw * u[nb + ws * npar + j]
         fac = dh / den
         for r in range(nb):
             u[nb + r * npar + j] += (f_plus[r] - f_minus[r]) * fac
 
+
+@njit(APPLY_SIG, cache=True)
+def apply_event(tau, u, fp, ip, modes, k):
+    """Switch unit ``k``, then every other unit whose switching function is at or past zero
+    (module docstring), each with its saltation."""
+    n, ne, nj, ny, nb, npar = layout(ip)
+    f_minus = np.empty(nb)
+    f_plus = np.empty(nb)
+    for e in range(ne):
+        mo = ip[IP_HDR + B_MODE * ne + e]
+        units = ip[IP_HDR + B_UNITS * ne + e]
+        if mo >= 0 and mo <= k < mo + units:
+            _switch(tau, u, fp, ip, modes, e, k - mo, f_minus, f_plus)
+    for e in range(ne):
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        if mo < 0:
+            continue
+        for i in range(ip[IP_HDR + B_UNITS * ne + e]):
+            if mo + i == k:
+                continue
+            x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
+            w = u[ws + i] if ws >= 0 else 0.0
+            if E.event(et, fp, po, cnt, i, x, v, w, modes[mo + i]) <= 0.0:
+                _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus)
+
+
+@njit(cache=True)
+def consistent(y, fp, ip, modes, snap):
+    """:func:`shooting._elements.consistent` of every element on the state ``y`` (n_y,) in
+    place, the unit modes into ``modes``; the first element of an unknown code, or -1."""
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
+    for e in range(ne):
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        if not E.consistent(et, fp, po, cnt, rel(y, 0, dof, dof2), rel(y, n, dof, dof2), y, ws,
+                            modes, mo, snap):
+            return e
+    return -1

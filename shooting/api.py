@@ -150,7 +150,7 @@ def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, fo
         phi = modes.phi[:, 0]
         F = 0.0 if force is None else force
         X = -1j * (amplitude if amplitude is not None else 1.0) * phi / phi[d]
-    y0 = np.concatenate([X.real, (1j * omega * X).real, np.zeros(model.n_jenkins)])
+    y0 = np.concatenate([X.real, (1j * omega * X).real, np.zeros(model.n_sliders)])
     forces = np.zeros(len(resonant))
     forces[0] = F
     return OrbitGuess(y0=y0, omega=omega, forces=forces)

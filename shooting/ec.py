@@ -128,7 +128,7 @@ class ShakerModel:
             b[st.edof[e]] = 1.0
             if st.edof2[e] >= 0:
                 b[st.edof2[e]] = -1.0
-            K += (st.epar[e, 0] if st.etype[e] != 0 else 0.0) * np.outer(b, b)
+            K += st.ek0[e] * np.outer(b, b)
         Mi = np.linalg.inv(st.M)
         m = 2 * n + (3 if sh.L > 0 else 2)
         A = np.zeros((m, m))
@@ -218,7 +218,7 @@ def ec_period(model: ShakerModel, y0, omega: float, v, *, harmonics: int,
     ns = n + 3
     u0 = np.zeros(ny + (2 * N + 1) * ns)
     u0[:ny] = y0
-    u, _, stats = integrate(kk.ec_rhs, ks.events, ks.apply_event, model.structure.n_el,
+    u, _, stats = integrate(kk.ec_rhs, ks.events, ks.apply_event, model.structure.n_modes,
                             model.structure.n_y, 0.0, 2.0 * np.pi, u0, fp, ip, modes,
                             options=options)
     q = u[ny:].reshape(2 * N + 1, ns)
@@ -263,7 +263,7 @@ def _scales(model, per: ECPeriod, omega, v, amplitude_ref):
     # |D_m| A + F (N): the fast states carry the round-off of that sum, ~1e-16 of it
     f_arm = abs(sh.k_s1 - omega**2 * sh.m_a + 1j * omega * sh.c_s1) * A + F
     s_st = f_arm / abs(sh.k_s2 + 1j * omega * sh.c_s2)
-    y = np.concatenate([np.full(n, A), np.full(n, A * omega), np.full(st.n_jenkins, A),
+    y = np.concatenate([np.full(n, A), np.full(n, A * omega), np.full(st.n_sliders, A),
                         [s_st, s_st * omega, f_arm / sh.G]])
     return np.concatenate([y, [omega], np.full(2, max(float(np.hypot(*v)), 1e-12))])
 

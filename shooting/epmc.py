@@ -109,7 +109,7 @@ class _Flow:
 
 
 def _free(model, modes0, modes_end):
-    if model.n_jenkins == 0:
+    if model.n_sliders == 0:
         return slice(None), None
     return model.free_mask(modes0, modes_end), model.free_to_full(modes0, modes_end)
 
@@ -207,7 +207,7 @@ def linear_start(system, model: StructureModel, amplitude: float, mode: int = 0)
                          f"cannot normalize the EPMC there")
     omega = float(modes.omega[mode])
     psi = amplitude * phi / phi[model.drive_dof]
-    y0 = np.concatenate([np.zeros(model.n_dof), omega * psi, np.zeros(model.n_jenkins)])
+    y0 = np.concatenate([np.zeros(model.n_dof), omega * psi, np.zeros(model.n_sliders)])
     return EPMCPoint(y0=y0, omega=omega, xi=float(phi @ system.C @ phi))
 
 

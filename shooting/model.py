@@ -2,12 +2,17 @@
 ``shooting._structure`` (see its docstring for the equations and the state layout).
 
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
-one slider position (m) per Jenkins element. ``consistent_state`` projects a state onto the
-admissible set ``|k_T (x - w)| <= F_s`` and returns its modes; ``free_mask`` marks the
-components that are unknowns of the periodicity problem; ``state_from_harmonics`` turns a
-Fourier record into ``y(0)``, each slider at the position the orbit's own history leaves it
-(the play operator ``w_j = clip(w_{j-1}, x_j - F_s/k_T, x_j + F_s/k_T)`` marched through the
-period from ``w = 0`` and then to ``tau = 0`` again).
+one slider position (m) per slider of a slider bank (a Jenkins element has one, an Iwan joint
+one per slider). Each element is described by its properties (``systems.elements``): its
+registry key picks the kernels' code (``shooting._layout.CODES``; a kind the kernels do not
+implement is refused here, before any kernel runs), its ``parameters`` are what the kernels
+read, ``smooth == "switching"`` gives it switching units (the contact one, a slider bank one
+per slider). ``consistent_state`` projects a state onto the admissible set ``|k_i (x - w_i)|
+<= F_i`` and returns the units' modes; ``free_mask`` marks the components that are unknowns of
+the periodicity problem; ``state_from_harmonics`` turns a Fourier record into ``y(0)``, each
+slider at the position the orbit's own history leaves it (the play operator ``w_j =
+clip(w_{j-1}, x_j - F_i/k_i, x_j + F_i/k_i)`` marched through the period from ``w = 0`` and then
+to ``tau = 0`` again).
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ import numpy as np
 
 from systems.errors import InputError, check_int, check_positive
 from systems.fourier import to_samples
-from systems.elements import ContactSpring, CubicSpring, JenkinsElement
+from systems.elements import check_known
 from systems.oscillators import System
 from systems.solution import PeriodicSolution
 
@@ -34,12 +39,18 @@ SLIDER_SAMPLES = 32
 SLIP_SNAP = 1e-8
 
 
+def _int(values) -> np.ndarray:
+    return np.array(values, dtype=np.int64)
+
+
 @dataclass(frozen=True, kw_only=True)
 class StructureModel:
-    """Kernel view of a system. etype, edof, eslot, edof2 : int arrays (n_el,) (type code, DOF,
-    slider slot or -1, second DOF or -1 when grounded: the element acts on ``x[edof] -
-    x[edof2]``).  epar : float (n_el, 2) (cubic ``[k_nl, 0]``, contact ``[k_p, x_g]``, Jenkins
-    ``[k_T, F_s]``)."""
+    """Kernel view of a system (``shooting._layout``). Per element, int arrays (n_el,):
+    etype (code), edof, edof2 (second DOF or -1 when grounded: the element acts on ``x[edof] -
+    x[edof2]``), eslot (first slider or -1), emode (first switching unit or -1), epoff (offset
+    of its parameters in ``epar``), ecount (its count), eunits (switching units); epar : float,
+    every element's ``parameters`` one after the other; esmooth : each element's ``smooth``;
+    ek0 : each element's ``small_amplitude_stiffness`` (N/m)."""
 
     name: str
     M: np.ndarray
@@ -47,56 +58,66 @@ class StructureModel:
     K: np.ndarray
     etype: np.ndarray
     edof: np.ndarray
+    edof2: np.ndarray
     eslot: np.ndarray
+    emode: np.ndarray
+    epoff: np.ndarray
+    ecount: np.ndarray
+    eunits: np.ndarray
     epar: np.ndarray
+    esmooth: tuple
+    ek0: np.ndarray
     drive_dof: int
     response_dof: int
-    edof2: np.ndarray | None = None
 
     def __post_init__(self):
-        if self.edof2 is None:
-            object.__setattr__(self, "edof2", np.full(self.etype.shape, -1, dtype=np.int64))
         # the constant part of the kernel's float parameters, built once
         object.__setattr__(self, "_structure", np.concatenate(
-            [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar.ravel()]))
-        object.__setattr__(self, "_n_jenkins", int(np.sum(self.etype == L.JENKINS)))
-        object.__setattr__(self, "_n_y", 2 * self.M.shape[0] + self._n_jenkins)
-        # the elements that switch (contact, Jenkins), as Python scalars for consistent_state
-        object.__setattr__(self, "_switching", tuple(
-            (e, int(self.etype[e]), int(self.edof[e]), int(self.edof2[e]), int(self.eslot[e]),
-             float(self.epar[e, 0]), float(self.epar[e, 1]))
-            for e in range(self.etype.shape[0]) if self.etype[e] != L.CUBIC))
+            [np.linalg.inv(self.M).ravel(), self.C.ravel(), self.K.ravel(), self.epar]))
+        banks = [e for e in range(self.n_el) if self.eslot[e] >= 0]
+        # per slider: its element, switching unit, stiffness k_i and slip force F_i (N)
+        el = [e for e in banks for _ in range(self.ecount[e])]
+        unit = [self.emode[e] + i for e in banks for i in range(self.ecount[e])]
+        k = [self.epar[self.epoff[e] + i] for e in banks for i in range(self.ecount[e])]
+        f = [self.epar[self.epoff[e] + self.ecount[e] + i] for e in banks for i in range(self.ecount[e])]
+        object.__setattr__(self, "slider_element", _int(el))
+        object.__setattr__(self, "slider_dof", self.edof[_int(el)])
+        object.__setattr__(self, "slider_unit", _int(unit))
+        object.__setattr__(self, "slider_k", np.array(k, dtype=float))
+        object.__setattr__(self, "slider_f", np.array(f, dtype=float))
+        object.__setattr__(self, "_n_y", 2 * self.M.shape[0] + len(el))
+        # the arrays of the kernel of consistent_state (the forces do not enter)
+        object.__setattr__(self, "_static", self.params(1.0, (), (), harmonics=None, sensitivities=False))
         # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
         object.__setattr__(self, "period_maps", {})
 
     @classmethod
     def from_system(cls, system: System) -> "StructureModel":
-        et, dof, dof2, slot, par = [], [], [], [], []
-        nj = 0
+        """The kernels' view of ``system``; ``InputError`` for an element kind the kernels do not
+        implement (``systems.elements.check_known``)."""
+        rows = []
+        nj = nm = npar = 0
         for e in system.elements:
-            dof.append(e.dof)
-            dof2.append(-1 if e.dof2 is None else e.dof2)
-            if isinstance(e, CubicSpring):
-                et.append(L.CUBIC)
-                par.append((e.k_nl, 0.0))
-                slot.append(-1)
-            elif isinstance(e, ContactSpring):
-                et.append(L.CONTACT)
-                par.append((e.k_p, e.x_g))
-                slot.append(-1)
-            elif isinstance(e, JenkinsElement):
-                et.append(L.JENKINS)
-                par.append((e.k_T, e.slip_force))
-                slot.append(nj)
-                nj += 1
-            else:  # System validates its elements; a new type must be taught to the kernels
-                raise InputError(f"shooting does not implement element {type(e).__name__}")
+            check_known(e, L.CODES, "shooting")
+            code = L.CODES[e.kind]
+            p = np.asarray(e.parameters, dtype=float)
+            bank = code in L.SLIDER_BANKS
+            count = p.size // 2 if bank else p.size
+            units = count if bank else (1 if e.smooth == "switching" else 0)
+            rows.append((code, e.dof, -1 if e.dof2 is None else e.dof2, nj if bank else -1,
+                         nm if units else -1, npar, count, units, p, e.smooth,
+                         float(e.small_amplitude_stiffness)))
+            nj += count if bank else 0
+            nm += units
+            npar += p.size
+        col = list(zip(*rows)) if rows else [()] * 11
         return cls(name=system.name, M=np.array(system.M), C=np.array(system.C),
-                   K=np.array(system.K), etype=np.array(et, dtype=np.int64),
-                   edof=np.array(dof, dtype=np.int64), eslot=np.array(slot, dtype=np.int64),
-                   epar=np.array(par, dtype=float).reshape(-1, 2),
-                   drive_dof=system.drive_dof, response_dof=system.response_dof,
-                   edof2=np.array(dof2, dtype=np.int64))
+                   K=np.array(system.K), etype=_int(col[0]), edof=_int(col[1]), edof2=_int(col[2]),
+                   eslot=_int(col[3]), emode=_int(col[4]), epoff=_int(col[5]), ecount=_int(col[6]),
+                   eunits=_int(col[7]),
+                   epar=np.concatenate(col[8]) if rows else np.zeros(0), esmooth=tuple(col[9]),
+                   ek0=np.array(col[10], dtype=float),
+                   drive_dof=system.drive_dof, response_dof=system.response_dof)
 
     @property
     def n_dof(self) -> int:
@@ -107,13 +128,29 @@ class StructureModel:
         return self.etype.shape[0]
 
     @property
-    def n_jenkins(self) -> int:
-        return self._n_jenkins
+    def n_sliders(self) -> int:
+        """Slider states ``n_j`` (every slider of every slider bank)."""
+        return self.slider_element.shape[0]
+
+    @property
+    def n_modes(self) -> int:
+        """Switching units ``n_m``: the modes array is ``2 n_m`` long (modes, event counts)."""
+        return int(self.eunits.sum())
+
+    @property
+    def switching(self) -> bool:
+        """An element with ``smooth == "switching"``: events to locate."""
+        return "switching" in self.esmooth
 
     @property
     def smooth(self) -> bool:
-        """No switching element (contact, Jenkins): the vector field is smooth everywhere."""
-        return not self._switching
+        """No switching element: the vector field is smooth everywhere (C1 at least)."""
+        return not self.switching
+
+    def element_parameters(self, e: int) -> np.ndarray:
+        """Element ``e``'s parameter vector (its ``parameters``)."""
+        end = self.epoff[e + 1] if e + 1 < self.n_el else self.epar.size
+        return self.epar[self.epoff[e]:end]
 
     @property
     def n_y(self) -> int:
@@ -149,16 +186,22 @@ class StructureModel:
         n, ne = self.n_dof, self.n_el
         hk0 = L.IP_HDR + L.IP_EL_BLOCKS * ne
         ip = np.zeros(hk0 + hk.size, dtype=np.int64)
-        ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_jenkins
+        ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_sliders
         ip[L.IP_DRIVE], ip[L.IP_NFORCE], ip[L.IP_NHARM] = self.drive_dof, hk.size, N
         ip[L.IP_NPAR] = self.n_par(hk.size) if sensitivities else 0
-        ip[L.IP_HDR:L.IP_HDR + ne] = self.etype
-        ip[L.IP_HDR + ne:L.IP_HDR + 2 * ne] = self.edof
-        ip[L.IP_HDR + 2 * ne:L.IP_HDR + 3 * ne] = self.eslot
-        ip[L.IP_HDR + 3 * ne:hk0] = self.edof2
+        ip[L.IP_NMODE], ip[L.IP_NEPAR] = self.n_modes, self.epar.size
+        for b, arr in ((L.B_TYPE, self.etype), (L.B_DOF, self.edof), (L.B_SLOT, self.eslot),
+                       (L.B_DOF2, self.edof2), (L.B_MODE, self.emode), (L.B_PAR, self.epoff),
+                       (L.B_COUNT, self.ecount), (L.B_UNITS, self.eunits)):
+            ip[L.IP_HDR + b * ne:L.IP_HDR + (b + 1) * ne] = arr
         ip[hk0:] = hk
         fp = np.concatenate([[omega], self._structure, fc, fs])
         return fp, ip
+
+    def force_offset(self) -> int:
+        """Index in the kernels' ``fp`` of the first forced harmonic's amplitude (after the
+        structure: ``shooting._layout``)."""
+        return L.FP_HDR + 3 * self.n_dof ** 2 + self.epar.size
 
     def state_from_harmonics(self, omega: float, x_cos, x_sin) -> np.ndarray:
         """``y(0)`` (n_y,) of the orbit ``x(tau) = sum_h x_cos[h] cos h tau + x_sin[h] sin h tau``
@@ -172,37 +215,34 @@ class StructureModel:
         h = np.arange(x_cos.shape[0])[:, None]
         x0 = x_cos.sum(axis=0)
         v0 = omega * (h * x_sin).sum(axis=0)
-        w0 = np.zeros(self.n_jenkins)
-        if self.n_jenkins:
+        w0 = np.zeros(self.n_sliders)
+        if self.n_sliders:
             x = to_samples(x_cos, x_sin, SLIDER_SAMPLES * x_cos.shape[0])
-            for e in np.flatnonzero(self.etype == L.JENKINS):
-                k_T, f_s = self.epar[e]
-                w0[self.eslot[e]] = _play_start(self.relative(x, e), f_s / k_T)
+            rel = {}
+            for s, e in enumerate(self.slider_element.tolist()):
+                if e not in rel:
+                    rel[e] = self.relative(x, e)
+                w0[s] = _play_start(rel[e], self.slider_f[s] / self.slider_k[s])
         return np.concatenate([x0, v0, w0])
 
     def consistent_state(self, y0):
-        """Project ``y0`` (n_y,) onto ``|k_T (x - w)| <= F_s`` and return ``(y, modes)``
-        (``modes``: (2 n_el,), the element modes then zeroed event counters).
+        """Project ``y0`` (n_y,) onto ``|k_i (x - w_i)| <= F_i`` and return ``(y, modes)``
+        (``modes``: (2 n_m,), the unit modes then zeroed event counters;
+        ``shooting._elements.consistent``).
 
-        Contact closed iff ``x >= x_g``; a Jenkins element slips iff its spring force is at the
-        slip limit (within ``SLIP_SNAP``) and the mass moves away from the slider."""
+        Contact closed iff ``x >= x_g``; a slider slips iff its spring force is at the slip
+        limit (within ``SLIP_SNAP``) and the mass moves away from the slider."""
         y = np.array(y0, dtype=float)
         if y.shape != (self.n_y,) or not np.isfinite(y).all():
             raise InputError(f"initial state must be finite with shape ({self.n_y},), got {y.shape}")
-        modes = np.zeros(2 * self.n_el, dtype=np.int64)
-        n = self.M.shape[0]
-        for e, etype, dof, dof2, slot, p0, p1 in self._switching:
-            x = float(y[dof] - (y[dof2] if dof2 >= 0 else 0.0))
-            v = float(y[n + dof] - (y[n + dof2] if dof2 >= 0 else 0.0))
-            if etype == L.CONTACT:
-                modes[e] = 1 if x >= p1 else 0
-            else:  # Jenkins
-                iw = 2 * n + slot
-                f = p0 * (x - y[iw])
-                if abs(f) >= p1 or (abs(f) >= p1 * (1.0 - SLIP_SNAP) and v * f > 0.0):
-                    y[iw] = x - np.sign(f) * p1 / p0
-                    if v * f > 0.0:
-                        modes[e] = 1 if f > 0 else -1
+        modes = np.zeros(2 * self.n_modes, dtype=np.int64)
+        if self.n_modes:
+            from . import _structure
+
+            bad = _structure.consistent(y, *self._static, modes, SLIP_SNAP)
+            if bad >= 0:
+                raise InputError(f"shooting's kernels do not implement element {bad}'s code "
+                                 f"{int(self.etype[bad])}")
         return y, modes
 
     def relative(self, x, e: int):
@@ -211,9 +251,9 @@ class StructureModel:
         d2 = self.edof2[e]
         return x[..., self.edof[e]] - (x[..., d2] if d2 >= 0 else 0.0)
 
-    def _slaved(self, e: int, modes0, modes_end) -> bool:
-        """Jenkins element ``e`` slips at ``tau = 0`` and at ``2 pi`` in the same direction."""
-        return modes0[e] != 0 and modes_end[e] == modes0[e]
+    def _slaved(self, unit: int, modes0, modes_end) -> bool:
+        """Slider unit ``unit`` slips at ``tau = 0`` and at ``2 pi`` in the same direction."""
+        return modes0[unit] != 0 and modes_end[unit] == modes0[unit]
 
     def free_mask(self, modes0, modes_end) -> np.ndarray:
         """Bool (n_y,): components of ``y(0)`` that are unknowns of the periodicity problem,
@@ -221,9 +261,9 @@ class StructureModel:
 
         A slider's ``w`` and its periodicity equation leave the problem only where that
         equation holds by itself. Slipping the same way at ``tau = 0`` and at ``2 pi``, the
-        slider is at ``w = x -+ F_s/k_T`` at both ends: ``w(2pi) - w(0) = x(2pi) - x(0)``
+        slider is at ``w = x -+ F_i/k_i`` at both ends: ``w(2pi) - w(0) = x(2pi) - x(0)``
         repeats x's equation (keeping it would make the Jacobian singular), and ``w(0)`` follows
-        ``x(0)``. Stuck for the whole period (no event: ``modes_end[n_el + e] == 0``),
+        ``x(0)``. Stuck for the whole period (no event: ``modes_end[n_m + unit] == 0``),
         ``w(2pi) = w(0)`` for any ``w``, a neutral direction (Floquet multiplier 1) held at its
         value. Any other slider keeps both, also one that slips at ``tau = 0`` and ends the
         period stuck or slipping the other way: its slip at the start says nothing of where it
@@ -232,11 +272,10 @@ class StructureModel:
         with it, Newton moves ``w(0)`` off the slip limit to where the orbit has it stuck.
         """
         mask = np.ones(self.n_y, dtype=bool)
-        ne = self.n_el
-        for e in range(ne):
-            if self.etype[e] == L.JENKINS and (self._slaved(e, modes0, modes_end)
-                                               or (modes0[e] == 0 and modes_end[ne + e] == 0)):
-                mask[2 * self.n_dof + self.eslot[e]] = False
+        nm = self.n_modes
+        for s, m in enumerate(self.slider_unit.tolist()):
+            if self._slaved(m, modes0, modes_end) or (modes0[m] == 0 and modes_end[nm + m] == 0):
+                mask[2 * self.n_dof + s] = False
         return mask
 
     def free_to_full(self, modes0, modes_end) -> np.ndarray:
@@ -244,9 +283,10 @@ class StructureModel:
         ``x`` (``free_mask``)."""
         mask = self.free_mask(modes0, modes_end)
         E = np.eye(self.n_y)[:, mask]
-        for e in range(self.n_el):
-            if self.etype[e] == L.JENKINS and self._slaved(e, modes0, modes_end):
-                E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]] - (E[self.edof2[e]] if self.edof2[e] >= 0 else 0.0)
+        for s, m in enumerate(self.slider_unit.tolist()):
+            if self._slaved(m, modes0, modes_end):
+                e = self.slider_element[s]
+                E[2 * self.n_dof + s] = E[self.edof[e]] - (E[self.edof2[e]] if self.edof2[e] >= 0 else 0.0)
         return E
 
 

@@ -38,7 +38,8 @@ def _kernels():
 class PeriodResult:
     """One period from a consistent initial state.
 
-    y0, y_end : shape (n_y,).  modes0, modes_end : int (2 n_el,), modes then event counts.
+    y0, y_end : shape (n_y,).  modes0, modes_end : int (2 n_m,), the switching units' modes
+    then their event counts.
     x_cos, x_sin : shape (N+1, n).
     sens : shape (n_y, n_p) or None: d y(2pi) / d[y(0), omega, F_1..F_nF] (see
     ``shooting._structure``).  dx_cos, dx_sin : shape (N+1, n, n_p) or None: the same
@@ -116,9 +117,8 @@ class PeriodMap:
         self._coef = np.zeros((2 * N + 1, self._q_index.size))
         ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
         self._funcs = _rk.function_addresses(k.rhs, k.events, k.apply_event)
-        # cubic elements never switch: no switching functions to evaluate at every step
-        switching = bool(np.any(model.etype != L.CUBIC))
-        self._n_ev = model.n_el if options.locate_events and switching else 0
+        # only elements with smooth == "switching" have switching functions to locate
+        self._n_ev = model.n_modes if options.locate_events and model.switching else 0
         self._stats = np.zeros(5, dtype=np.int64)
         scale = np.full((2 * N + 1, 1), 1.0 / np.pi)
         scale[0] = 1.0 / TWO_PI
@@ -223,7 +223,7 @@ def trajectory(model: StructureModel, y0, omega: float, force_harmonics, f_cos, 
     y0, modes = model.consistent_state(y0)
     fp, ip = model.params(omega, force_harmonics, f_cos, harmonics=None, sensitivities=False)
     ip[L.IP_STATE_MODES] = 0 if options.locate_events else 1
-    _, y, stats = integrate(k.rhs, k.events, k.apply_event, model.n_el, model.n_y, 0.0,
+    _, y, stats = integrate(k.rhs, k.events, k.apply_event, model.n_modes, model.n_y, 0.0,
                             float(tau[-1]), np.array(y0), fp, ip, modes, options=options,
                             t_out=tau, n_lead=model.n_y)
     return y, stats

@@ -23,8 +23,6 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import _layout as L
-
 FACTOR = 1e3
 
 
@@ -54,10 +52,9 @@ def structure_scales(model, h_cos, h_sin, omega: float) -> np.ndarray:
     DOF)."""
     s = _weights(h_cos.shape[0]) @ np.hypot(h_cos, h_sin)
     s[1] *= omega
-    if model.n_jenkins == 0:
+    if model.n_sliders == 0:
         return s.ravel()
-    # sliders are numbered in element order (StructureModel.from_system)
-    return np.concatenate([s.ravel(), s[0, model.edof[model.etype == L.JENKINS]]])
+    return np.concatenate([s.ravel(), s[0, model.slider_dof]])
 
 
 @lru_cache(maxsize=16)
@@ -91,6 +88,5 @@ def capture_distance(model, y_start, y_end, samples, decay: float, atol: float) 
     ``|e|`` of the window's start from the orbit, relative to the orbit's size.
     """
     s = 0.5 * (samples.max(axis=0) - samples.min(axis=0))
-    jen = model.etype == L.JENKINS
-    s[2 * model.n_dof + model.eslot[jen]] = s[model.edof[jen]]
+    s[2 * model.n_dof:2 * model.n_dof + model.n_sliders] = s[model.slider_dof]
     return defect(y_start, y_end, (1.0 - decay) * s, (1.0 - decay) * atol)

@@ -141,12 +141,12 @@ class ClosedLoop:
         lay[K.L_FP0], lay[K.L_NPLANT], lay[K.L_RESP], lay[K.L_H] = fp_s.size, n_y, m.response_dof, H
         lay[K.L_T], lay[K.L_CF], lay[K.L_CX] = self.i_t, self.i_cf, self.i_cx
         lay[K.L_Z], lay[K.L_ZA], lay[K.L_NOISE], lay[K.L_NNOISE] = self.i_z, self.i_za, -1, 0
-        lay[K.L_FORCE] = SL.FP_HDR + 3 * m.n_dof ** 2 + 2 * m.n_el
+        lay[K.L_FORCE] = m.force_offset()
         self._lay = lay
         self.ip = np.concatenate([ip_s, lay, [ip_s.size]]).astype(np.int64)
         self.p = loop_parameters(K, self.gains, self.omega0, o)
         self.u = np.zeros(self.n_u)
-        self.modes = np.zeros(m.n_el, dtype=np.int64)
+        self.modes = np.zeros(m.n_modes, dtype=np.int64)
         self._tableau = tableau_arrays(o.tableau)
 
     # --- what the experiment needs to know about the plant -------------------------------
@@ -288,7 +288,7 @@ class ClosedLoop:
         tau1 = tau[-1]
         a, c, b, e, e_aux, dense, order = self._tableau
         n_y = self.model.n_y
-        u = _integrate(K.loop_rhs, events, apply_event, self.model.n_el, n_y, 0.0, tau1,
+        u = _integrate(K.loop_rhs, events, apply_event, self.model.n_modes, n_y, 0.0, tau1,
                        np.ascontiguousarray(self.u), fp, self.ip, self.modes,
                        a, c, b, e, e_aux, dense, order,
                        1e-12, 1e-12, self.p[K.P_STEP], self.p[K.P_STEP], 1 << 40, tau, U, stats)

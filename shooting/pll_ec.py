@@ -126,14 +126,14 @@ class ShakerClosedLoop(ClosedLoop):
         lay[K.L_FP0], lay[K.L_NPLANT], lay[K.L_RESP], lay[K.L_H] = fp_s.size, n_y, st.response_dof, H
         lay[K.L_T], lay[K.L_CF], lay[K.L_CX] = self.i_t, self.i_cf, self.i_cx
         lay[K.L_Z], lay[K.L_ZA], lay[K.L_NOISE], lay[K.L_NNOISE] = self.i_z, self.i_za, -1, 0
-        lay[K.L_FORCE] = SL.FP_HDR + 3 * st.n_dof ** 2 + 2 * st.n_el + 9   # V_c of the EC fp
+        lay[K.L_FORCE] = st.force_offset() + 9   # V_c of the EC fp
         self._lay = lay
         # ip_s ends with the EC kernel's harmonics count (-1, no quadratures): keep it last
         self.ip = np.concatenate([ip_s[:-1], lay, ip_s[-1:]]).astype(np.int64)
         self.p = loop_parameters(K, self.gains, self.omega0, o)
         self.p[K.P_CLOSE_AT] = OPEN_START / self.gains.omega_lp
         self.u = np.zeros(self.n_u)
-        self.modes = np.zeros(st.n_el, dtype=np.int64)
+        self.modes = np.zeros(st.n_modes, dtype=np.int64)
         self._tableau = tableau_arrays(o.tableau)
         self.time_step = self.ec_model.fixed_step(1.0, o.tableau)
         self.last_steps = 0
@@ -260,7 +260,7 @@ class ShakerClosedLoop(ClosedLoop):
             S = self.steps_per_period(float(self._K.frequency(u, lay, self.p)))
             h = 2.0 * np.pi / S
             out = np.zeros((rows.size, self.n_u))
-            u = _integrate(E.ec_loop_rhs, events, apply_event, self.model.n_el, self.model.n_y,
+            u = _integrate(E.ec_loop_rhs, events, apply_event, self.model.n_modes, self.model.n_y,
                            t0, t1, u, fp, self.ip, self.modes, a, c, b, e, e_aux, dense, order,
                            1e-12, 1e-12, h, h, 1 << 40, tau[rows], out, stats)
             U[rows] = out

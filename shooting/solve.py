@@ -128,7 +128,7 @@ class _Equations:
         """``(free, E)``: ``StructureModel.free_mask`` and ``free_to_full`` of a pass; without a
         Jenkins slider every component is free: ``(slice(None), None)`` (views, no copies)."""
         model = self.model
-        if model.n_jenkins == 0:
+        if model.n_sliders == 0:
             return _ALL, None
         return model.free_mask(modes0, modes_end), model.free_to_full(modes0, modes_end)
 

@@ -14,7 +14,7 @@ from systems.errors import InputError
 
 JENKINS = make_system("jenkins")
 MODEL = StructureModel.from_system(JENKINS)
-K_T, F_S = MODEL.epar[0]
+K_T, F_S = MODEL.element_parameters(0)
 DELTA = F_S / K_T  # half-width of the stick band, 3.96 mm
 # the closed forms below are exact on the sample grid (the sine's extrema are samples): round-off
 ROUND_OFF = 1e-12

@@ -59,10 +59,9 @@ def _assert_the_situation_of_the_issue(first):
 def _on_threshold(model: StructureModel, y0):
     """``y0`` with each slider moved onto its slip threshold on the side the mass moves to."""
     y = np.array(y0, dtype=float)
-    for e in np.flatnonzero(model.etype == L.JENKINS):
-        k_T, f_s = model.epar[e]
-        x, v = y[model.edof[e]], y[model.n_dof + model.edof[e]]
-        y[2 * model.n_dof + model.eslot[e]] = x - np.sign(v) * f_s / k_T
+    for s, d in enumerate(model.slider_dof):
+        x, v = y[d], y[model.n_dof + d]
+        y[2 * model.n_dof + s] = x - np.sign(v) * model.slider_f[s] / model.slider_k[s]
     return y
 
 
