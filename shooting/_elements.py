@@ -27,6 +27,10 @@ from numba import njit
 
 from ._layout import CONTACT, CUBIC, IWAN, JENKINS, POLYNOMIAL, QUADRATIC_DAMPER, TANH_COULOMB
 
+# relative to the larger of the slider's position and slip displacement: 64 ulps, above the
+# rounding of k (x - w) and 1e-14 of the smallest slider of the Iwan presets (3e-20 m)
+STICK_MARGIN = 64 * 2.220446049250313e-16
+
 
 @njit(cache=True)
 def slider_state_mode(k, f_s, x, v, w):
@@ -130,15 +134,20 @@ def event_grad(et, fp, po, cnt, i, x, v, w, mode):
 
 
 @njit(cache=True)
-def next_mode(et, x, w, mode):
-    """Mode after the unit's event: the contact toggles; a slider sticks -> slips in the
-    direction of its spring force, slips -> sticks. An unknown code keeps its mode (its NaN
-    switching function never fires)."""
+def switch(et, fp, po, cnt, i, x, u, ws, mode):
+    """Mode after unit ``i``'s event: the contact toggles; a slider (position ``u[ws]``) sticks
+    -> slips in the direction of its spring force, slips -> sticks, put back inside its slip
+    limit by ``STICK_MARGIN`` of its size: its new switching function starts positive (at
+    ``g = 0`` by rounding it might start at ``-0``, and the integrator would miss its next
+    crossing, which can come within the first step: the slider of a 2 um slip displacement on a
+    0.1 mm orbit). An unknown code keeps its mode (its NaN switching function never fires)."""
     if et == CONTACT:
         return 1 - mode
     if et == JENKINS or et == IWAN:
         if mode == 0:
-            return 1 if x - w >= 0.0 else -1
+            return 1 if x - u[ws] >= 0.0 else -1
+        d = fp[po + cnt + i] / fp[po + i]
+        u[ws] = x - mode * (d - STICK_MARGIN * max(abs(x), abs(u[ws]), d))
         return 0
     return mode
 

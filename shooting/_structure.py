@@ -239,16 +239,15 @@ def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
     w = u[ws] if ws >= 0 else 0.0
     x, v = rel(u, 0, dof, dof2), rel(u, n, dof, dof2)
     old = modes[k]
-    new = E.next_mode(et, x, w, old)
     nm = ip[IP_NMODE]
     if modes.shape[0] >= 2 * nm:  # callers with n_m modes only (no counters) are allowed
         modes[nm + k] += 1
     if npar == 0:
-        modes[k] = new
+        modes[k] = E.switch(et, fp, po, cnt, i, x, u, ws, old)
         return
     gx, gv, gw = E.event_grad(et, fp, po, cnt, i, x, v, w, old)
     base_rhs(tau, u, fp, ip, modes, f_minus)
-    modes[k] = new
+    modes[k] = E.switch(et, fp, po, cnt, i, x, u, ws, old)
     base_rhs(tau, u, fp, ip, modes, f_plus)
     den = gx * rel(f_minus, 0, dof, dof2) + gv * rel(f_minus, n, dof, dof2)
     if ws >= 0:
