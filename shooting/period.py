@@ -130,7 +130,8 @@ class PeriodMap:
         # equations ride along (a Newton step needs a far less accurate Jacobian than residual;
         # Duffing at 1e-12: 46 steps instead of 59). With switching elements the sensitivities
         # jump at every event and Newton's path near grazing and slip onset depends on them:
-        # their error keeps its share of the step control.
+        # their error keeps its share of the step control. (A C1 element's kink is not located:
+        # the quadratic damper's df/dv = 2 c_q |v| costs the riding sensitivities ~2e-6.)
         n_err = ny if model.smooth else self._u0.size
         self._tail = (*_tableau_arrays(options.tableau), options.rtol, options.atol, h0,
                       options.fixed_step or 0.0, options.max_steps, n_err, np.zeros(0),
