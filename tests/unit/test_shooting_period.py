@@ -2,9 +2,13 @@
 Floquet multipliers of a linear oscillator against the closed form."""
 import numpy as np
 import pytest
+from numba import njit
 
+from shooting import _layout as L
+from shooting._rk import APPLY_SIG
+from shooting._structure import apply_event
 from shooting.floquet import is_stable, multipliers
-from shooting.integrator import IntegratorOptions
+from shooting.integrator import IntegratorOptions, integrate
 from shooting.model import StructureModel
 from shooting.period import period_map
 from systems import make_system
@@ -49,17 +53,54 @@ def test_sensitivities_match_finite_differences(name):
     assert np.abs(J - Ja).max() < FD_TOL * max(1.0, np.abs(J).max())
 
 
+@njit(APPLY_SIG)
+def _apply_without_jump(tau, u, fp, ip, modes, k):
+    """``shooting._structure.apply_event`` with the saltation left out (the mode switches, the
+    sensitivities pass the event unchanged)."""
+    ip0 = ip.copy()
+    ip0[L.IP_NPAR] = 0
+    apply_event(tau, u, fp, ip0, modes, k)
+
+
 def test_saltation_matters_for_jenkins():
-    # without the jump term the w-row of the monodromy would differ: the FD check above is
-    # sensitive to it (stick -> slip changes w' from 0 to x')
+    """From a slipping start (the slider on its limit, the mass moving away): the monodromy in
+    the free coordinates (``w`` follows ``x``) matches central differences of the period map
+    with the jump term at stick -> slip (``w'`` from 0 to ``x'``), and fails without it
+    (measured: 3e-10 with it, 0.12 without, of entries up to 0.67)."""
     model = StructureModel.from_system(make_system("jenkins"))
-    r = period_map(model, [0.0, 0.3, 0.0], 3.0, (1,), [0.2], harmonics=1, sensitivities=True,
-                   options=OPT)
-    # a slider slipping at the end of the period follows x: dw(T) = dx(T)
-    if r.modes_end[0] != 0:
-        assert np.allclose(r.monodromy[2], r.monodromy[0], atol=1e-9)
-    else:
-        pytest.skip("slider stuck at the end of this period")
+    k_T, f_s = model.element_parameters(0)
+    y0 = np.array([f_s / k_T + 1e-3, 0.3, 0.0])    # the spring beyond the slip force: projected
+    om, F = 3.0, 0.2
+    r = period_map(model, y0, om, (1,), [F], harmonics=1, sensitivities=True, options=OPT)
+    assert r.modes0[0] == 1                          # it slips at tau = 0 ...
+    assert r.modes_end[model.n_modes] >= 2           # ... sticks and slips again
+    # the directions along which the start keeps slipping: x(0) carrying w(0) along; v(0)
+    E = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+
+    def y_end(y):
+        return period_map(model, y, om, (1,), [F], harmonics=1, sensitivities=False,
+                          options=OPT).y_end
+
+    fd = np.empty((model.n_y, 2))
+    for j in range(2):   # along the directions: the slider stays on its limit (SLIP_SNAP)
+        e = FD_STEP * E[:, j]
+        fd[:, j] = (y_end(r.y0 + e) - y_end(r.y0 - e)) / (2 * FD_STEP)
+    with_jump = r.monodromy @ E
+    assert np.abs(with_jump - fd).max() < FD_TOL * np.abs(fd).max()
+
+    from shooting import _structure
+
+    fp, ip = model.params(om, (1,), [F], harmonics=None, sensitivities=True)
+    u0 = np.zeros(model.n_y * (1 + model.n_par(1)))
+    u0[:model.n_y] = r.y0
+    u0[model.n_y:].reshape(model.n_y, -1)[:, :model.n_y] = np.eye(model.n_y)
+    modes = model.consistent_state(r.y0)[1]
+    u, _, stats = integrate(_structure.rhs, _structure.events, _apply_without_jump,
+                            model.n_modes, model.n_y, 0.0, 2 * np.pi, u0, fp, ip, modes,
+                            options=OPT)
+    assert stats.ok and np.allclose(u[:model.n_y], r.y_end, rtol=0.0, atol=1e-11)
+    without_jump = u[model.n_y:].reshape(model.n_y, -1)[:, :model.n_y] @ E
+    assert np.abs(without_jump - fd).max() > 1e3 * FD_TOL * np.abs(fd).max()
 
 
 def test_floquet_multipliers_of_linear_oscillator():
