@@ -189,7 +189,8 @@ def control_rates(tau, u, fp, out, lay, p, fm, xm, inv_om):
 @njit(RHS_SIG, cache=True, _nrt=False)
 def loop_rhs(tau, u, fp, ip, modes, out):
     """Closed-loop ``du/dtau``. The plant rows come from ``shooting._structure.base_rhs`` (the
-    same force laws as shooting) with the current ``Omega`` and ``F`` written into its slots of
+    same element laws as shooting, ``shooting._elements``; numba's cache does not see a change
+    of these inlined kernels: a change of their layout must touch this file too) with the current ``Omega`` and ``F`` written into its slots of
     ``fp`` (the frequency and the first-harmonic cosine force)."""
     lay, p = _views(fp, ip)
     om = frequency(u, lay, p)
