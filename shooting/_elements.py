@@ -4,6 +4,10 @@ code the kernels do not know (a NaN force, tangent and switching function: the i
 error norm is then NaN, it rejects the step down to ``STATUS_STEP_TOO_SMALL`` and the orbit
 solver reports ``NOT_FINITE``; never another element's physics).
 
+The hot laws are inlined into the kernels of ``shooting._structure`` (and through them the PLL's
+and the shaker's): numba's cache keys a kernel on its own file only, so a change here needs a
+fresh cache (delete the ``__pycache__/*.nbi`` of those modules) until their files change too.
+
 Arguments: ``et`` the code (``shooting._layout``), ``fp[po:]`` the element's parameter vector
 (``systems.elements``, its ``parameters``), ``cnt`` its count (``_layout``), ``x`` and ``v``
 its displacement (m) and velocity (m/s), ``i`` a switching unit of the element (a slider of a
@@ -42,7 +46,7 @@ def slider_state_mode(k, f_s, x, v, w):
     return 0
 
 
-@njit(cache=True)
+@njit(inline="always")
 def force(et, fp, po, cnt, x, v, u, ws, modes, mo, derive, out, om):
     """Restoring force (N). A slider bank reads its sliders ``w_i = u[ws + i]`` in modes
     ``modes[mo + i]`` (``derive``: from the state, :func:`state_mode`) and writes their rates
@@ -72,7 +76,7 @@ def force(et, fp, po, cnt, x, v, u, ws, modes, mo, derive, out, om):
     return math.nan
 
 
-@njit(cache=True)
+@njit(inline="always")
 def tangent(et, fp, po, cnt, x, v, modes, mo):
     """``(df/dx, df/dv)`` of :func:`force` in the current modes (a slider bank's ``df/dw_i``:
     :func:`tangent_w`)."""
@@ -99,7 +103,7 @@ def tangent(et, fp, po, cnt, x, v, modes, mo):
     return math.nan, math.nan
 
 
-@njit(cache=True)
+@njit(inline="always")
 def tangent_w(et, fp, po, cnt, i, mode):
     """``df/dw_i`` of slider ``i`` of a slider bank in ``mode`` (0 while it slips)."""
     if et == JENKINS or et == IWAN:
@@ -107,7 +111,7 @@ def tangent_w(et, fp, po, cnt, i, mode):
     return math.nan
 
 
-@njit(cache=True)
+@njit(inline="always")
 def event(et, fp, po, cnt, i, x, v, w, mode):
     """Switching function of unit ``i`` in its ``mode``; positive inside the mode."""
     if et == CONTACT:
