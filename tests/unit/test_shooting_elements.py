@@ -1,4 +1,4 @@
-"""The element kit in shooting's kernels (``shooting._elements``): every law's tangent against
+"""The element kit in shooting's kernels (``shooting.plant._elements``): every law's tangent against
 central differences of its force, the period map's sensitivities of a system with each new
 element against central differences of the map, the new laws against the old ones where they
 coincide (a polynomial spring that is the cubic one; an Iwan joint that is a set of Jenkins
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import shooting
-from shooting import _elements as E
-from shooting import _layout as L
-from shooting.integrator import IntegratorOptions
-from shooting.model import StructureModel, model_of
-from shooting.period import PeriodMap, period_map
+from shooting.plant import _elements as E
+from shooting.plant import _layout as L
+from shooting.engine.integrator import IntegratorOptions
+from shooting.plant.model import StructureModel, model_of
+from shooting.orbit.period import PeriodMap, period_map
 from systems import (CubicSpring, InputError, IwanJoint, JenkinsElement, PolynomialSpring,
                      QuadraticDamper, Status, System, TanhCoulomb, make_system)
 
@@ -25,7 +25,7 @@ FD_STEP = 1e-6
 FD_TOL = 1e-7
 # the quadratic damper's df/dv = 2 c_q |v| has a kink at v = 0 that the integrator does not
 # locate, and the sensitivities of a smooth model ride along outside the step control
-# (shooting.period): measured 1.6e-6 relative; without df/dv the error is ~c_q |v| ~ 1e-2
+# (shooting.orbit.period): measured 1.6e-6 relative; without df/dv the error is ~c_q |v| ~ 1e-2
 FD_TOL_KINK = 1e-5
 # shooting's Newton tolerance (1e-10) on both orbits, the integrator at 1e-12
 SAME_ORBIT_CUBIC = 1e-12
@@ -93,7 +93,7 @@ def test_kernel_final_branch_fails_loudly():
     pm = PeriodMap(model, (1,), harmonics=1, sensitivities=True, options=IntegratorOptions())
     pm.run([0.1, 0.0], 1.0, [0.01])
     assert not pm.ok and pm.stats.status != 0
-    from shooting.solve import OrbitGuess, phase_resonance
+    from shooting.orbit.solve import OrbitGuess, phase_resonance
     res = phase_resonance(model, (1,), OrbitGuess(y0=np.array([0.1, 0.0]), omega=1.0,
                                                   forces=np.array([0.01])),
                           integrator=IntegratorOptions(), newton_tol=1e-10, max_iterations=5,

@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 from numba import njit
 
-from shooting import _layout as L
-from shooting._rk import APPLY_SIG
-from shooting._structure import apply_event
-from shooting.floquet import is_stable, multipliers
-from shooting.integrator import IntegratorOptions, integrate
-from shooting.model import StructureModel
-from shooting.period import period_map
+from shooting.engine._rk import APPLY_SIG
+from shooting.engine.integrator import IntegratorOptions, integrate
+from shooting.orbit.floquet import is_stable, multipliers
+from shooting.orbit.period import period_map
+from shooting.plant import _layout as L
+from shooting.plant._structure import apply_event
+from shooting.plant.model import StructureModel
 from systems import make_system
 from systems.errors import InputError
 
@@ -55,7 +55,7 @@ def test_sensitivities_match_finite_differences(name):
 
 @njit(APPLY_SIG)
 def _apply_without_jump(tau, u, fp, ip, modes, k):
-    """``shooting._structure.apply_event`` with the saltation left out (the mode switches, the
+    """``shooting.plant._structure.apply_event`` with the saltation left out (the mode switches, the
     sensitivities pass the event unchanged)."""
     ip0 = ip.copy()
     ip0[L.IP_NPAR] = 0
@@ -88,7 +88,7 @@ def test_saltation_matters_for_jenkins():
     with_jump = r.monodromy @ E
     assert np.abs(with_jump - fd).max() < FD_TOL * np.abs(fd).max()
 
-    from shooting import _structure
+    from shooting.plant import _structure
 
     fp, ip = model.params(om, (1,), [F], harmonics=None, sensitivities=True)
     u0 = np.zeros(model.n_y * (1 + model.n_par(1)))

@@ -1,5 +1,5 @@
-"""Index layout of the parameter arrays ``fp`` / ``ip`` shared by ``shooting.model`` (which
-writes them) and the kernels of ``shooting._structure`` and ``shooting._elements`` (which read
+"""Index layout of the parameter arrays ``fp`` / ``ip`` shared by ``shooting.plant.model`` (which
+writes them) and the kernels of ``shooting.plant._structure`` and ``shooting.plant._elements`` (which read
 them); no numba here.
 
 ``ip = [n_dof, n_el, n_j, drive_dof, n_F, N, n_p, state_modes, n_m, n_epar, etype (n_el),
@@ -18,7 +18,7 @@ units in all; the modes array is ``[mode of each unit (n_m), event count of each
 ``n_p = 0`` disables the variational equations; ``state_modes = 1`` re-derives the modes from
 the state at every evaluation instead of locating events. ``N`` records the harmonics of the
 caller's Fourier quadrature (-1: none); the kernels do not read it (the quadrature is the
-integrator's, ``shooting._rk.integrate_fourier``).
+integrator's, ``shooting.engine._rk.integrate_fourier``).
 """
 CUBIC, CONTACT, JENKINS, QUADRATIC_DAMPER, POLYNOMIAL, TANH_COULOMB, IWAN = range(7)
 # the element kinds of systems.elements that the kernels implement, by registry key

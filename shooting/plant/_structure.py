@@ -1,5 +1,5 @@
 """numba kernels of the structural model in normalized time ``tau = omega t`` (one period is
-``tau in [0, 2 pi]``), for ``shooting._rk.integrate``.
+``tau in [0, 2 pi]``), for ``shooting.engine._rk.integrate``.
 
 State ``u = [x (n), v (n), w (n_j), S (n_y n_p)]`` with ``v = dx/dt`` in m/s:
 
@@ -11,12 +11,12 @@ position ``w`` as a state). ``S`` (``n_b = n_y = 2n + n_j`` rows, row-major) hol
 sensitivities of ``y`` to the ``n_p = 2n + n_j + 1 + n_F`` parameters ``[y(0), omega,
 F_1..F_nF]`` (the variational equations; ``S(0) = [I 0]``). The Fourier coefficients of ``x``
 and of its sensitivity rows are quadratures of the dense output done by the integrator
-(``shooting._rk.integrate_fourier``), not states: they stay out of the step-size control.
+(``shooting.engine._rk.integrate_fourier``), not states: they stay out of the step-size control.
 
 Element laws in the element's displacement ``x`` (``x_dof``, or ``x_dof - x_dof2`` for an element
 between two DOFs; its force acts on ``dof`` and, opposite, on ``dof2``) and velocity ``v``
 (restoring force ``f_e(x, v)``, with the discrete modes fixed inside a step): one place per
-element, ``shooting._elements``. The switching elements have switching units (the contact one,
+element, ``shooting.plant._elements``. The switching elements have switching units (the contact one,
 a slider bank one per slider), each with its own mode, switching function and event.
 
 An event switches the unit's mode and, with sensitivities, applies the saltation matrix
@@ -26,7 +26,7 @@ switching function is at or past zero after an event switch with it (with their 
 the sliders of one displacement that slip together stop together at ``v = 0``, and the event
 located for one of them leaves the others on the far side of their common root.
 
-Parameter layout (``fp`` float, ``ip`` int): ``shooting._layout``. ``modes`` has ``n_m``
+Parameter layout (``fp`` float, ``ip`` int): ``shooting.plant._layout``. ``modes`` has ``n_m``
 entries (the unit modes) or ``2 n_m``: then ``apply_event`` also counts each unit's events in
 the second half.
 """
@@ -37,7 +37,7 @@ from . import _elements as E
 from ._layout import (B_COUNT, B_DOF, B_DOF2, B_MODE, B_PAR, B_SLOT, B_TYPE, B_UNITS, FP_HDR,
                       FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NEPAR,
                       IP_NFORCE, IP_NJEN, IP_NMODE, IP_NPAR, IP_STATE_MODES)
-from ._rk import APPLY_SIG, RHS_SIG
+from ..engine._rk import APPLY_SIG, RHS_SIG
 
 
 @njit(cache=True)
@@ -52,7 +52,7 @@ def layout(ip):
 @njit(inline="always")
 def element(ip, e):
     """``(code, dof, dof2, slot, first unit, parameter offset in fp, count)`` of element ``e``
-    (``shooting._layout``); ``slot`` is the state index ``2 n + eslot`` of its first slider."""
+    (``shooting.plant._layout``); ``slot`` is the state index ``2 n + eslot`` of its first slider."""
     ne = ip[IP_NEL]
     b = IP_HDR + e
     slot = ip[b + B_SLOT * ne]
@@ -202,12 +202,12 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
         out[row + ny] -= out[i] / om
 
 
-# rhs and events run without reference counting (see shooting._rk.hot): they allocate nothing
+# rhs and events run without reference counting (see shooting.engine._rk.hot): they allocate nothing
 @njit(RHS_SIG, cache=True, _nrt=False)
 def rhs(tau, u, fp, ip, modes, out):
     """Equations of motion and (when ``n_p > 0``) variational equations; with
     ``ip[IP_STATE_MODES]`` set, the equations of motion with the modes re-derived from the state
-    at every evaluation (``shooting._elements``; no event location: the vector field is
+    at every evaluation (``shooting.plant._elements``; no event location: the vector field is
     non-smooth inside steps; ``modes`` is not read)."""
     base_rhs(tau, u, fp, ip, modes, out)
     if ip[IP_NPAR] > 0 and ip[IP_STATE_MODES] == 0:
@@ -292,7 +292,7 @@ def apply_event(tau, u, fp, ip, modes, k):
 
 @njit(cache=True)
 def consistent(y, fp, ip, modes, snap):
-    """:func:`shooting._elements.consistent` of every element on the state ``y`` (n_y,) in
+    """:func:`shooting.plant._elements.consistent` of every element on the state ``y`` (n_y,) in
     place, the unit modes into ``modes``; the first element of an unknown code, or -1."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     for e in range(ne):

@@ -4,11 +4,11 @@ code the kernels do not know (a NaN force, tangent and switching function: the i
 error norm is then NaN, it rejects the step down to ``STATUS_STEP_TOO_SMALL`` and the orbit
 solver reports ``NOT_FINITE``; never another element's physics).
 
-The hot laws are inlined into the kernels of ``shooting._structure`` (and through them the PLL's
+The hot laws are inlined into the kernels of ``shooting.plant._structure`` (and through them the PLL's
 and the shaker's): numba's cache keys a kernel on its own file only, so a change here needs a
 fresh cache (delete the ``__pycache__/*.nbi`` of those modules) until their files change too.
 
-Arguments: ``et`` the code (``shooting._layout``), ``fp[po:]`` the element's parameter vector
+Arguments: ``et`` the code (``shooting.plant._layout``), ``fp[po:]`` the element's parameter vector
 (``systems.elements``, its ``parameters``), ``cnt`` its count (``_layout``), ``x`` and ``v``
 its displacement (m) and velocity (m/s), ``i`` a switching unit of the element (a slider of a
 slider bank), ``w`` that unit's slider position (m), ``mode`` its mode.
@@ -159,7 +159,7 @@ def switch(et, fp, po, cnt, i, x, u, ws, mode):
 @njit(cache=True)
 def consistent(et, fp, po, cnt, x, v, y, ws, modes, mo, snap):
     """Project the element's sliders ``y[ws + i]`` onto ``|k_i (x - w_i)| <= F_i`` and write
-    its modes ``modes[mo + i]`` (``shooting.model.StructureModel.consistent_state``): contact
+    its modes ``modes[mo + i]`` (``shooting.plant.model.StructureModel.consistent_state``): contact
     closed iff ``x >= x_g``; a slider beyond its slip force (or within ``snap`` of it, moving
     outward) is moved onto it and slips iff the mass moves away from it. False for an unknown
     code."""

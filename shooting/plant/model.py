@@ -1,10 +1,10 @@
 """A ``systems.System`` as the float / int parameter arrays of the kernels in
-``shooting._structure`` (see its docstring for the equations and the state layout).
+``shooting.plant._structure`` (see its docstring for the equations and the state layout).
 
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
 one slider position (m) per slider of a slider bank (a Jenkins element has one, an Iwan joint
 one per slider). Each element is described by its properties (``systems.elements``): its
-registry key picks the kernels' code (``shooting._layout.CODES``; a kind the kernels do not
+registry key picks the kernels' code (``shooting.plant._layout.CODES``; a kind the kernels do not
 implement is refused here, before any kernel runs), its ``parameters`` are what the kernels
 read, ``smooth == "switching"`` gives it switching units (the contact one, a slider bank one
 per slider). ``consistent_state`` projects a state onto the admissible set ``|k_i (x - w_i)|
@@ -45,7 +45,7 @@ def _int(values) -> np.ndarray:
 
 @dataclass(frozen=True, kw_only=True)
 class StructureModel:
-    """Kernel view of a system (``shooting._layout``). Per element, int arrays (n_el,):
+    """Kernel view of a system (``shooting.plant._layout``). Per element, int arrays (n_el,):
     etype (code), edof, edof2 (second DOF or -1 when grounded: the element acts on ``x[edof] -
     x[edof2]``), eslot (first slider or -1), emode (first switching unit or -1), epoff (offset
     of its parameters in ``epar``), ecount (its count), eunits (switching units); epar : float,
@@ -88,7 +88,7 @@ class StructureModel:
         object.__setattr__(self, "_n_y", 2 * self.M.shape[0] + len(el))
         # the arrays of the kernel of consistent_state (the forces do not enter)
         object.__setattr__(self, "_static", self.params(1.0, (), (), harmonics=None, sensitivities=False))
-        # prepared period maps (shooting.period.PeriodMap) by their settings, reused by Newton
+        # prepared period maps (shooting.orbit.period.PeriodMap) by their settings, reused by Newton
         object.__setattr__(self, "period_maps", {})
 
     @classmethod
@@ -200,7 +200,7 @@ class StructureModel:
 
     def force_offset(self) -> int:
         """Index in the kernels' ``fp`` of the first forced harmonic's amplitude (after the
-        structure: ``shooting._layout``)."""
+        structure: ``shooting.plant._layout``)."""
         return L.FP_HDR + 3 * self.n_dof ** 2 + self.epar.size
 
     def state_from_harmonics(self, omega: float, x_cos, x_sin) -> np.ndarray:
@@ -228,7 +228,7 @@ class StructureModel:
     def consistent_state(self, y0):
         """Project ``y0`` (n_y,) onto ``|k_i (x - w_i)| <= F_i`` and return ``(y, modes)``
         (``modes``: (2 n_m,), the unit modes then zeroed event counters;
-        ``shooting._elements.consistent``).
+        ``shooting.plant._elements.consistent``).
 
         Contact closed iff ``x >= x_g``; a slider slips iff its spring force is at the slip
         limit (within ``SLIP_SNAP``) and the mass moves away from the slider."""
