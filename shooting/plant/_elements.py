@@ -138,22 +138,30 @@ def event_grad(et, fp, po, cnt, i, x, v, w, mode):
 
 
 @njit(cache=True)
-def switch(et, fp, po, cnt, i, x, u, ws, mode):
-    """Mode after unit ``i``'s event: the contact toggles; a slider (position ``u[ws]``) sticks
-    -> slips in the direction of its spring force, slips -> sticks, put back inside its slip
-    limit by ``STICK_MARGIN`` of its size: its new switching function starts positive (at
-    ``g = 0`` by rounding it might start at ``-0``, and the integrator would miss its next
-    crossing, which can come within the first step: the slider of a 2 um slip displacement on a
-    0.1 mm orbit). An unknown code keeps its mode (its NaN switching function never fires)."""
+def switch(et, x, w, mode):
+    """Mode after unit ``i``'s event: the contact toggles; a slider sticks -> slips in the
+    direction of its spring force, slips -> sticks. An unknown code keeps its mode (its NaN
+    switching function never fires)."""
     if et == CONTACT:
         return 1 - mode
     if et == JENKINS or et == IWAN:
         if mode == 0:
-            return 1 if x - u[ws] >= 0.0 else -1
-        d = fp[po + cnt + i] / fp[po + i]
-        u[ws] = x - mode * (d - STICK_MARGIN * max(abs(x), abs(u[ws]), d))
+            return 1 if x - w >= 0.0 else -1
         return 0
     return mode
+
+
+@njit(cache=True)
+def inside(et, fp, po, cnt, i, x, u, ws, mode):
+    """After an event (``shooting.plant._structure.apply_event``): a slider that sticks now
+    (position ``u[ws]``) is put back inside its slip limit by ``STICK_MARGIN`` of its size, so
+    that its switching function starts positive. At ``g = 0`` by rounding it may start at
+    ``-0``, and its next crossing, which can come within the first step (the slider of a 2 um
+    slip displacement on a 0.1 mm orbit), would be missed."""
+    if (et == JENKINS or et == IWAN) and mode == 0:
+        d = fp[po + cnt + i] / fp[po + i]
+        s = 1.0 if x - u[ws] >= 0.0 else -1.0
+        u[ws] = x - s * (d - STICK_MARGIN * max(abs(x), abs(u[ws]), d))
 
 
 @njit(cache=True)

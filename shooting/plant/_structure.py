@@ -243,11 +243,11 @@ def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
     if modes.shape[0] >= 2 * nm:  # callers with n_m modes only (no counters) are allowed
         modes[nm + k] += 1
     if npar == 0:
-        modes[k] = E.switch(et, fp, po, cnt, i, x, u, ws, old)
+        modes[k] = E.switch(et, x, w, old)
         return
     gx, gv, gw = E.event_grad(et, fp, po, cnt, i, x, v, w, old)
     base_rhs(tau, u, fp, ip, modes, f_minus)
-    modes[k] = E.switch(et, fp, po, cnt, i, x, u, ws, old)
+    modes[k] = E.switch(et, x, w, old)
     base_rhs(tau, u, fp, ip, modes, f_plus)
     den = gx * rel(f_minus, 0, dof, dof2) + gv * rel(f_minus, n, dof, dof2)
     if ws >= 0:
@@ -268,14 +268,19 @@ def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
 @njit(APPLY_SIG, cache=True)
 def apply_event(tau, u, fp, ip, modes, k):
     """Switch unit ``k``, then every other unit whose switching function is at or past zero
-    (module docstring), each with its saltation."""
+    (module docstring), each with its saltation; the sliders among them that stick now start
+    inside their slip limits (``shooting.plant._elements.inside``): the integrator's search for
+    a rebound of the located unit's switching function from zero, over the kink of
+    ``|k (x - w)|``, missed the 2 um slider of the Iwan preset, and a lone slider among six
+    Jenkins elements, re-slipping inside the first step."""
     n, ne, nj, ny, nb, npar = layout(ip)
     f_minus = np.empty(nb)
     f_plus = np.empty(nb)
+    switched = np.zeros(ip[IP_NMODE], dtype=np.bool_)
+    switched[k] = True
     for e in range(ne):
         mo = ip[IP_HDR + B_MODE * ne + e]
-        units = ip[IP_HDR + B_UNITS * ne + e]
-        if mo >= 0 and mo <= k < mo + units:
+        if mo >= 0 and mo <= k < mo + ip[IP_HDR + B_UNITS * ne + e]:
             _switch(tau, u, fp, ip, modes, e, k - mo, f_minus, f_plus)
     for e in range(ne):
         et, dof, dof2, ws, mo, po, cnt = element(ip, e)
@@ -288,6 +293,15 @@ def apply_event(tau, u, fp, ip, modes, k):
             w = u[ws + i] if ws >= 0 else 0.0
             if E.event(et, fp, po, cnt, i, x, v, w, modes[mo + i]) <= 0.0:
                 _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus)
+                switched[mo + i] = True
+    for e in range(ne):
+        et, dof, dof2, ws, mo, po, cnt = element(ip, e)
+        if mo < 0 or ws < 0:
+            continue
+        x = rel(u, 0, dof, dof2)
+        for i in range(cnt):
+            if switched[mo + i]:
+                E.inside(et, fp, po, cnt, i, x, u, ws + i, modes[mo + i])
 
 
 @njit(cache=True)

@@ -91,11 +91,13 @@ def test_failed_shooting_solve_says_where_its_continuation_stopped(capsys):
 
 def test_failed_pll_solve_gives_the_reason_and_no_fabricated_numbers(capsys):
     """Jenkins at F1 = 0.5 N, past the saturation of its phase-resonant force: the PLL's
-    frequency runs to the band edge; there is no orbit, so no numbers."""
+    frequency runs to the band edge; there is no orbit, so no numbers. (The range is the
+    run's: 0.642044 rad/s at its 128 steps a period, 0.642039 at 512 and 2048; 0.479285 before
+    the slider that sticks started inside its slip limit, shooting.plant._elements.inside.)"""
     assert main(["solve", "jenkins", "--solver", "pll", "--force", "0.5"]) == 1
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].endswith("NOT CONVERGED: frequency left the allowed band: Omega reached the band edge "
-                             "(0.357071..0.479285 rad/s)")
+                             "(0.357071..0.642044 rad/s)")
     assert lines[1:] == ["  no last iterate: the solver ended without an orbit"]
 
 

@@ -85,8 +85,7 @@ def test_kernel_final_branch_fails_loudly():
     assert np.isnan(E.event(unknown, np.ones(2), 0, 1, 0, 0.1, 0.2, 0.0, 0))
     assert np.isnan(E.event_grad(unknown, np.ones(2), 0, 1, 0, 0.1, 0.2, 0.0, 0)).all()
     assert np.isnan(E.tangent_w(unknown, np.ones(2), 0, 1, 0, 0))
-    u = np.zeros(2)
-    assert E.switch(unknown, np.ones(2), 0, 1, 0, 0.1, u, 0, 1) == 1 and not u.any()
+    assert E.switch(unknown, 0.1, 0.0, 1) == 1
     assert not E.consistent(unknown, np.ones(2), 0, 1, 0.1, 0.2, np.zeros(2), 0, np.zeros(2, dtype=np.int64), 0, 0.0)
     model = StructureModel.from_system(make_system("duffing"))
     object.__setattr__(model, "etype", np.array([unknown]))  # past the guard of from_system
