@@ -34,9 +34,9 @@ import numpy as np
 from numba import njit
 
 from . import _elements as E
-from ._layout import (B_COUNT, B_DOF, B_DOF2, B_MODE, B_PAR, B_SLOT, B_TYPE, B_UNITS, FP_HDR,
-                      FP_OMEGA, IP_DRIVE, IP_EL_BLOCKS, IP_HDR, IP_NDOF, IP_NEL, IP_NEPAR,
-                      IP_NFORCE, IP_NJEN, IP_NMODE, IP_NPAR, IP_STATE_MODES)
+from ._layout import (B_MODE, B_UNITS, FP_MINV, FP_OMEGA, IP_DRIVE, IP_HDR, IP_NDOF, IP_NEL,
+                      IP_NEPAR, IP_NFORCE, IP_NJEN, IP_NMODE, IP_NPAR, IP_STATE_MODES, fp_damping,
+                      fp_elements, fp_forces, fp_stiffness, ip_element, ip_harmonics)
 from ..engine._rk import APPLY_SIG, RHS_SIG
 
 
@@ -53,20 +53,9 @@ def layout(ip):
 def element(ip, e):
     """``(code, dof, dof2, slot, first unit, parameter offset in fp, count)`` of element ``e``
     (``shooting.plant._layout``); ``slot`` is the state index ``2 n + eslot`` of its first slider."""
-    ne = ip[IP_NEL]
-    b = IP_HDR + e
-    slot = ip[b + B_SLOT * ne]
     n = ip[IP_NDOF]
-    return (ip[b + B_TYPE * ne], ip[b + B_DOF * ne], ip[b + B_DOF2 * ne],
-            2 * n + slot if slot >= 0 else -1, ip[b + B_MODE * ne],
-            FP_HDR + 3 * n * n + ip[b + B_PAR * ne], ip[b + B_COUNT * ne])
-
-
-@njit(inline="always")
-def force_offset(ip):
-    """Index in ``fp`` of the first forced harmonic's cosine amplitude."""
-    n = ip[IP_NDOF]
-    return FP_HDR + 3 * n * n + ip[IP_NEPAR]
+    et, dof, slot, dof2, mode, par, count, _ = ip_element(ip, ip[IP_NEL], e)
+    return (et, dof, dof2, 2 * n + slot if slot >= 0 else -1, mode, fp_elements(n) + par, count)
 
 
 @njit(inline="always")
@@ -84,7 +73,7 @@ def restoring_force(u, fp, ip, modes, out):
     the structure (ideal exciter, shaker in the loop)."""
     n, ne = ip[IP_NDOF], ip[IP_NEL]
     om = fp[FP_OMEGA]
-    co, ko = FP_HDR + n * n, FP_HDR + 2 * n * n
+    co, ko = fp_damping(n), fp_stiffness(n)
     for i in range(n):
         acc = 0.0
         for k in range(n):
@@ -109,7 +98,7 @@ def accelerate(u, fp, ip, out):
     for i in range(n):
         acc = 0.0
         for k in range(n):
-            acc += fp[FP_HDR + i * n + k] * out[k]
+            acc += fp[FP_MINV + i * n + k] * out[k]
         out[n + i] = acc / om
     for i in range(n):
         out[i] = u[n + i] / om
@@ -119,10 +108,10 @@ def accelerate(u, fp, ip, out):
 def base_rhs(tau, u, fp, ip, modes, out):
     """``out[:n_y]``: the equations of motion (module docstring). ``out[:n]`` serves as scratch
     for the net force before ``M^-1`` is applied (no allocation in the hot loop)."""
-    ne = ip[IP_NEL]
+    n, ne = ip[IP_NDOF], ip[IP_NEL]
     nf, d = ip[IP_NFORCE], ip[IP_DRIVE]
-    fo = force_offset(ip)
-    ho = IP_HDR + IP_EL_BLOCKS * ne
+    fo = fp_forces(n, ip[IP_NEPAR])
+    ho = ip_harmonics(ne)
     restoring_force(u, fp, ip, modes, out)
     for k in range(nf):
         ph = ip[ho + k] * tau
@@ -142,7 +131,7 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
     n, ne, nj, ny, nb, npar = layout(ip)
     om = fp[FP_OMEGA]
     d = ip[IP_DRIVE]
-    mi, co, ko = FP_HDR, FP_HDR + n * n, FP_HDR + 2 * n * n
+    mi, co, ko = FP_MINV, fp_damping(n), fp_stiffness(n)
     # force variation: -(C dv + K dx), plus the drive's cos(h_k tau) in the F_k columns
     for i in range(n):
         row = nb + i * npar
@@ -153,7 +142,7 @@ def tangent_rhs(tau, u, fp, ip, modes, out):
             rx, rv = nb + k * npar, nb + (n + k) * npar
             for j in range(npar):
                 out[row + j] -= c_ik * u[rv + j] + k_ik * u[rx + j]
-    ho = IP_HDR + IP_EL_BLOCKS * ne
+    ho = ip_harmonics(ne)
     for k in range(npar - ny - 1):
         out[nb + d * npar + ny + 1 + k] += np.cos(ip[ho + k] * tau)
     for e in range(ne):

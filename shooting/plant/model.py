@@ -184,8 +184,8 @@ class StructureModel:
             raise InputError("force amplitudes must be finite")
         N = -1 if harmonics is None else check_int("harmonics", harmonics, 0)
         n, ne = self.n_dof, self.n_el
-        hk0 = L.IP_HDR + L.IP_EL_BLOCKS * ne
-        ip = np.zeros(hk0 + hk.size, dtype=np.int64)
+        hk0 = L.ip_harmonics(ne)
+        ip = np.zeros(L.ip_end(ne, hk.size), dtype=np.int64)
         ip[L.IP_NDOF], ip[L.IP_NEL], ip[L.IP_NJEN] = n, ne, self.n_sliders
         ip[L.IP_DRIVE], ip[L.IP_NFORCE], ip[L.IP_NHARM] = self.drive_dof, hk.size, N
         ip[L.IP_NPAR] = self.n_par(hk.size) if sensitivities else 0
@@ -198,10 +198,10 @@ class StructureModel:
         fp = np.concatenate([[omega], self._structure, fc, fs])
         return fp, ip
 
-    def force_offset(self) -> int:
-        """Index in the kernels' ``fp`` of the first forced harmonic's amplitude (after the
-        structure: ``shooting.plant._layout``)."""
-        return L.FP_HDR + 3 * self.n_dof ** 2 + self.epar.size
+    @property
+    def n_epar(self) -> int:
+        """Length of the element parameters block of ``fp`` (``shooting.plant._layout``)."""
+        return self.epar.size
 
     def state_from_harmonics(self, omega: float, x_cos, x_sin) -> np.ndarray:
         """``y(0)`` (n_y,) of the orbit ``x(tau) = sum_h x_cos[h] cos h tau + x_sin[h] sin h tau``
