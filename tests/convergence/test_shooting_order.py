@@ -13,6 +13,11 @@ from systems import make_system
 
 # acceptance: the measured slope within 0.3 of the nominal order
 ORDER_SLACK = 0.3
+# Jenkins: the slope fitted over 10 to 25 step counts in 12..64 is 8.60-8.74 (the errors fall
+# faster than h^8 before the asymptotic range; every one of them below those of the code before
+# the slider that sticks started inside its slip limit, whose slopes were 6.94-8.49 over the
+# same sets): above the nominal order it may exceed it by this much
+JENKINS_ABOVE = 1.0
 # without event location the error is at best O(h^2) (a kink or a jump inside a step)
 COLLAPSED = 3.0
 T = 2 * np.pi
@@ -41,7 +46,8 @@ def _slope(name, tableau, locate, steps):
 @pytest.mark.parametrize("name", list(CASES))
 def test_dop853_order_with_events(name):
     slope = _slope(name, "DOP853", True, CASES[name][3])
-    assert abs(slope - 8.0) < ORDER_SLACK, f"{name}: measured order {slope:.2f}"
+    above = JENKINS_ABOVE if name == "jenkins" else ORDER_SLACK
+    assert 8.0 - ORDER_SLACK < slope < 8.0 + above, f"{name}: measured order {slope:.2f}"
 
 
 def test_dp54_order_smooth():
