@@ -45,7 +45,7 @@ def _kernels():
 
 @dataclass(frozen=True, kw_only=True)
 class ECPeriod:
-    """One period. y0, y_end : (n_y,).  modes0, modes_end : int (2 n_el,).  x_cos, x_sin :
+    """One period. y0, y_end : (n_y,).  modes0, modes_end : int (2 n_m,).  x_cos, x_sin :
     (N+1, n).  sig_cos, sig_sin : (N+1, 3), the stinger force (N), armature (m), current (A).
     stats : integrator counters."""
 
@@ -72,7 +72,7 @@ def ec_period(model: ShakerModel, y0, omega: float, v, *, harmonics: int,
     ns = n + 3
     u0 = np.zeros(ny + (2 * N + 1) * ns)
     u0[:ny] = y0
-    u, _, stats = integrate(kk.ec_rhs, ks.events, ks.apply_event, model.structure.n_el,
+    u, _, stats = integrate(kk.ec_rhs, ks.events, ks.apply_event, model.structure.n_modes,
                             model.structure.n_y, 0.0, 2.0 * np.pi, u0, fp, ip, modes,
                             options=options)
     q = u[ny:].reshape(2 * N + 1, ns)
@@ -117,7 +117,7 @@ def _scales(model, per: ECPeriod, omega, v, amplitude_ref):
     # |D_m| A + F (N): the fast states carry the round-off of that sum, ~1e-16 of it
     f_arm = abs(sh.k_s1 - omega**2 * sh.m_a + 1j * omega * sh.c_s1) * A + F
     s_st = f_arm / abs(sh.k_s2 + 1j * omega * sh.c_s2)
-    y = np.concatenate([np.full(n, A), np.full(n, A * omega), np.full(st.n_jenkins, A),
+    y = np.concatenate([np.full(n, A), np.full(n, A * omega), np.full(st.n_sliders, A),
                         [s_st, s_st * omega, f_arm / sh.G]])
     return np.concatenate([y, [omega], np.full(2, max(float(np.hypot(*v)), 1e-12))])
 

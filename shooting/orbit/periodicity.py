@@ -22,7 +22,6 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..plant import _layout as L
 
 FACTOR = 1e3
 
@@ -53,10 +52,9 @@ def structure_scales(model, h_cos, h_sin, omega: float) -> np.ndarray:
     DOF)."""
     s = _weights(h_cos.shape[0]) @ np.hypot(h_cos, h_sin)
     s[1] *= omega
-    if model.n_jenkins == 0:
+    if model.n_sliders == 0:
         return s.ravel()
-    # sliders are numbered in element order (StructureModel.from_system)
-    return np.concatenate([s.ravel(), s[0, model.edof[model.etype == L.JENKINS]]])
+    return np.concatenate([s.ravel(), s[0, model.slider_dof]])
 
 
 @lru_cache(maxsize=16)

@@ -27,7 +27,7 @@ only ``x, v, w`` at the same positions).
 import numpy as np
 from numba import njit
 
-from ._layout import (FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEL, IP_NJEN, SH_C_S1, SH_C_S2, SH_G, SH_G_A,
+from ._layout import (FP_OMEGA, IP_DRIVE, IP_NDOF, IP_NEPAR, IP_NJEN, SH_C_S1, SH_C_S2, SH_G, SH_G_A,
                       SH_K_S1, SH_K_S2, SH_L, SH_M_A, SH_R, SH_V_C, SH_V_S, fp_shaker)
 from ..engine._rk import RHS_SIG
 from ._structure import accelerate, restoring_force
@@ -38,11 +38,11 @@ _TWO_PI = 2.0 * np.pi
 # no allocation: compiled without reference counting, as shooting.plant._structure.rhs
 @njit(cache=True, _nrt=False)
 def _ec_rhs(tau, u, fp, ip, modes, out):
-    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
+    n, nj = ip[IP_NDOF], ip[IP_NJEN]
     nh = ip[ip.shape[0] - 1]
     d = ip[IP_DRIVE]
     om = fp[FP_OMEGA]
-    so = fp_shaker(n, ne)
+    so = fp_shaker(n, ip[IP_NEPAR])
     m_a, k_s1, c_s1 = fp[so + SH_M_A], fp[so + SH_K_S1], fp[so + SH_C_S1]
     R, L, G = fp[so + SH_R], fp[so + SH_L], fp[so + SH_G]
     k_s2, c_s2, G_A = fp[so + SH_K_S2], fp[so + SH_C_S2], fp[so + SH_G_A]

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import math
 
-from . import _layout as L
-
 
 def defect(y0, y_end, scale, atol: float) -> tuple[float, int]:
     """``(max_i |y_end_i - y0_i| / (scale_i + atol), the worst i)``; NaN if a term is not
@@ -31,6 +29,5 @@ def capture_distance(model, y_start, y_end, samples, decay: float, atol: float) 
     ``|e|`` of the window's start from the orbit, relative to the orbit's size.
     """
     s = 0.5 * (samples.max(axis=0) - samples.min(axis=0))
-    jen = model.etype == L.JENKINS
-    s[2 * model.n_dof + model.eslot[jen]] = s[model.edof[jen]]
+    s[2 * model.n_dof:2 * model.n_dof + model.n_sliders] = s[model.slider_dof]
     return defect(y_start, y_end, (1.0 - decay) * s, (1.0 - decay) * atol)

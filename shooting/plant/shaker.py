@@ -97,8 +97,11 @@ class ShakerModel:
         return np.ascontiguousarray(fp), np.ascontiguousarray(ip)
 
     def linear_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues (1/s) of the coupled system linearized with every element at its
-        stiffest tangent (contact closed, Jenkins stuck), sliders and ``L = 0`` current omitted."""
+        """Eigenvalues (1/s) of the coupled system linearized at rest, every element at its
+        ``small_amplitude_stiffness`` (sliders stuck, a contact open), sliders and ``L = 0``
+        current omitted. (A closed contact's ``k_p`` was added before: the step counts of the
+        presets do not change without it, 7519 / 11576 / 56161 a period with modal_shop_100lbf /
+        sandia_50lbf / bk4809; the shaker's poles set the step.)"""
         st, sh = self.structure, self.shaker
         n, d = st.n_dof, st.drive_dof
         K = np.array(st.K, dtype=float)
@@ -107,7 +110,7 @@ class ShakerModel:
             b[st.edof[e]] = 1.0
             if st.edof2[e] >= 0:
                 b[st.edof2[e]] = -1.0
-            K += (st.epar[e, 0] if st.etype[e] != 0 else 0.0) * np.outer(b, b)
+            K += st.ek0[e] * np.outer(b, b)
         Mi = np.linalg.inv(st.M)
         m = 2 * n + (3 if sh.L > 0 else 2)
         A = np.zeros((m, m))

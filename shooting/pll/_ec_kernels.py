@@ -21,8 +21,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..plant._layout import (FP_OMEGA, IP_NDOF, IP_NEL, IP_NFORCE, IP_NJEN, SH_C_S2, SH_K_S2,
-                             fp_shaker, ip_end)
+from ..plant._layout import (FP_OMEGA, IP_NDOF, IP_NEL, IP_NEPAR, IP_NFORCE, IP_NJEN, SH_C_S2,
+                             SH_K_S2, fp_shaker, ip_end)
 from ._kernels import (L_FORCE, L_FP0, L_NNOISE, L_NOISE, L_RESP, L_T, N_LAYOUT, N_PARAMS,
                            P_STEP, control_rates, frequency, level, noise_value, record_row)
 from ..engine._rk import RHS_SIG
@@ -42,8 +42,8 @@ def _views(fp, ip):
 @njit(cache=True, _nrt=False)
 def stinger_force(u, fp, ip):
     """``f_st = k_s2 s + c_s2 s_v`` (N), the force gauge reading."""
-    n, ne, nj = ip[IP_NDOF], ip[IP_NEL], ip[IP_NJEN]
-    so = fp_shaker(n, ne)
+    n, nj = ip[IP_NDOF], ip[IP_NJEN]
+    so = fp_shaker(n, ip[IP_NEPAR])
     ny = 2 * n + nj
     return fp[so + SH_K_S2] * u[ny] + fp[so + SH_C_S2] * u[ny + 1]
 

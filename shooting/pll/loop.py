@@ -150,12 +150,12 @@ class ClosedLoop:
         lay[K.L_FP0], lay[K.L_NPLANT], lay[K.L_RESP], lay[K.L_H] = fp_s.size, n_y, m.response_dof, H
         lay[K.L_T], lay[K.L_CF], lay[K.L_CX] = self.i_t, self.i_cf, self.i_cx
         lay[K.L_Z], lay[K.L_ZA], lay[K.L_NOISE], lay[K.L_NNOISE] = self.i_z, self.i_za, -1, 0
-        lay[K.L_FORCE] = SL.fp_forces(m.n_dof, m.n_el)
+        lay[K.L_FORCE] = SL.fp_forces(m.n_dof, m.n_epar)
         self._lay = lay
         self.ip = np.concatenate([ip_s, lay, [ip_s.size]]).astype(np.int64)
         self.p = loop_parameters(K, self.gains, self.omega0, o)
         self.u = np.zeros(self.n_u)
-        self.modes = np.zeros(m.n_el, dtype=np.int64)
+        self.modes = np.zeros(m.n_modes, dtype=np.int64)
         self.failure: str | None = None  # why an integration stopped early (the state is NaN)
 
     # --- what the experiment needs to know about the plant -------------------------------
@@ -294,7 +294,7 @@ class ClosedLoop:
             raise InputError(f"samples_per_period must divide steps_per_period={S}, got {samples_per_period}")
         fp, tau = self._segment(n_periods, samples_per_period, noise, n_periods * S)
         h = float(self.p[K.P_STEP])
-        u, U, stats = integrate(K.loop_rhs, events, apply_event, self.model.n_el, self.model.n_y,
+        u, U, stats = integrate(K.loop_rhs, events, apply_event, self.model.n_modes, self.model.n_y,
                                 0.0, tau[-1], self.u, fp, self.ip, self.modes,
                                 options=fixed_steps(self.options.tableau, h, tau[-1]), t_out=tau,
                                 n_lead=self.n_u)
