@@ -8,7 +8,7 @@ The hot laws are inlined into the kernels of ``shooting.plant._structure`` (and 
 and the shaker's): numba's cache keys a kernel on its own file only, so a change here needs a
 fresh cache (delete the ``__pycache__/*.nbi`` of those modules) until their files change too.
 
-Arguments: ``et`` the code (``shooting.plant._layout``), ``fp[po:]`` the element's parameter vector
+Arguments: ``et`` the code (``CODES``), ``fp[po:]`` the element's parameter vector
 (``systems.elements``, its ``parameters``), ``cnt`` its count (``_layout``), ``x`` and ``v``
 its displacement (m) and velocity (m/s), ``i`` a switching unit of the element (a slider of a
 slider bank), ``w`` that unit's slider position (m), ``mode`` its mode.
@@ -29,7 +29,15 @@ import math
 
 from numba import njit
 
-from ._layout import CONTACT, CUBIC, IWAN, JENKINS, POLYNOMIAL, QUADRATIC_DAMPER, TANH_COULOMB
+CUBIC, CONTACT, JENKINS, QUADRATIC_DAMPER, POLYNOMIAL, TANH_COULOMB, IWAN = range(7)
+# the element kinds of systems.elements that the kernels implement, by registry key: a new
+# element adds its code here and a branch to each function below
+CODES = {"cubic": CUBIC, "contact": CONTACT, "jenkins": JENKINS,
+         "quadratic_damper": QUADRATIC_DAMPER, "polynomial": POLYNOMIAL,
+         "tanh_coulomb": TANH_COULOMB, "iwan": IWAN}
+# Jenkins sliders in parallel on one displacement, parameters [k_1..k_N, F_1..F_N]: the Jenkins
+# element is the bank of one slider
+SLIDER_BANKS = (JENKINS, IWAN)
 
 # relative to the larger of the slider's position and slip displacement: 64 ulps, above the
 # rounding of k (x - w) and 1e-14 of the smallest slider of the Iwan presets (3e-20 m)

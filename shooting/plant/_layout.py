@@ -8,7 +8,7 @@ edof (n_el), eslot (n_el), edof2 (n_el), emode (n_el), epar (n_el), ecount (n_el
 eunits (n_el), h (n_F)]``; ``fp = [omega, M^-1 (n*n), C (n*n), K (n*n), parameters (n_epar),
 f_cos (n_F), f_sin (n_F)]``.
 
-Per element: ``etype`` its code (``CODES``), ``edof`` / ``edof2`` its DOFs (``edof2 = -1``:
+Per element: ``etype`` its code (``shooting.plant._elements.CODES``), ``edof`` / ``edof2`` its DOFs (``edof2 = -1``:
 grounded), ``eslot`` its first slider state (``-1``: none), ``emode`` its first switching unit
 (``-1``: none), ``epar`` the offset of its parameter vector (``systems.elements``, the element's
 ``parameters``) in the parameters block, ``ecount`` its count (sliders of a slider bank,
@@ -27,15 +27,6 @@ The offset functions are ``register_jitable``: plain Python from Python (nothing
 import or on a call from ``model``), inlined into the kernels that call them.
 """
 from numba.extending import register_jitable
-
-CUBIC, CONTACT, JENKINS, QUADRATIC_DAMPER, POLYNOMIAL, TANH_COULOMB, IWAN = range(7)
-# the element kinds of systems.elements that the kernels implement, by registry key
-CODES = {"cubic": CUBIC, "contact": CONTACT, "jenkins": JENKINS,
-         "quadratic_damper": QUADRATIC_DAMPER, "polynomial": POLYNOMIAL,
-         "tanh_coulomb": TANH_COULOMB, "iwan": IWAN}
-# Jenkins sliders in parallel on one displacement, parameters [k_1..k_N, F_1..F_N]: the Jenkins
-# element is the bank of one slider
-SLIDER_BANKS = (JENKINS, IWAN)
 
 (IP_NDOF, IP_NEL, IP_NJEN, IP_DRIVE, IP_NFORCE, IP_NHARM, IP_NPAR, IP_STATE_MODES, IP_NMODE,
  IP_NEPAR) = range(10)

@@ -4,7 +4,7 @@
 The dynamic state is ``y = [x (n), v (n), w (n_j)]``: displacements (m), velocities (m/s) and
 one slider position (m) per slider of a slider bank (a Jenkins element has one, an Iwan joint
 one per slider). Each element is described by its properties (``systems.elements``): its
-registry key picks the kernels' code (``shooting.plant._layout.CODES``; a kind the kernels do not
+registry key picks the kernels' code (``shooting.plant._elements.CODES``; a kind the kernels do not
 implement is refused here, before any kernel runs), its ``parameters`` are what the kernels
 read, ``smooth == "switching"`` gives it switching units (the contact one, a slider bank one
 per slider). ``consistent_state`` projects a state onto the admissible set ``|k_i (x - w_i)|
@@ -28,6 +28,7 @@ from systems.oscillators import System
 from systems.solution import PeriodicSolution
 
 from . import _layout as L
+from ._elements import CODES, SLIDER_BANKS
 
 # Samples per period per harmonic of the record when the slider history is marched: 32 puts the
 # highest harmonic's extremum within (pi/32)^2/2 = 0.5 % of its amplitude, well inside Newton's
@@ -98,10 +99,10 @@ class StructureModel:
         rows = []
         nj = nm = npar = 0
         for e in system.elements:
-            check_known(e, L.CODES, "shooting")
-            code = L.CODES[e.kind]
+            check_known(e, CODES, "shooting")
+            code = CODES[e.kind]
             p = np.asarray(e.parameters, dtype=float)
-            bank = code in L.SLIDER_BANKS
+            bank = code in SLIDER_BANKS
             count = p.size // 2 if bank else p.size
             units = count if bank else (1 if e.smooth == "switching" else 0)
             rows.append((code, e.dof, -1 if e.dof2 is None else e.dof2, nj if bank else -1,

@@ -9,7 +9,6 @@ import pytest
 
 import shooting
 from shooting.plant import _elements as E
-from shooting.plant import _layout as L
 from shooting.engine.integrator import IntegratorOptions
 from shooting.plant.model import StructureModel, model_of
 from shooting.orbit.period import PeriodMap, period_map
@@ -51,10 +50,10 @@ def _central(fun, z, h):
 
 
 LAWS = {  # code, parameters, (x, v), sliders, their modes
-    "quadratic_damper": (L.QUADRATIC_DAMPER, [0.02], (0.3, -0.7), (), ()),
-    "polynomial": (L.POLYNOMIAL, [0.4, -0.3, 0.5, 0.0, -0.2], (0.6, 0.2), (), ()),
-    "tanh_coulomb": (L.TANH_COULOMB, [0.1, 0.05], (0.1, 0.03), (), ()),
-    "iwan": (L.IWAN, [3.0, 2.0, 1.0, 0.03, 0.05, 0.08], (0.02, 0.4), (0.01, -0.02, 0.5), (0, 1, 0)),
+    "quadratic_damper": (E.QUADRATIC_DAMPER, [0.02], (0.3, -0.7), (), ()),
+    "polynomial": (E.POLYNOMIAL, [0.4, -0.3, 0.5, 0.0, -0.2], (0.6, 0.2), (), ()),
+    "tanh_coulomb": (E.TANH_COULOMB, [0.1, 0.05], (0.1, 0.03), (), ()),
+    "iwan": (E.IWAN, [3.0, 2.0, 1.0, 0.03, 0.05, 0.08], (0.02, 0.4), (0.01, -0.02, 0.5), (0, 1, 0)),
 }
 
 
@@ -101,7 +100,7 @@ def test_kernel_final_branch_fails_loudly():
 
 
 def test_a_kind_shooting_does_not_know_is_refused_before_any_kernel(monkeypatch):
-    monkeypatch.delitem(L.CODES, "iwan")
+    monkeypatch.delitem(E.CODES, "iwan")
     with pytest.raises(InputError, match="shooting does not implement element type 'iwan'"):
         shooting.solve_point(make_system("iwan"), amplitude=0.003)
 

@@ -8,7 +8,7 @@ import pytest
 import hb
 import shooting
 from shooting import ShootingOptions
-from shooting.plant import _layout as L
+from shooting.plant._elements import JENKINS
 from shooting.orbit.ec import _integrator, ec_period, solve_ec
 from shooting.plant.shaker import ShakerModel
 from shooting.orbit.ec_api import _guess_from_record
@@ -32,7 +32,7 @@ def _old_free_mask(self, modes0, modes_end):
     whatever its mode at 2 pi."""
     mask = np.ones(self.n_y, dtype=bool)
     for e in range(self.n_el):
-        if self.etype[e] == L.JENKINS and (modes0[e] != 0 or modes_end[self.n_el + e] == 0):
+        if self.etype[e] == JENKINS and (modes0[e] != 0 or modes_end[self.n_el + e] == 0):
             mask[2 * self.n_dof + self.eslot[e]] = False
     return mask
 
@@ -40,7 +40,7 @@ def _old_free_mask(self, modes0, modes_end):
 def _old_free_to_full(self, modes0, modes_end):
     E = np.eye(self.n_y)[:, _old_free_mask(self, modes0, modes_end)]
     for e in range(self.n_el):
-        if self.etype[e] == L.JENKINS and modes0[e] != 0:
+        if self.etype[e] == JENKINS and modes0[e] != 0:
             E[2 * self.n_dof + self.eslot[e]] = E[self.edof[e]]
     return E
 
