@@ -106,7 +106,9 @@ class _Problem:
         # eliminated DOFs are linear, their balance exact at any sampling
         residual = CondensedResidual if condense and removable else PhaseResonanceResidual
         self.res = residual(system, self.basis, resonant)
-        self.check = residual(system, HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant)
+        check_basis = HBBasis(system.n_dof, harmonics, 2 * S, odd)
+        self.check = (CondensedResidual(system, check_basis, resonant, modal=self.res.modal)
+                      if residual is CondensedResidual else residual(system, check_basis, resonant))
         K0 = system.small_amplitude_stiffness()
         self.k_abs, self.m_abs = float(np.abs(K0).max()), float(np.abs(system.M).max())
         self.i_amp = self.res.amplitude_index()

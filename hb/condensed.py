@@ -132,7 +132,7 @@ class CondensedResidual:
     DOFs condensed out (module docstring); same interface: ``z`` holds the retained DOFs'
     unknowns, ``unpack`` returns the full displacement coefficients (n_coef, n_dof)."""
 
-    def __init__(self, system: System, basis: HBBasis, resonant):
+    def __init__(self, system: System, basis: HBBasis, resonant, modal="compute"):
         self.system, self.full_basis = system, basis
         self.R = retained_dofs(system)
         self.E = np.setdiff1d(np.arange(system.n_dof), self.R)
@@ -153,7 +153,10 @@ class CondensedResidual:
         self._cos_rows = (self._cos[:, None] * nR + np.arange(nR))[:, :, None]       # (orders, n_R, 1)
         self._sin_rows = self._cos_rows + nR
         self._mean = np.arange(nR)[:, None]
-        self.modal = ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
+        # ``modal``: the ModalReceptance (or None) of a residual of the same system, which does not
+        # depend on the basis; by default computed and checked here
+        self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
+                      if isinstance(modal, str) else modal)
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property

@@ -95,15 +95,14 @@ def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillRes
     res = PhaseResonanceResidual(system, basis, (1,))
     q = basis.from_record(sol.x_cos, sol.x_sin)
     omega = sol.omega
-    _, Jx, Jv, _ = res.tangents(q, omega)
+    _, J, Jv, _ = res.tangents(q, omega, velocity=True)
     D = basis.derivative_matrix()
     M, C = (np.asarray(a, dtype=float) for a in (system.M, system.C))
     eye = np.eye(basis.n_coef)
     D1 = np.kron(eye, C) + 2.0 * omega * np.kron(D, M)
-    D0 = res.linear_operator(omega) + Jx
+    D0 = res.linear_operator(omega) + J         # J holds omega J_v (D (x) I) already
     if Jv is not None:
         D1 = D1 + Jv
-        D0 = D0 + omega * Jv @ np.kron(D, np.eye(n))
     nx = basis.n_x
     Minv = np.kron(eye, np.linalg.inv(M))               # D2^-1: block diagonal
     A = np.block([[np.zeros((nx, nx)), np.eye(nx)], [-Minv @ D0, -Minv @ D1]])

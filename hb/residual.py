@@ -67,8 +67,8 @@ class PhaseResonanceResidual:
         # the samples of d/dtheta of the basis, for the velocity of rate-dependent laws
         self._rate = any(e.rate_dependent for e in system.elements)
         self._D = basis.derivative_matrix()
-        # D on the flattened coefficients x = q.ravel(): the velocity's coefficients are omega Dx x
-        self._Dx = np.kron(self._D, np.eye(system.n_dof)) if self._rate else None
+        self._ED = basis.E @ self._D if self._rate else None   # samples of d/dtheta
+
         self.n_free = self._free.size
         self.n_unknowns = self.n_free + len(resonant) + 1
         self.n_equations = basis.n_x
@@ -112,20 +112,19 @@ class PhaseResonanceResidual:
     def nonlinear(self, q: np.ndarray, omega: float):
         """Element force coefficients ``(n_x,)``, their Jacobian ``(n_x, n_x)`` in ``q`` and
         their derivative ``(n_x,)`` in omega (zero unless a law is rate dependent)."""
-        Fnl, Jx, Jv, dFw = self.tangents(q, omega)
-        if Jv is not None:       # v = omega E D q
-            Jx = Jx + omega * Jv @ self._Dx
-        return Fnl, Jx, dFw
+        Fnl, J, _, dFw = self.tangents(q, omega)
+        return Fnl, J, dFw
 
-    def tangents(self, q: np.ndarray, omega: float):
-        """``(F, J_x, J_v, dF/domega)``: the force coefficients, their Jacobian through the
-        displacement, the coefficient operator of ``df/dv`` (None when no law is rate
-        dependent; a velocity perturbation with coefficients ``u`` gives ``J_v u``) and the
-        omega derivative. :mod:`hb.hill` needs ``J_v`` apart."""
+    def tangents(self, q: np.ndarray, omega: float, velocity: bool = False):
+        """``(F, J, J_v, dF/domega)``: the force coefficients, their Jacobian in ``q`` (through
+        the displacement and, ``v = omega E D q``, the velocity), the coefficient operator of
+        ``df/dv`` when ``velocity`` and a law is rate dependent (a velocity perturbation with
+        coefficients ``u`` gives ``J_v u``; else None: :mod:`hb.hill` needs it apart) and the
+        omega derivative."""
         b, nd = self.basis, self.system.n_dof
         Fnl = np.zeros((b.n_coef, nd))
         Jx = np.zeros((b.n_coef, nd, b.n_coef, nd))
-        Jv = np.zeros_like(Jx) if self._rate else None
+        Jv = np.zeros_like(Jx) if self._rate and velocity else None
         dFw = np.zeros((b.n_coef, nd))
 
         def scatter(J, Gc, i, j):
@@ -144,7 +143,10 @@ class PhaseResonanceResidual:
                 for force, p, rate_dependent in laws:
                     f, G, dfdv = force(p, r, omega * dr if rate_dependent else None, b.E)
                     if dfdv is not None:
-                        scatter(Jv, b.from_samples(dfdv[:, None] * b.E), i, j)
+                        Gv = (omega * dfdv)[:, None] * self._ED
+                        G = Gv if G is None else G + Gv
+                        if Jv is not None:
+                            scatter(Jv, b.from_samples(dfdv[:, None] * b.E), i, j)
                         dfw = b.from_samples(dfdv * dr)
                         dFw[:, i] += dfw
                         if j is not None:

@@ -60,3 +60,14 @@ def test_hysteretic_elements_have_no_hill_stability():
     method as built is not valid there, and says so by returning None."""
     system = make_system("jenkins")
     assert hill(system, hb.solve_point(system, amplitude=0.01)) is None
+
+
+def test_rate_dependent_law_enters_through_its_velocity_operator():
+    """duffing_quadratic at 1 m: Hill against shooting within 1e-5 (measured 9.1e-7; shooting's
+    monodromy of the |v| v kink, not located as an event, is good to ~1e-6). Without ``J_v`` in
+    ``D1`` the multipliers miss by 7.7e-2."""
+    system = make_system("duffing_quadratic")
+    h = hb.solve_point(system, amplitude=1.0)
+    sh = shooting.solve_point(system, amplitude=1.0, guess=h)
+    r = hill(system, h)
+    assert np.abs(_sorted(r.multipliers) - _sorted(sh.floquet)).max() < 1e-5
