@@ -35,6 +35,7 @@ from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range  # noqa:
 
 from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json,  # noqa: E402
                          parse_range, solution_record, warning_note)
+from .orbits import SYMBOLS, UNITS, orbits_at  # noqa: E402
 from .outputs import check_output_file  # noqa: E402
 from .pll_cli import add_pll_parser  # noqa: E402
 from .solvers import REGISTRY  # noqa: E402
@@ -176,26 +177,114 @@ def cmd_solve(args) -> int:
     system, shaker = build_system(args)
     level = _level(args)
     harmonics = _harmonics(args)
-    solver = REGISTRY[args.solver].load()
+    if not REGISTRY[args.solver].continuation:   # the PLL: the orbit its stepped test locks onto
+        if args.branch is not None or args.near_omega is not None:
+            raise InputError(f"--branch and --near-omega choose an orbit of a curve; --solver {args.solver} has none")
+        solver = REGISTRY[args.solver].load()
+        with collected_warnings() as caught:
+            sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
+            rec = solution_record(sol, system)
+        _note_warnings(rec, caught)
+        print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
+        return 0 if sol.converged else 1
+    if args.branch is not None:
+        check_int("--branch", args.branch, 1)
+    if args.near_omega is not None:
+        check_level("--near-omega", args.near_omega)
+    (kind, value), = level.items()
     with collected_warnings() as caught:
-        sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
-        rec = solution_record(sol, system)
+        cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
+                        shaker=shaker)
+        if not cat.orbits:
+            return _no_orbit(args, system, cat)
+        orbit = cat.pick(args.branch, args.near_omega)
+        sol = orbit.solution
+        rec = _orbit_record(cat, orbit, system)
     _note_warnings(rec, caught)
     print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
     return 0 if sol.converged else 1
 
 
+def _orbit_record(cat, orbit, system) -> dict:
+    """``solution_record`` of one orbit of a level, with its place among them."""
+    rec = solution_record(orbit.solution, system)
+    rec.update(multiplicity=cat.multiplicity, branch=orbit.branch)
+    return rec
+
+
+def _no_orbit(args, system, cat) -> int:
+    """A level no orbit reaches: one line that says so and the reachable range; exit 1."""
+    line = cat.unreachable()
+    if args.json:
+        print(dump_json({"system": system.name, "solver": args.solver, "scenario": args.scenario,
+                         "converged": False, "status": "no orbit at this level", "message": line,
+                         "multiplicity": 0}))
+    else:
+        print(f"{system.name} [{args.solver}, {args.scenario}]: NO ORBIT: {line}")
+    return 1
+
+
+def cmd_orbits(args) -> int:
+    """``nfa orbits``: every phase-resonant orbit of one level."""
+    _supported(args)
+    if not REGISTRY[args.solver].continuation:
+        raise InputError(f"--solver {args.solver} has no curve to list orbits on (use hb or shooting)")
+    system, shaker = build_system(args)
+    level = _level(args)
+    harmonics = _harmonics(args)
+    (kind, value), = level.items()
+    with collected_warnings() as caught:
+        cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
+                        shaker=shaker)
+        recs = [_orbit_record(cat, o, system) for o in cat.orbits]
+    note = warning_note(caught)
+    if args.json:
+        out = {"system": system.name, "solver": args.solver, "scenario": args.scenario, "level": {kind: value},
+               "multiplicity": cat.multiplicity, "curve": cat.curve.describe(), "covered": cat.curve.covered,
+               "orbits": recs}
+        if not recs:
+            out["message"] = cat.unreachable()
+        if note:
+            out["warnings"] = note
+        print(dump_json(out))
+    else:
+        print(f"{system.name} [{args.solver}, {args.scenario}, N_h={harmonics}]: {cat.multiplicity} "
+              f"phase-resonant orbit(s) with {SYMBOLS[kind]} = {value:g} {UNITS[kind]}")
+        print(f"  curve: {cat.curve.describe()}")
+        if not recs:
+            print(f"  {cat.unreachable()}")
+        else:
+            print(f"  {'branch':>6s} {'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>11s} "
+                  f"{'zeta modal':>11s} {'zeta FRF':>11s} {'stable':>7s}  status")
+        for r in recs:
+            z = r["zeta"] or {}
+            print(f"  {r['branch']:6d} {r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
+                  f"{z.get('epmc', float('nan')):11.4g} {z.get('modal', float('nan')):11.4g} "
+                  f"{z.get('frf', float('nan')):11.4g} {str(r['stable']):>7s}  {r['status']}")
+        if note:
+            print(f"  ({note})")
+    return 0 if recs and all(r["converged"] for r in recs) else 1
+
+
 def _backbone(args, system, shaker, harmonics, grid):
-    """Continuation (``grid`` None) or one point solve per amplitude of ``grid``."""
-    solver = REGISTRY[args.solver].load()
-    progress = (lambda line: print(line, file=sys.stderr, flush=True)) if not args.quiet else None
-    if grid is None:
-        lo, hi = amplitude_range(system)
-        return solver.continuation(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker,
-                                   start_amplitude=lo, stop_amplitude=hi, progress=progress)
+    """The whole curve (``grid`` None: :func:`compare.orbits.curve`, both ends joined) or one
+    point solve per amplitude of ``grid``; returns ``(branch, pieces, curve)``: ``pieces`` names
+    the continuation each point came from ("up", "down" reversed; "grid")."""
     from systems import Branch, Status
 
-    sols, guess = [], None
+    from .orbits import curve
+
+    progress = (lambda line: print(line, file=sys.stderr, flush=True)) if not args.quiet else None
+    if grid is None:
+        c = curve(args.solver, system, scenario=args.scenario, harmonics=harmonics, shaker=shaker,
+                  progress=progress)
+        sols = c.orbits()
+        n_up = sum(s.converged for s in c.up)
+        stop = Status.TARGET_REACHED if c.covered else (c.down or c.up).stop
+        return (Branch(solutions=tuple(sols), stop=stop, message=c.describe()),
+                ["up"] * n_up + ["down"] * (len(sols) - n_up), c)
+    solver = REGISTRY[args.solver].load()
+    sols, guess, failed = [], None, []
     for i, X in enumerate(grid):
         sol = solver.solve_point(system, amplitude=float(X), scenario=args.scenario,
                                  harmonics=harmonics, shaker=shaker, guess=guess)
@@ -204,12 +293,15 @@ def _backbone(args, system, shaker, harmonics, grid):
             progress(f"[{i + 1}/{len(grid)}] X1 = {X:.6g} m: "
                      + (f"omega = {sol.omega:.8g} rad/s, {sol.status.value}" if sol.converged else
                         f"NOT CONVERGED: {sol.status.value}" + (f": {why}" if why else "")))
-        if not sol.converged:
-            return Branch(solutions=tuple(sols), stop=sol.status,
-                          message=f"point solve failed at X1 = {X:g} m" + (f": {why}" if why else ""))
         sols.append(sol)
-        guess = sol
-    return Branch(solutions=tuple(sols), stop=Status.TARGET_REACHED, message="all grid amplitudes solved")
+        if sol.converged:
+            guess = sol
+        else:   # marked in the table; the next point starts from the last orbit that converged
+            failed.append(f"{X:g}")
+    message = ("all grid amplitudes solved" if not failed else
+               f"{len(failed)} of {len(grid)} grid points did not converge (X1 = {', '.join(failed)} m)")
+    return (Branch(solutions=tuple(sols), stop=Status.TARGET_REACHED if not failed else Status.MAX_ITERATIONS,
+                   message=message), ["grid"] * len(sols), None)
 
 
 def cmd_backbone(args) -> int:
@@ -223,24 +315,35 @@ def cmd_backbone(args) -> int:
             else parse_range(args.amplitudes, bytes_each=record_bytes(system.n_dof, harmonics)))
     csv_path = check_output_file("--csv", args.csv, (".csv",)) if args.csv is not None else None
     with collected_warnings() as caught:
-        branch = _backbone(args, system, shaker, harmonics, grid)
-        recs = [solution_record(s, system) for s in branch]
+        branch, pieces, c = _backbone(args, system, shaker, harmonics, grid)
+        recs = [dict(solution_record(s, system), piece=p) for s, p in zip(branch, pieces)]
     message = "; ".join(m for m in (branch.message, warning_note(caught)) if m)
+    ok = all(r["converged"] for r in recs) and (c.covered if c is not None else True)
+    junction = None if c is None or c.junction is None else {"amplitude": c.junction.amplitude,
+                                                             "omega": c.junction.omega}
     if csv_path is not None:
         _write_csv(csv_path, recs)
     if args.json:
         print(dump_json({"system": system.name, "solver": args.solver, "scenario": args.scenario,
-                         "stop": branch.stop.value, "message": message, "points": recs}))
+                         "stop": branch.stop.value, "message": message, "covered": ok,
+                         "junction": junction, "harmonics": c.harmonics if c is not None else harmonics,
+                         "points": recs}))
     else:
         print(f"{'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>12s} "
               f"{'zeta modal':>12s} {'zeta FRF':>12s}  status")
-        for r in recs:
+        for k, r in enumerate(recs):
+            if k and r["piece"] == "down" and recs[k - 1]["piece"] == "up":
+                print("  --- " + ("the junction: from here the continuation from the large-amplitude end, "
+                                  "reversed" if junction else "a gap: the continuation from the "
+                                  "large-amplitude end, reversed, does not meet the one above") + " ---")
             z = r["zeta"] or {"epmc": r.get("zeta_epmc_mode", float("nan"))}
             print(f"{r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):12.6g} {z.get('modal', float('nan')):12.6g} "
                   f"{z.get('frf', float('nan')):12.6g}  {r['status']}")
+        if c is not None and c.harmonics != harmonics:
+            print(f"followed at N_h = {c.harmonics}: at N_h = {harmonics} the two ends of the curve do not meet")
         print(f"stopped: {branch.stop.value}. {message}")
-    return 0 if branch.stop.ok else 1
+    return 0 if ok else 1
 
 
 def cmd_report(args) -> int:
@@ -341,7 +444,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--amplitude", type=float, help="fundamental displacement amplitude X1 at the drive DOF, m")
     p.add_argument("--force", type=float, help="fundamental force amplitude F1, N")
     p.add_argument("--voltage", type=float, help="fundamental voltage amplitude, V (ec scenario)")
+    p.add_argument("--branch", type=int, metavar="K",
+                   help="the K-th orbit of this level (nfa orbits lists them; default 1, the primary)")
+    p.add_argument("--near-omega", type=float, metavar="W", help="the orbit of this level nearest to W rad/s")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("orbits", help="every phase-resonant orbit of one level, with its branch number")
+    _common(p, solver=True)
+    p.add_argument("--amplitude", type=float, help="fundamental displacement amplitude X1 at the drive DOF, m")
+    p.add_argument("--force", type=float, help="fundamental force amplitude F1, N")
+    p.add_argument("--voltage", type=float, help="fundamental voltage amplitude, V (ec scenario)")
+    p.set_defaults(func=cmd_orbits)
 
     p = sub.add_parser("backbone", help="phase-resonance backbone (continuation, or a grid of amplitudes)")
     _common(p, solver=True)

@@ -382,6 +382,9 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
         if not c.passed:
             return Stop(Status.NOT_AN_ORBIT, f"the next point, X1 = {A:g} m, is not an orbit: {c.reason}",
                         Reason.NOT_AN_ORBIT)
+        if not up and A > a0 * (1.0 + 1e-9):   # left the range it was asked to follow
+            return Stop(Status.BOUNDARY, f"the branch rose past its start {a0:g} m (to {A:g} m)",
+                        Reason.BOUNDARY)
         if (A >= a1) if up else (A <= a1):
             return Stop(Status.TARGET_REACHED, f"amplitude reached {a1:g} m", Reason.AMPLITUDE)
         if w_stop is not None and (w - w_stop) * (w_start - w_stop) <= 0.0:

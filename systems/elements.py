@@ -17,7 +17,9 @@ needs to know without asking for the class:
 and as properties the ``parameters`` vector the solvers receive (its order documented per
 class), ``odd`` (``f(-r, -r') = -f(r, r')``: odd orbits have no even harmonics) and
 ``small_amplitude_stiffness`` (the tangent stiffness at rest that the underlying linear system
-includes). This module only *describes* the laws: ``hb`` and ``shooting`` each evaluate them in
+includes) and ``large_amplitude_stiffness`` (the tangent stiffness the law tends to at large
+amplitude where its force stays bounded: 0 for a slider that slips, None where the force grows
+without bound; the linear limit a solver can start a large-amplitude orbit from). This module only *describes* the laws: ``hb`` and ``shooting`` each evaluate them in
 their own representation, so that a bug in one cannot reach the other.
 """
 from __future__ import annotations
@@ -86,6 +88,7 @@ class CubicSpring(_Attached):
 
     odd: ClassVar[bool] = True
     small_amplitude_stiffness: ClassVar[float] = 0.0
+    large_amplitude_stiffness: ClassVar[float | None] = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -115,6 +118,7 @@ class ContactSpring(_Attached):
 
     odd: ClassVar[bool] = False
     small_amplitude_stiffness: ClassVar[float] = 0.0
+    large_amplitude_stiffness: ClassVar[float | None] = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -174,6 +178,8 @@ class JenkinsElement(_Attached):
     def small_amplitude_stiffness(self) -> float:
         return self.k_T
 
+    large_amplitude_stiffness: ClassVar[float | None] = 0.0
+
 
 @dataclass(frozen=True, kw_only=True)
 class QuadraticDamper(_Attached):
@@ -199,6 +205,7 @@ class QuadraticDamper(_Attached):
 
     odd: ClassVar[bool] = True
     small_amplitude_stiffness: ClassVar[float] = 0.0
+    large_amplitude_stiffness: ClassVar[float | None] = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -241,6 +248,8 @@ class PolynomialSpring(_Attached):
     def small_amplitude_stiffness(self) -> float:
         return self.a[0]
 
+    large_amplitude_stiffness: ClassVar[float | None] = None
+
 
 @dataclass(frozen=True, kw_only=True)
 class TanhCoulomb(_Attached):
@@ -268,6 +277,7 @@ class TanhCoulomb(_Attached):
 
     odd: ClassVar[bool] = True
     small_amplitude_stiffness: ClassVar[float] = 0.0
+    large_amplitude_stiffness: ClassVar[float | None] = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -356,6 +366,8 @@ class IwanJoint(_Attached):
     @property
     def small_amplitude_stiffness(self) -> float:
         return self.k_T
+
+    large_amplitude_stiffness: ClassVar[float | None] = 0.0
 
 
 ELEMENT_TYPES: dict[str, type] = {cls.kind: cls for cls in (

@@ -109,16 +109,27 @@ class System:
         """True when every element is odd, so orbits have no mean and only odd harmonics."""
         return all(e.odd for e in self.elements)
 
-    def small_amplitude_stiffness(self) -> np.ndarray:
-        """``K_0``: ``K`` plus each element's tangent stiffness at rest (Jenkins: stuck ``k_T``)."""
-        K0 = np.array(self.K)
-        for e in self.elements:
+    def _plus_elements(self, stiffness) -> np.ndarray:
+        """``K`` plus ``stiffness[i] b_i b_i^T`` for each element ``i`` (``b_i``: its direction)."""
+        K = np.array(self.K)
+        for e, k in zip(self.elements, stiffness):
             b = np.zeros(self.n_dof)
             b[e.dof] = 1.0
             if e.dof2 is not None:
                 b[e.dof2] = -1.0
-            K0 += e.small_amplitude_stiffness * np.outer(b, b)
-        return K0
+            K += k * np.outer(b, b)
+        return K
+
+    def small_amplitude_stiffness(self) -> np.ndarray:
+        """``K_0``: ``K`` plus each element's tangent stiffness at rest (Jenkins: stuck ``k_T``)."""
+        return self._plus_elements([e.small_amplitude_stiffness for e in self.elements])
+
+    def large_amplitude_stiffness(self) -> np.ndarray | None:
+        """``K_inf``: ``K`` plus each element's tangent stiffness at large amplitude (a slipping
+        slider adds nothing), or None when an element's force grows without bound (cubic,
+        contact): the linear limit of the orbits far above every element's onset."""
+        k = [e.large_amplitude_stiffness for e in self.elements]
+        return None if any(v is None for v in k) else self._plus_elements(k)
 
     def linear_modes(self) -> LinearModes:
         """Modes of the small-amplitude (underlying linear) system."""

@@ -16,6 +16,8 @@ adds the autonomous ``epmc``, which the solvers and ``nfa solve`` / ``nfa backbo
 """
 from __future__ import annotations
 
+import numpy as np
+
 from .errors import InputError, check_int
 from .oscillators import System
 
@@ -53,7 +55,32 @@ def resonant_set(system: System, scenario: str, harmonics: int) -> tuple[int, ..
 
 def amplitude_range(system: System) -> tuple[float, float]:
     """The system's own amplitude range (m) if it has one (a system file's
-    ``excitation.amplitude_range``), else the paper's for a preset, else a generic one."""
+    ``excitation.amplitude_range``), else the paper's for a preset, scaled with the preset's
+    parameters (:func:`onset`: ``--set mu=0.4`` doubles the Jenkins range), else a generic one."""
     if system.amplitude_range is not None:
         return tuple(system.amplitude_range)
-    return PAPER_AMPLITUDE_RANGE.get(system.name, (0.01, 1.0))
+    lo, hi = PAPER_AMPLITUDE_RANGE.get(system.name, (0.01, 1.0))
+    if system.name in PAPER_AMPLITUDE_RANGE:
+        from .presets import make_system
+
+        here, base = onset(system), onset(make_system(system.name))
+        if here is not None and base is not None:
+            return lo * here / base, hi * here / base
+    return lo, hi
+
+
+def onset(system: System) -> float | None:
+    """The displacement (m) where the first element with one leaves its small-amplitude law:
+    ``sqrt(k / |k_nl|)`` of a cubic spring (``k`` the linear stiffness on its DOF), the gap of a
+    contact, the slip displacement ``F_s / k_T`` of a Jenkins or Iwan joint; None without one."""
+    K0 = system.small_amplitude_stiffness()
+    for e in system.elements:
+        if e.kind == "cubic" and e.k_nl != 0.0 and K0[e.dof, e.dof] > 0.0:
+            return float(np.sqrt(K0[e.dof, e.dof] / abs(e.k_nl)))
+        if e.kind == "contact" and e.x_g > 0.0:
+            return float(e.x_g)
+        if e.kind == "jenkins":
+            return float(e.slip_force / e.k_T)
+        if e.kind == "iwan":
+            return float(e.f_s / e.k_T)
+    return None

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, replace
 from functools import cached_property, lru_cache
 
 import numpy as np
+from scipy.linalg import eigh
 
 from systems.errors import InputError, check_int, check_nonnegative, check_positive
 from systems.limits import check_harmonics, check_level
@@ -134,12 +135,15 @@ def _check_common(system, scenario, harmonics, resonant, shaker, voltage, option
     return scenario, harmonics, resonant, options
 
 
-def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, force=None):
-    """Forced response of the small-amplitude linear system at its first natural frequency."""
-    modes = system.linear_modes()
-    omega = float(modes.omega[0])
+def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, force=None, stiffness=None):
+    """Forced response of a linear system at its first natural frequency: by default the
+    small-amplitude one (``K_0``); ``stiffness`` another (``K_inf``, the large-amplitude limit).
+    Each slider starts where the motion's play operator leaves it (stuck at rest below slip)."""
+    K = system.small_amplitude_stiffness() if stiffness is None else stiffness
+    lam, phi = eigh(K, system.M)
+    omega = float(np.sqrt(max(lam[0], 0.0)))
     d = model.drive_dof
-    A = system.small_amplitude_stiffness() - omega**2 * system.M + 1j * omega * system.C
+    A = K - omega**2 * system.M + 1j * omega * system.C
     if np.linalg.cond(A) < 1e12:
         H = np.linalg.solve(A, np.eye(model.n_dof)[d].astype(complex))
         F = force if force is not None else amplitude / abs(H[d])
@@ -147,13 +151,21 @@ def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, fo
     else:
         # Undamped at resonance (C = 0 on the first mode): H is infinite, its limit shape is the
         # mode in quadrature (-i phi, as H_d = -i / (omega c) of a damped SDOF) and F -> 0.
-        phi = modes.phi[:, 0]
         F = 0.0 if force is None else force
-        X = -1j * (amplitude if amplitude is not None else 1.0) * phi / phi[d]
-    y0 = np.concatenate([X.real, (1j * omega * X).real, np.zeros(model.n_sliders)])
+        X = -1j * (amplitude if amplitude is not None else 1.0) * phi[:, 0] / phi[d, 0]
+    x_cos, x_sin = np.zeros((2, model.n_dof)), np.zeros((2, model.n_dof))
+    x_cos[1], x_sin[1] = X.real, -X.imag
     forces = np.zeros(len(resonant))
     forces[0] = F
-    return OrbitGuess(y0=y0, omega=omega, forces=forces)
+    return OrbitGuess(y0=model.state_from_harmonics(omega, x_cos, x_sin), omega=omega, forces=forces)
+
+
+def _large_amplitude_guess(system, model: StructureModel, resonant, amplitude):
+    """:func:`_linear_guess` of the large-amplitude limit ``K_inf`` (sliders slipping), or None
+    where an element's force grows without bound. From the small-amplitude guess Newton does not
+    reach the large-slip orbits of a Jenkins oscillator (omega 7.1 rad/s stuck, 1.0 slipping)."""
+    K = system.large_amplitude_stiffness()
+    return None if K is None else _linear_guess(system, model, resonant, amplitude=amplitude, stiffness=K)
 
 
 def _guess_from_solution(sol: PeriodicSolution, model: StructureModel, resonant):
@@ -249,6 +261,9 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
     if start is None:
         start = _linear_guess(system, model, resonant, amplitude=x_lo)
     first = _newton(model, resonant, start, options, harmonics, amplitude=x_lo)
+    large = None if first.status is Status.CONVERGED else _large_amplitude_guess(system, model, resonant, x_lo)
+    if large is not None:
+        first = _newton(model, resonant, large, options, harmonics, amplitude=x_lo)
     if first.status is not Status.CONVERGED and x_lo > lo:
         # a start far from the linear regime is reached by continuation from the low end
         pre, _ = _march_to(system, model, resonant, options, harmonics, lo, x_lo)

@@ -121,25 +121,32 @@ def _good(res, residual_tol: float) -> bool:
     return res.status is Status.CONVERGED and res.residual <= residual_tol
 
 
-def _leap(solve, rs, ps, control: ArcStep, force_floor: float):
-    """Past a corner where the corrector fails at every short step, try amplitude solves at
-    growing distances ``h = 4^k min_step`` (up to ``max_step``) ahead in X, in the secant's X
-    direction, from the last orbit. Such a corner is slip onset: the slip interval grows like
-    the square root of the amplitude excess, and Newton from the stuck side converges onto the
-    kink of the period map instead. Accepted: the first good orbit whose secant turns by less
-    than pi/2 and whose omega changed (relatively) less than X did, or than ``LEAP_OMEGA``; a
-    larger change is a neighbouring sheet of a winding curve. Returns ``(X, result, p)`` or None."""
+def _leap(solve, amplitude, rs, ps, control: ArcStep, force_floor: float):
+    """Past a corner where the corrector fails at every short step, try solves at growing
+    distances ``h = 4^k min_step`` (up to ``max_step``) ahead of the last orbit: in X along the
+    secant's X direction, then in omega along its omega direction. Such a corner is slip onset:
+    the slip interval grows like the square root of the amplitude excess, and Newton from the
+    stuck side converges onto the kink of the period map instead; where a slip interval
+    nucleates at a fold in X (the Jenkins curve at (0.1879 m, 0.697 rad/s)) no amplitude ahead
+    has an orbit, and a step in omega passes. Accepted: the first good orbit whose secant turns
+    by less than pi/2 and whose other coordinate (omega after an X step, X after an omega step)
+    changed (relatively) less than the step, or than ``LEAP_OMEGA``; a larger change is a
+    neighbouring sheet of a winding curve. Returns ``(X, result, p)`` or None."""
     n_y = rs[-1].point.y0.shape[0]
     d = ps[-1] - ps[-2]
-    h = 4.0 * control.min_step
-    while h <= control.max_step:
-        x = float(np.exp(ps[-1][0] + np.sign(d[0]) * h))
-        res = solve("amplitude", x, OrbitGuess.from_vector(rs[-1].point.vector(), n_y))
-        if _good(res, control.residual_tol):
-            p = _plane(x, res, force_floor)
-            if _turn(p - ps[-1], d) < 0.5 * np.pi and abs(p[1] - ps[-1][1]) < max(h, LEAP_OMEGA):
-                return x, res, p
-        h *= 4.0
+    for k, other in ((0, 1), (1, 0)):
+        h = 4.0 * control.min_step
+        while h <= control.max_step:
+            target = float(np.exp(ps[-1][k] + np.sign(d[k]) * h))
+            g = OrbitGuess.from_vector(rs[-1].point.vector(), n_y)
+            res = (solve("amplitude", target, g) if k == 0 else
+                   solve("omega", target, OrbitGuess(y0=g.y0, omega=target, forces=g.forces)))
+            if _good(res, control.residual_tol):
+                x = target if k == 0 else float(amplitude(res))
+                p = _plane(x, res, force_floor)
+                if _turn(p - ps[-1], d) < 0.5 * np.pi and abs(p[other] - ps[-1][other]) < max(h, LEAP_OMEGA):
+                    return x, res, p
+            h *= 4.0
     return None
 
 
@@ -187,7 +194,7 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.MAX_POINTS,
                                message=f"stopped after {max_points} points" + "".join(notes))
         if h < control.min_step:
-            leapt = _leap(solve, rs, ps, control, force_floor) if len(xs) > 1 else None
+            leapt = _leap(solve, amplitude, rs, ps, control, force_floor) if len(xs) > 1 else None
             if leapt is None:
                 return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.STEP_TOO_SMALL,
                                    message=f"step {h:.3g} fell below {control.min_step:.3g} after "
@@ -243,6 +250,13 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
         if len(xs) > 1 and _turn(p_new - ps[-1], d) > control.max_turn:
             h *= 0.5
             continue
+        if not up and x_new > x_start * (1.0 + 1e-9):
+            # a branch followed downward that climbs past its start has left the range it was
+            # asked for (on the Jenkins curve: a neighbouring sheet reached past a corner, which
+            # then climbed to X = 6e6 m)
+            return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.BOUNDARY,
+                               message=f"the branch rose past its start X = {x_start:.6g} m (to "
+                                       f"{x_new:.6g} m) after X = {xs[-1]:.6g} m" + "".join(notes))
         if (x_new - x_stop) * (xs[-1] - x_stop) <= 0.0:
             land = _land(solve, x_stop, xs[-1], rs[-1], x_new, res, control.residual_tol)
             if land is None:

@@ -64,7 +64,7 @@ def _warning(fn):
 
 def test_every_table_is_checked():
     assert set(TABLES) == {"`--json` record of a solution", "`nfa analytic --json`", "`nfa backbone --json`",
-                           "`nfa pll --json`", "`nfa pll --json` levels"}
+                           "`nfa orbits --json`", "`nfa pll --json`", "`nfa pll --json` levels"}
 
 
 def test_solution_record_keys_are_documented(capsys, monkeypatch):
@@ -74,7 +74,8 @@ def test_solution_record_keys_are_documented(capsys, monkeypatch):
     monkeypatch.setattr(cli, "solution_record", _warning(cli.solution_record))
     noisy = _run(["solve", "duffing", "--solver", "hb", "--amplitude", "0.5", "--json"], capsys)
     assert noisy["warnings"].startswith("numerical warnings: overflow")
-    _compare("`--json` record of a solution", [base, ec, epmc, noisy])
+    point = _run(["backbone", "duffing", "--amplitudes", "0.1:0.2:2", "--json", "--quiet"], capsys)["points"][0]
+    _compare("`--json` record of a solution", [base, ec, epmc, noisy, point])
 
 
 def test_analytic_keys_are_documented(capsys, monkeypatch):
@@ -88,8 +89,18 @@ def test_analytic_keys_are_documented(capsys, monkeypatch):
 
 def test_backbone_keys_are_documented(capsys):
     rec = _run(["backbone", "duffing", "--solver", "hb", "--amplitudes", "0.1:0.2:2", "--json", "--quiet"], capsys)
-    _compare("`nfa backbone --json`", [rec])
-    _compare("`--json` record of a solution", rec["points"], every_conditional=False)
+    curve = _run(["backbone", "duffing", "--solver", "hb", "--json", "--quiet"], capsys)
+    _compare("`nfa backbone --json`", [rec, curve])
+    _compare("`--json` record of a solution", rec["points"] + curve["points"], every_conditional=False)
+
+
+def test_orbits_keys_are_documented(capsys, monkeypatch):
+    two = _run(["orbits", "duffing", "--force", "0.0422", "--json"], capsys)
+    none = _run(["orbits", "duffing", "--force", "0.05", "--json"], capsys, status=1)
+    monkeypatch.setattr(cli, "_orbit_record", _warning(cli._orbit_record))
+    noisy = _run(["orbits", "duffing", "--force", "0.0422", "--json"], capsys)
+    _compare("`nfa orbits --json`", [two, none, noisy])
+    _compare("`--json` record of a solution", two["orbits"], every_conditional=False)
 
 
 @pytest.fixture(scope="module")
