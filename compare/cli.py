@@ -284,7 +284,7 @@ def _backbone(args, system, shaker, harmonics, grid):
         return (Branch(solutions=tuple(sols), stop=stop, message=c.describe()),
                 ["up"] * n_up + ["down"] * (len(sols) - n_up), c)
     solver = REGISTRY[args.solver].load()
-    sols, guess, failed = [], None, []
+    sols, guess, failed, first_why = [], None, [], ""
     for i, X in enumerate(grid):
         sol = solver.solve_point(system, amplitude=float(X), scenario=args.scenario,
                                  harmonics=harmonics, shaker=shaker, guess=guess)
@@ -298,8 +298,10 @@ def _backbone(args, system, shaker, harmonics, grid):
             guess = sol
         else:   # marked in the table; the next point starts from the last orbit that converged
             failed.append(f"{X:g}")
+            first_why = first_why or why
     message = ("all grid amplitudes solved" if not failed else
-               f"{len(failed)} of {len(grid)} grid points did not converge (X1 = {', '.join(failed)} m)")
+               f"{len(failed)} of {len(grid)} grid points did not converge (X1 = {', '.join(failed)} m)"
+               + (f"; at X1 = {failed[0]} m: {first_why}" if first_why else ""))
     return (Branch(solutions=tuple(sols), stop=Status.TARGET_REACHED if not failed else Status.MAX_ITERATIONS,
                    message=message), ["grid"] * len(sols), None)
 
@@ -336,6 +338,10 @@ def cmd_backbone(args) -> int:
                 print("  --- " + ("the junction: from here the continuation from the large-amplitude end, "
                                   "reversed" if junction else "a gap: the continuation from the "
                                   "large-amplitude end, reversed, does not meet the one above") + " ---")
+            if not r["converged"]:   # its numbers are a last iterate, not an answer
+                X = f"{grid[k]:12.6g}" if grid is not None else f"{'':12s}"
+                print(f"{X} NOT CONVERGED: {r['status']}")
+                continue
             z = r["zeta"] or {"epmc": r.get("zeta_epmc_mode", float("nan"))}
             print(f"{r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):12.6g} {z.get('modal', float('nan')):12.6g} "

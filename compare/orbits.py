@@ -97,12 +97,17 @@ class Curve:
         return up + down
 
     def describe(self) -> str:
-        sym = lambda s: f"X1 = {s.amplitude:.6g} m, omega = {s.omega:.6g} rad/s"  # noqa: E731
-        parts = [f"up from X1 = {self.span[0]:g} m: {len(self.up)} orbits, {self.up.stop.name}"
-                 + (f" at {sym(self.up[-1])}" if len(self.up) else "")]
+        """How the curve was followed, in one line: each continuation's start, orbits, stop and
+        its last converged orbit (a failed start is named as such, without its numbers)."""
+        def piece(name, start, br):
+            ok = [s for s in br if s.converged]
+            end = (f" after X1 = {ok[-1].amplitude:.6g} m, omega = {ok[-1].omega:.6g} rad/s" if ok
+                   else f" ({br.message})" if br.message else "")
+            return f"{name} from X1 = {start:g} m: {len(ok)} orbits, {br.stop.name}{end}"
+
+        parts = [piece("up", self.span[0], self.up)]
         if self.down is not None:
-            parts.append(f"down from X1 = {self.span[1]:g} m: {len(self.down)} orbits, {self.down.stop.name}"
-                         + (f" at {sym(self.down[-1])}" if len(self.down) else ""))
+            parts.append(piece("down", self.span[1], self.down))
             parts.append("the two meet (one curve)" if self.joined else "the two do not meet: a gap")
         return "; ".join(parts)
 
@@ -126,16 +131,16 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
           top: float | None = None, progress=None) -> Curve:
     """The phase-resonance curve of ``system`` by ``solver`` ("hb" or "shooting"), over its
     amplitude range (:func:`systems.scenarios.amplitude_range`, its top raised to ``top`` m when
-    given); cached per process by system object, scenario, N_h and top."""
+    given); cached per process by the system's content, scenario, N_h and top."""
     entry = REGISTRY[solver]
     if not entry.continuation:
         raise InputError(f"--solver {solver} has no continuation: it has no curve to list orbits on")
     lo, hi = amplitude_range(system)
     hi = max(hi, top or 0.0)
-    key = (solver, id(system), scenario, harmonics, hi, id(shaker))
+    key = (solver, _content(system), scenario, harmonics, hi, repr(shaker))
     hit = _CURVES.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1]
+    if hit is not None:
+        return hit
     mod = entry.load()
     kw = dict(scenario=scenario, shaker=shaker, progress=progress)
     ladder = (harmonics,) + (tuple(n for n in HB_CURVE_LADDER if n > harmonics) if solver == "hb" else ())
@@ -148,8 +153,14 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
                   joined=down is not None and _ends_meet(up, down))
         if c.covered:
             break
-    _CURVES[key] = (system, c)
+    _CURVES[key] = c
     return c
+
+
+def _content(system) -> tuple:
+    """What a curve depends on in ``system`` (a new object per command, equal in content)."""
+    return (system.name, system.M.tobytes(), system.C.tobytes(), system.K.tobytes(), repr(system.elements),
+            system.drive_dof, system.response_dof, system.amplitude_range)
 
 
 @dataclass(frozen=True)

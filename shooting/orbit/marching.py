@@ -28,6 +28,8 @@ EASY_ITERATIONS = 4
 # A leap over a corner may change ln omega by at most max(its ln X change, LEAP_OMEGA): the
 # sheets of a winding curve lie further apart than that (Jenkins: >= 0.05)
 LEAP_OMEGA = 1e-2
+# Orbits to accept between two leaps over corners (the Jenkins curve's corners lie >= 40 apart)
+LEAP_SPACING = 4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -189,12 +191,17 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
     notes = []
     up = x_stop >= x_start
     h = min(control.step, control.max_step)
+    last_leap = -LEAP_SPACING
     while True:
         if len(xs) >= max_points:
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.MAX_POINTS,
                                message=f"stopped after {max_points} points" + "".join(notes))
         if h < control.min_step:
-            leapt = _leap(solve, amplitude, rs, ps, control, force_floor) if len(xs) > 1 else None
+            # a corner is passed once; leaps one after another creep along a curve the steps
+            # cannot follow (Duffing next to its separatrix: 133 leaps of 1e-5 m, 160 s)
+            leapt = (_leap(solve, amplitude, rs, ps, control, force_floor)
+                     if len(xs) > 1 and len(xs) - last_leap >= LEAP_SPACING else None)
+            last_leap = len(xs)
             if leapt is None:
                 return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.STEP_TOO_SMALL,
                                    message=f"step {h:.3g} fell below {control.min_step:.3g} after "

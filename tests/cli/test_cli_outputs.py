@@ -1,6 +1,7 @@
 """The nfa command's documented outputs (docs/cli.md): --json keys, values, CSV."""
 import csv
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -70,23 +71,41 @@ def test_solve_record_carries_the_time_check(capsys):
     assert st["truncation_estimate"] > 0.0 and st["sample_check"] <= st["sample_check_limit"]
 
 
-def test_failed_hb_solve_leads_with_the_verdict(capsys):
-    """Duffing at X1 = 1.7 m: the balance converges to omega < 0 (issue 11); the output says so
-    first and marks the numbers as the last iterate."""
+def test_failed_hb_solve_leads_with_the_verdict(capsys, monkeypatch):
+    """Duffing at X1 = 1.7 m from the first-order guess: the balance converges to omega < 0
+    (issue 11); the output says so first and marks the numbers as the last iterate. (From its
+    curve, hb reaches the orbit there, omega = 0.2658 rad/s, confirmed at N_h = 31 to 1.8e-6: the
+    failed solve is put in place of the primary orbit here.)"""
+    import hb
+    from compare import cli, orbits
+    from systems import make_system
+
+    failed = hb.solve_point(make_system("duffing"), amplitude=1.7)
+    assert not failed.converged
+    real = cli.orbits_at
+
+    def catalogue(*a, **kw):
+        cat = real(*a, **kw)
+        return replace(cat, orbits=(orbits.Orbit(solution=failed, branch=1, piece="up"),))
+
+    monkeypatch.setattr(cli, "orbits_at", catalogue)
     assert main(["solve", "duffing", "--solver", "hb", "--amplitude", "1.7"]) == 1
     first, second = capsys.readouterr().out.splitlines()[:2]
     assert "NOT CONVERGED" in first and "not a positive frequency" in first and "X1 =" not in first
     assert second.lstrip().startswith("last iterate (not an answer)")
 
 
-def test_failed_shooting_solve_says_where_its_continuation_stopped(capsys):
-    """Duffing at X1 = 1.9 m: shooting's continuation from the linear mode stops at the end of
-    its branch (1.637 m); the verdict line says so, the numbers are the last iterate's."""
-    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "1.9"]) == 1
-    first, second = capsys.readouterr().out.splitlines()[:2]
-    assert "NOT CONVERGED" in first and "the continuation from X1 = 0.01 m toward 1.9 m stopped" in first
-    assert "omega =" not in first.split("stopped")[0]
-    assert second.lstrip().startswith("last iterate (not an answer): X1 = 1.636")
+def test_a_level_past_the_curve_says_where_it_ends(capsys):
+    """Duffing at X1 = 1.9 m: both curves end below it (hb's where omega -> 0 near the
+    separatrix, 1.788 m; shooting's where its continuation stops, 1.636 m, unstable orbits whose
+    period map escapes over the potential barrier); one line says so, with no number of a
+    failed solve."""
+    for solver, end in (("hb", "1.788"), ("shooting", "1.636")):
+        assert main(["solve", "duffing", "--solver", solver, "--amplitude", "1.9"]) == 1
+        line, = capsys.readouterr().out.splitlines()
+        assert line.startswith(f"duffing [{solver}, baseline]: NO ORBIT: no phase-resonant orbit with "
+                               f"X1 = 1.9 m: the maximum on this curve is {end}")
+        assert "omega = -" not in line
 
 
 def test_failed_pll_solve_gives_the_reason_and_no_fabricated_numbers(capsys):
@@ -107,18 +126,28 @@ def test_failed_backbone_point_progress_leads_with_the_verdict(capsys):
     assert line.startswith("[1/2] X1 = 1.7 m: NOT CONVERGED: ") and "not a positive frequency" in line
 
 
-def test_failed_hb_solve_json(capsys):
+def test_failed_hb_solve_json(capsys, monkeypatch):
+    """The record of a solve hb's time check rejects (Duffing at 1.65 m from the first-order
+    guess; from its curve hb reaches the orbit there), put in place of the primary orbit."""
+    import hb
+    from compare import cli, orbits
+
+    failed = hb.solve_point(make_system("duffing"), amplitude=1.65)
+    real = cli.orbits_at
+    monkeypatch.setattr(cli, "orbits_at", lambda *a, **kw: replace(
+        real(*a, **kw), orbits=(orbits.Orbit(solution=failed, branch=1, piece="up"),)))
     assert main(["solve", "duffing", "--solver", "hb", "--amplitude", "1.65", "--json"]) == 1
     rec = json.loads(capsys.readouterr().out)
     assert rec["converged"] is False and rec["status"] == Status.NOT_AN_ORBIT.value
     assert "diverged" in rec["settings"]["time_check"] and rec["settings"]["time_defect"] is None
 
 
-def test_backbone_grid_stops_at_a_point_that_is_not_an_orbit(capsys):
+def test_backbone_grid_marks_a_point_that_is_not_an_orbit_and_goes_on(capsys):
     """From 1.6 m the next grid point, 1.78 m, is past where N_h = 15 resolves the Duffing branch:
-    it is not printed, and the stop line says why."""
+    it is marked, without its numbers, and the stop line says why."""
     assert main(["backbone", "duffing", "--solver", "hb", "--amplitudes", "1.6:1.78:2", "--quiet"]) == 1
     out = capsys.readouterr().out.splitlines()
     rows = [line for line in out[1:] if not line.startswith("stopped")]
-    assert len(rows) == 1 and rows[0].split()[0] == "1.6"
-    assert out[-1].startswith(f"stopped: {Status.NOT_AN_ORBIT.value}") and "X1 = 1.78 m: time defect" in out[-1]
+    assert len(rows) == 2 and rows[0].split()[0] == "1.6"
+    assert rows[1].split()[0] == "1.78" and rows[1].split(None, 1)[1] == f"NOT CONVERGED: {Status.NOT_AN_ORBIT.value}"
+    assert "1 of 2 grid points did not converge (X1 = 1.78 m); at X1 = 1.78 m: time defect" in out[-1]

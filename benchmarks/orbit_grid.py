@@ -1,0 +1,101 @@
+"""Do hb and shooting return the same orbit at every level? (issue 13, acceptance)
+
+For each system, a grid of levels over its whole curve: X1 for ``jenkins`` (60 values, log-spaced
+over 0.001-0.5 m), F1 for ``duffing`` and ``contact`` (up to the curve's largest force). At each
+level both solvers apply the primary-orbit rule of ``compare/orbits.py`` on their own curves
+(hb with ``--harmonics auto``), as ``nfa solve`` does. A level *agrees* when both converge
+and their omegas differ (relatively) by at most the larger of the two solvers' own error
+estimates (``error_estimate``), with a floor of 1e-9 (shooting's integration tolerance), or when
+both find no orbit there. Prints one table row per level and a summary per system, as
+Markdown (``--markdown``) for ``docs/findings.md``.
+
+    python benchmarks/orbit_grid.py [--systems jenkins,duffing,contact] [--points 60] [--tol 1e-6]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from compare.orbits import orbits_at, curve, level_of
+from systems import make_system
+from systems.scenarios import amplitude_range
+
+FLOOR = 1e-9
+
+
+def levels(name: str, points: int) -> tuple[str, np.ndarray]:
+    system = make_system(name)
+    lo, hi = amplitude_range(system)
+    if name == "jenkins":
+        return "amplitude", np.geomspace(lo, hi, points)
+    c = curve("shooting", system)
+    F = np.array([level_of(s, "force") for s in c.orbits()])
+    return "force", np.linspace(F.min(), F.max(), points + 1)[1:]
+
+
+def _estimate(sol) -> float:
+    est = getattr(sol, "error_estimate", None) or {}
+    return float(est.get("omega", 0.0) or 0.0)
+
+
+def run(name: str, points: int, tol: float, say=print) -> list[dict]:
+    system = make_system(name)
+    kind, grid = levels(name, points)
+    rows = []
+    for L in grid:
+        row = {"level": float(L)}
+        for solver, kw in (("hb", dict(harmonics="auto", tol=tol)), ("shooting", {})):
+            t0 = time.perf_counter()
+            cat = orbits_at(solver, system, kind, float(L), **kw)
+            sol = cat.pick().solution if cat.orbits else None
+            row[solver] = dict(n=cat.multiplicity, sol=sol, seconds=time.perf_counter() - t0)
+        a, b = row["hb"]["sol"], row["shooting"]["sol"]
+        if a is None or b is None:
+            row["agree"] = a is None and b is None
+            row["diff"] = None
+        else:
+            row["diff"] = abs(a.omega - b.omega) / b.omega if a.converged and b.converged else None
+            row["allowed"] = max(_estimate(a), _estimate(b), FLOOR)
+            row["agree"] = row["diff"] is not None and row["diff"] <= row["allowed"]
+        rows.append(row)
+        say(_line(kind, row))
+    return rows
+
+
+def _cell(r) -> str:
+    s = r["sol"]
+    if s is None:
+        return "no orbit"
+    return (f"{s.omega:.8f} ({r['n']})" if s.converged else s.status.name) + f" {r['seconds']:.1f}s"
+
+
+def _line(kind, row) -> str:
+    d = "" if row["diff"] is None else f"{row['diff']:.1e} <= {row['allowed']:.1e}"
+    return (f"| {row['level']:.5g} | {_cell(row['hb'])} | {_cell(row['shooting'])} | {d} | "
+            f"{'yes' if row['agree'] else 'NO'} |")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--systems", default="jenkins,duffing,contact")
+    ap.add_argument("--points", type=int, default=60)
+    ap.add_argument("--tol", type=float, default=1e-6)
+    args = ap.parse_args(argv)
+    summary = []
+    for name in args.systems.split(","):
+        kind = "X1 (m)" if name == "jenkins" else "F1 (N)"
+        print(f"\n### {name}\n\n| {kind} | hb auto: omega (orbits) | shooting: omega (orbits) | "
+              f"difference <= allowed | same orbit |\n| --- | --- | --- | --- | --- |", flush=True)
+        t0 = time.perf_counter()
+        rows = run(name, args.points, args.tol, say=lambda line: print(line, flush=True))
+        bad = [r for r in rows if not r["agree"]]
+        summary.append(f"{name}: {len(rows) - len(bad)}/{len(rows)} levels agree "
+                       f"({time.perf_counter() - t0:.0f} s)")
+    print("\n" + "\n".join(f"- {s}" for s in summary))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
