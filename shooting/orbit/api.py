@@ -18,7 +18,7 @@ from scipy.linalg import eigh
 from systems.errors import InputError, check_int, check_nonnegative, check_positive
 from systems.limits import check_harmonics, check_level
 from systems.reduction import Reduction, craig_bampton
-from systems.scenarios import amplitude_range, check_scenario, resonant_set
+from systems.scenarios import amplitude_range, check_scenario, onset, resonant_set
 from systems.shaker import ShakerParams
 from systems.solution import Branch, PeriodicSolution, Status
 
@@ -39,6 +39,9 @@ RESIDUAL_FACTOR = 1e3
 # Force floor of the continuation's step metric, as a fraction of the stiffness force at the
 # start amplitude: force changes below it count as absolute, not relative (shooting.orbit.marching.arc)
 FORCE_FLOOR = 1e-2
+# A start this many onsets (systems.scenarios.onset) up is taken from the large-amplitude limit
+# when the small-amplitude one fails (the top of the Jenkins range is 126 onsets up)
+LARGE_ONSETS = 20.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -160,6 +163,15 @@ def _linear_guess(system, model: StructureModel, resonant, *, amplitude=None, fo
     return OrbitGuess(y0=model.state_from_harmonics(omega, x_cos, x_sin), omega=omega, forces=forces)
 
 
+def _far_above_onset(system, amplitude: float) -> bool:
+    """``amplitude`` lies ``LARGE_ONSETS`` times above the elements' onset
+    (``systems.scenarios.onset``), where the large-amplitude limit is the better start. Below,
+    a start from it lands on whichever sheet of a winding curve is nearest (the Jenkins orbit at
+    X1 = 0.02 m, 5 onsets up, with omega 1.2 instead of the stuck-side 2.63 rad/s)."""
+    x = onset(system)
+    return x is not None and amplitude >= LARGE_ONSETS * x
+
+
 def _large_amplitude_guess(system, model: StructureModel, resonant, amplitude):
     """:func:`_linear_guess` of the large-amplitude limit ``K_inf`` (sliders slipping), or None
     where an element's force grows without bound. From the small-amplitude guess Newton does not
@@ -261,7 +273,8 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
     if start is None:
         start = _linear_guess(system, model, resonant, amplitude=x_lo)
     first = _newton(model, resonant, start, options, harmonics, amplitude=x_lo)
-    large = None if first.status is Status.CONVERGED else _large_amplitude_guess(system, model, resonant, x_lo)
+    large = (None if first.status is Status.CONVERGED or not _far_above_onset(system, x_lo)
+             else _large_amplitude_guess(system, model, resonant, x_lo))
     if large is not None:
         first = _newton(model, resonant, large, options, harmonics, amplitude=x_lo)
     if first.status is not Status.CONVERGED and x_lo > lo:
