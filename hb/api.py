@@ -34,10 +34,12 @@ from systems.shaker import ShakerParams, make_shaker
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.solution import Branch, PeriodicSolution, Status
 
-from .basis import HBBasis, problem_basis
+from . import refine
+from .basis import HBBasis, default_samples, problem_basis
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .hill import hill
+from .laws import polynomial_degree
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -48,6 +50,9 @@ from .timecheck import TimeCheck, check as check_orbit, record_entries
 
 # Condense by default when at least this many DOFs leave the balance (HBOptions.condense)
 CONDENSE_MIN = 4
+
+# The tolerance of harmonics="auto" when none is given (relative, omega and zeta)
+AUTO_TOL = 1e-6
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -262,8 +267,8 @@ def _voltage_guess_amplitude(p: ECProblem, voltage: float) -> float:
 
 
 def solve_point(system: System, *, amplitude=None, force=None, voltage=None, scenario: str = "baseline",
-                harmonics: int = 15, resonant=None, shaker=None, guess: PeriodicSolution | None = None,
-                options: HBOptions | None = None) -> PeriodicSolution:
+                harmonics: int | str = 15, resonant=None, shaker=None, guess: PeriodicSolution | None = None,
+                options: HBOptions | None = None, tol: float | None = None) -> PeriodicSolution:
     """One phase-resonant orbit at a prescribed fundamental amplitude (m) or force (N).
 
     Exactly one of ``amplitude`` (> 0, drive-DOF ``X_{1,s}``), ``force`` (> 0, ``F_{1,c}``; in
@@ -275,9 +280,54 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
     first-order approximation at the amplitude (for a force: at the smallest first-order amplitude
     reaching it).
 
+    ``harmonics`` is N_h, or ``"auto"``: raise N_h (and the AFT samples with it) from 15 until
+    hb's own error estimate is at most ``tol`` (relative, in omega and zeta; in
+    :data:`hb.refine.TOL_RANGE`) (:func:`hb.refine.solve_auto`; ``tol`` only with ``"auto"``).
+    A converged record carries ``error_estimate`` (:mod:`hb.refine`: the relative change of omega
+    and zeta at twice the harmonics and samples, from one more solve started from the orbit),
+    None with ``settings["error_estimate_method"]`` saying why when that solve fails.
+
     Returns a :class:`PeriodicSolution` (``solver="hb"``) whose status says whether Newton
     converged. Raises ``InputError`` for bad input.
     """
+    if not isinstance(system, System):
+        raise InputError(f"system must be a systems.System, got {type(system).__name__}")
+    auto = isinstance(harmonics, str)
+    if auto and harmonics != "auto":
+        raise InputError(f"harmonics must be an integer in [1, 255] or 'auto', got {harmonics!r}")
+    if tol is not None and not auto:
+        raise InputError(f"tol applies only with harmonics='auto', got harmonics={harmonics!r}")
+    if auto:
+        tol = refine.check_tol("tol", AUTO_TOL if tol is None else tol)
+    options = HBOptions() if options is None else options
+    if not isinstance(options, HBOptions):
+        raise InputError(f"options must be an hb.HBOptions, got {type(options).__name__}")
+    kw = dict(amplitude=amplitude, force=force, voltage=voltage, scenario=scenario, shaker=shaker)
+
+    def solve(N, S, start):
+        if start is None:
+            return _solve_point(system, **kw, harmonics=N, resonant=resonant, guess=guess,
+                                options=options if S is None else replace(options, n_samples=S))
+        # a refinement of ``start``: its forced harmonics (MPPR: those of the first N_h) stay
+        forced = tuple(start.settings["resonant"]) if scenario in ("baseline", "mppr") else resonant
+        return _solve_point(system, **kw, harmonics=N, resonant=forced, guess=start,
+                            options=replace(options, n_samples=S))
+
+    if auto:
+        S0 = options.n_samples
+        if S0 is None:
+            degree = polynomial_degree(system)
+            S0 = (default_samples(refine.AUTO_START, True, degree) if degree is not None
+                  else refine.AUTO_SAMPLE_FACTOR * default_samples(refine.AUTO_START, False))
+        sol = refine.solve_auto(solve, S0, tol, system.M)
+    else:
+        sol = refine.with_estimate(solve, solve(harmonics, None, None), system.M)
+    return with_stability(system, sol)
+
+
+def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
+                 options) -> PeriodicSolution:
+    """:func:`solve_point` at ``harmonics``, without the error estimate and stability."""
     given = [v is not None for v in (amplitude, force, voltage)]
     if sum(given) != 1:
         raise InputError("give exactly one of amplitude, force or voltage, got "
@@ -308,7 +358,7 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
             X0 = _voltage_guess_amplitude(p, target)
         z0 = p.first_order_guess(X0)
     r = p.solve(z0, index, target)
-    return with_stability(system, p.record(r.z, r.status, r.residual, r.iterations))
+    return p.record(r.z, r.status, r.residual, r.iterations)
 
 
 def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:

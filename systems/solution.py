@@ -38,6 +38,7 @@ class Status(str, Enum):
     JUMPED = "settled on a different branch (jump)"
     NOT_AN_ORBIT = "the harmonic balance does not match a time integration of its orbit (an artifact of the truncation)"
     NOT_PERIODIC = "the state is not periodic: y(T) - y(0) exceeds the tolerance in some component"
+    TOLERANCE_NOT_MET = "the error estimate did not fall below the requested tolerance"
 
     @property
     def ok(self) -> bool:
@@ -63,7 +64,9 @@ class PeriodicSolution:
     omega : rad/s, fundamental frequency.  x_cos, x_sin, f_cos, f_sin : shape (N + 1, n_dof).
     status, residual : outcome and final residual norm of the solver.  settings : the solver's
     options (JSON-serializable).  stable, floquet : stability flag and Floquet multipliers when
-    the solver computed them.
+    the solver computed them.  error_estimate : the solver's own estimate of its relative error,
+    ``{"omega": ..., "zeta": ...}`` (:mod:`systems.accuracy`), or None when it was not computed
+    (the settings say why).
     """
 
     system: str
@@ -82,6 +85,7 @@ class PeriodicSolution:
     signals: Mapping[str, tuple] = field(default_factory=dict)
     stable: bool | None = None
     floquet: np.ndarray | None = None
+    error_estimate: Mapping | None = None
 
     def __post_init__(self):
         xc = _coeffs("x_cos", self.x_cos)
@@ -103,6 +107,11 @@ class PeriodicSolution:
             object.__setattr__(self, "floquet", np.asarray(self.floquet, dtype=complex))
         if self.stable is not None:  # a numpy bool would not survive the JSON of save()
             object.__setattr__(self, "stable", bool(self.stable))
+        if self.error_estimate is not None:
+            est = dict(self.error_estimate)
+            if set(est) != {"omega", "zeta"}:
+                raise InputError(f"error_estimate must have the keys omega and zeta, got {sorted(est)}")
+            object.__setattr__(self, "error_estimate", {k: float(est[k]) for k in ("omega", "zeta")})
         for name in ("drive_dof", "response_dof"):
             object.__setattr__(self, name, check_int(name, getattr(self, name), 0, self.n_dof - 1))
 
@@ -223,7 +232,7 @@ class Branch:
             meta.append(dict(system=s.system, solver=s.solver, scenario=s.scenario, omega=s.omega,
                              drive_dof=s.drive_dof, response_dof=s.response_dof,
                              status=s.status.name, residual=s.residual, settings=dict(s.settings),
-                             signals=sorted(s.signals), stable=s.stable))
+                             signals=sorted(s.signals), stable=s.stable, error_estimate=s.error_estimate))
         header = dict(stop=self.stop.name, message=self.message, solutions=meta)
         # through a file handle: numpy would append ".npz" to a bare path, which load() then misses
         with open(Path(path), "wb") as fh:

@@ -19,6 +19,7 @@ from systems.limits import check_harmonics, check_level
 from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
+from systems.accuracy import relative_change
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .marching import ArcStep, arc
@@ -35,6 +36,10 @@ from .solve import NewtonResult, OrbitGuess, phase_resonance
 # at ~1e1 of it, an orbit on a kink at ~1e9. Never below newton_tol: a point whose last (chord)
 # update was newton_tol has a residual of that order.
 RESIDUAL_FACTOR = 1e3
+# The error estimate of a converged orbit (solve_point): solved again at this many times tighter
+# integrator tolerances, not below the integrator's floor (shooting.engine.integrator)
+TIGHTENING = 100.0
+RTOL_FLOOR = 1e-15
 # Force floor of the continuation's step metric, as a fraction of the stiffness force at the
 # start amplitude: force changes below it count as absolute, not relative (shooting.orbit.marching.arc)
 FORCE_FLOOR = 1e-2
@@ -282,6 +287,12 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     Without ``guess``, the orbit is reached by continuation in amplitude from the low end of
     ``systems.scenarios.amplitude_range`` (a linear guess there).
 
+    A converged record carries ``error_estimate`` (:mod:`systems.accuracy`): the relative change
+    of omega and zeta when the orbit is solved again, from itself, at ``TIGHTENING`` times
+    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays); None, with
+    ``settings["error_estimate_method"]`` saying why, when that solve fails or the tolerances
+    are already at the integrator's floor.
+
     Raises
     ------
     InputError
@@ -289,6 +300,31 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
         a voltage or shaker outside the EC scenario, bad harmonics / resonant set / options /
         guess.
     """
+    kw = dict(amplitude=amplitude, force=force, voltage=voltage, scenario=scenario, harmonics=harmonics,
+              resonant=resonant, shaker=shaker)
+    sol = _solve_point(system, **kw, guess=guess, options=options)
+    if not sol.converged:
+        return sol
+    o = _DEFAULT_OPTIONS if options is None else options
+    rtol, atol = max(o.rtol / TIGHTENING, RTOL_FLOOR), max(o.atol / TIGHTENING, RTOL_FLOOR)
+    if (rtol, atol) == (o.rtol, o.atol):
+        return _not_estimated(sol, f"rtol and atol are at the integrator's floor {RTOL_FLOOR:g}")
+    ref = _solve_point(system, **kw, guess=sol, options=replace(o, rtol=rtol, atol=atol))
+    if not ref.converged:
+        return _not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g} did not converge "
+                                   f"({ref.status.value})")
+    how = f"shooting at rtol = {rtol:g}, atol = {atol:g}, from this orbit: relative change"
+    return replace(sol, error_estimate=relative_change(sol, ref, system.M),
+                   settings={**sol.settings, "error_estimate_method": how})
+
+
+def _not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
+    return replace(sol, settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
+
+
+def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
+                 options) -> PeriodicSolution:
+    """:func:`solve_point` without the error estimate."""
     scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
                                                            shaker, voltage, options)
     if scenario == "ec":
@@ -306,10 +342,10 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
                          f"force={force!r}")
     red = _reduction(system, harmonics, options)
     if red is not None:
-        sol = solve_point(red.system, amplitude=amplitude, force=force, scenario=scenario,
-                          harmonics=harmonics, resonant=resonant,
-                          guess=None if guess is None else _project(red, guess),
-                          options=replace(options, reduce=False))
+        sol = _solve_point(red.system, amplitude=amplitude, force=force, voltage=None, scenario=scenario,
+                           harmonics=harmonics, resonant=resonant, shaker=None,
+                           guess=None if guess is None else _project(red, guess),
+                           options=replace(options, reduce=False))
         return _expand(red, sol, options)
     model = model_of(system)
     if amplitude is not None:

@@ -1,0 +1,159 @@
+"""hb's own error estimate, and harmonics chosen to a tolerance (``harmonics="auto"``).
+
+The estimate of a converged orbit at ``N`` harmonics and ``S`` AFT samples is the refinement
+estimate of ``compare.tolerances`` (there against hb at 63 harmonics; here against the next
+step of a doubling ladder): solve the same level again at ``N' = 2N + 1`` harmonics and ``2S``
+samples, started from the orbit (its harmonics padded with zeros: two or three Newton
+iterations), and take the relative change of omega and of the damping ratio
+(:func:`systems.accuracy.relative_change`) times the share of the error the refinement does
+not remove, for an error ``e(N) ~ C N^-p``::
+
+    error_estimate = |q(N, S) - q(N', 2S)| / |q(N', 2S)| / (1 - (N / N')^p),    p = RATE
+
+Harmonics and samples are refined together: the AFT sampling error of a non-smooth law is of the
+truncation error's size (``compare.tolerances``), and refining one alone can agree by
+cancellation. Measured (tests/unit/test_hb_refine.py): Jenkins X1 = 0.36 m, N = 15: estimate
+3.6e-4 in omega, hb against shooting 3.6e-4.
+
+``harmonics="auto"`` walks the ladder 15, 31, 63, 127 (samples doubled with the harmonics,
+starting from ``AUTO_SAMPLE_FACTOR`` times the default of a non-smooth law) and returns the first
+orbit whose estimate is below ``tol`` in omega and in zeta; each refined solve is both the
+previous orbit's reference and the next candidate, so a step costs one solve. The ladder ends at
+``AUTO_CAP`` = 127 harmonics (refined to 255, the bound of ``--harmonics``), or earlier when the
+refinement exceeds the memory budget of ``systems.limits`` or does not converge; then the last
+estimated orbit is returned with status ``TOLERANCE_NOT_MET`` (not converged: the accuracy
+asked for was not reached) and ``settings["message"]`` says why.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Callable
+
+from systems.accuracy import relative_change
+from systems.errors import InputError, check_finite
+from systems.limits import MAX_HARMONICS, MAX_SAMPLES, check_hb_size
+from systems.solution import PeriodicSolution, Status
+
+# The error's assumed algebraic rate p in N: below the slowest measured on the paper's systems
+# (omega: Jenkins N^-3.51, contact N^-4.43; Duffing converges exponentially;
+# tests/convergence/test_hb_rates.py). At the ladder's doubling the factor is 1.13..1.14.
+RATE = 3.0
+
+# The ladder of harmonics="auto": its first step (the paper's N_h) and the last one it refines.
+AUTO_START = 15
+AUTO_CAP = 127
+
+# AFT samples of harmonics="auto" for a non-smooth law, as a multiple of the default: at the
+# default the sampling error stays of the truncation error's size up to N = 127 (Jenkins, X1 =
+# 0.5 m: hb at 127 harmonics is 9.8e-7 off shooting in zeta at 8192 samples, 3.5e-7 at 16384).
+AUTO_SAMPLE_FACTOR = 2
+
+# Tolerances of harmonics="auto": below 1e-10 the estimate is Newton's residual tolerance
+# (HBOptions.tol = 1e-10, scaled), not truncation; above 0.1 it is not an estimate.
+TOL_RANGE = (1e-10, 0.1)
+
+Solve = Callable[[int, int, "PeriodicSolution | None"], PeriodicSolution]
+
+
+def check_tol(name: str, tol) -> float:
+    """The tolerance of ``harmonics="auto"``: a number in ``TOL_RANGE``."""
+    t = check_finite(name, tol)
+    lo, hi = TOL_RANGE
+    if not lo <= t <= hi:
+        raise InputError(f"{name} must be in [{lo:g}, {hi:g}] (relative, in omega and zeta), got {tol!r}")
+    return t
+
+
+def refinement(harmonics: int, n_samples: int) -> tuple[int, int]:
+    """The refined discretization of an orbit at ``(N, S)``: ``(2 N + 1, 2 S)``."""
+    return 2 * harmonics + 1, 2 * n_samples
+
+
+def factor(harmonics: int, reference: int, rate: float = RATE) -> float:
+    """``1 / (1 - (N / N_ref)^p)``: the error at ``N`` as a multiple of its change to ``N_ref``
+    (for ``e(N) ~ C N^-p``; ``compare.tolerances.truncation_factor`` is this times its margin)."""
+    return 1.0 / (1.0 - (harmonics / reference) ** rate)
+
+
+def _too_large(n_dof: int, harmonics: int, n_samples: int) -> str:
+    """Why hb cannot solve at ``(harmonics, n_samples)``, or ""."""
+    if harmonics > MAX_HARMONICS:
+        return f"{harmonics} harmonics exceed the bound {MAX_HARMONICS}"
+    if n_samples > MAX_SAMPLES:
+        return f"{n_samples} AFT samples exceed the bound {MAX_SAMPLES}"
+    try:
+        check_hb_size(n_dof, harmonics, n_samples)
+    except InputError as exc:
+        return str(exc)
+    return ""
+
+
+def _estimated(sol: PeriodicSolution, ref: PeriodicSolution, mass) -> PeriodicSolution:
+    N, N1 = sol.harmonics, ref.harmonics
+    f = factor(N, N1)
+    est = relative_change(sol, ref, mass, f)
+    how = (f"hb at N_h = {N1}, {ref.settings['n_samples']} samples, from this orbit: relative change "
+           f"x {f:.4g} (= 1 / (1 - ({N}/{N1})^{RATE:g}))")
+    return replace(sol, error_estimate=est, settings={**sol.settings, "error_estimate_method": how})
+
+
+def _not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
+    return replace(sol, error_estimate=None,
+                   settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
+
+
+def _refine(solve: Solve, sol: PeriodicSolution, mass) -> tuple[PeriodicSolution | None, str]:
+    """``(refined orbit, "")``, or ``(None, why not)``."""
+    N1, S1 = refinement(sol.harmonics, int(sol.settings["n_samples"]))
+    why = _too_large(sol.n_dof, N1, S1)
+    if why:
+        return None, f"the refinement to N_h = {N1} at {S1} samples is too large ({why})"
+    ref = solve(N1, S1, sol)
+    if not ref.converged:
+        return None, (f"the refinement to N_h = {N1} did not converge ({ref.status.value}"
+                      + (f": {ref.reason}" if ref.reason else "") + ")")
+    return ref, ""
+
+
+def with_estimate(solve: Solve, sol: PeriodicSolution, mass) -> PeriodicSolution:
+    """``sol`` with ``error_estimate`` (module docstring) when it converged, else as it is;
+    ``solve(N, S, guess)`` solves the same level at ``N`` harmonics and ``S`` samples.
+    ``mass`` (kg, (n_dof, n_dof)) weighs the damping ratio."""
+    if not sol.converged:
+        return sol
+    ref, why = _refine(solve, sol, mass)
+    return _estimated(sol, ref, mass) if ref is not None else _not_estimated(sol, why)
+
+
+def solve_auto(solve: Solve, n_samples: int, tol: float, mass) -> PeriodicSolution:
+    """The first orbit of the ladder whose estimate is below ``tol`` in omega and zeta (module
+    docstring); ``n_samples`` is the first step's, ``solve`` as for :func:`with_estimate`."""
+    sol = solve(AUTO_START, n_samples, None)
+    steps, best, why = [], None, ""
+    while sol.converged:
+        if sol.harmonics > AUTO_CAP:
+            why = f"N_h = {best.harmonics} is the largest the ladder refines (to {sol.harmonics})"
+            break
+        ref, why = _refine(solve, sol, mass)
+        if ref is None:
+            break
+        cand = _estimated(sol, ref, mass)
+        steps.append({"harmonics": cand.harmonics, "n_samples": cand.settings["n_samples"], **cand.error_estimate})
+        if max(cand.error_estimate.values()) <= tol:
+            return _auto(cand, tol, steps, Status.CONVERGED, f"met at N_h = {cand.harmonics}")
+        best, sol = cand, ref
+    if best is None:   # the first orbit failed, or could not be refined
+        if not sol.converged:
+            return _auto(sol, tol, steps, sol.status, f"the solve at N_h = {sol.harmonics} did not converge")
+        return _auto(_not_estimated(sol, why), tol, steps, Status.TOLERANCE_NOT_MET, why)
+    e = best.error_estimate
+    return _auto(best, tol, steps, Status.TOLERANCE_NOT_MET,
+                 f"the estimate at N_h = {best.harmonics} is {e['omega']:.3g} in omega, {e['zeta']:.3g} in "
+                 f"zeta, above the tolerance {tol:g}; the ladder ends: {why}")
+
+
+def _auto(sol: PeriodicSolution, tol: float, steps: list, status: Status, outcome: str) -> PeriodicSolution:
+    settings = {**sol.settings, "harmonics_auto": {"tol": tol, "steps": steps, "outcome": outcome}}
+    if status is Status.TOLERANCE_NOT_MET:
+        settings["message"] = outcome
+    return replace(sol, status=status, settings=settings)

@@ -1,0 +1,47 @@
+"""The error estimate a solution record carries (``PeriodicSolution.error_estimate``).
+
+Both solvers estimate their error the same way: solve the same orbit once more with a finer
+discretization, started from the converged one, and take the relative change of the two
+quantities a force appropriation test reports, the frequency and the damping ratio::
+
+    error_estimate = {"omega": |omega - omega_ref| / |omega_ref|,
+                      "zeta":  |zeta - zeta_ref| / |zeta_ref|}      (times a solver's factor)
+
+``zeta`` is the EPMC damping ratio of the fundamental (paper Eqs. 8-9 with the structure's mass
+matrix, Eq. 30 for an SDOF: ``P_1 / (omega^3 psi_1^H M psi_1)``, the identifier
+``compare.identifiers.zeta_epmc``), and for the autonomous ``epmc`` scenario the mode's own
+``xi / (2 omega)`` (``settings["zeta_epmc_mode"]``). What "finer" means is the solver's: hb
+doubles the harmonics and the AFT samples (:mod:`hb.refine`), shooting tightens its integrator
+tolerance a hundredfold (``shooting.orbit.api``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .solution import PeriodicSolution
+
+
+def damping_ratio(sol: PeriodicSolution, mass: np.ndarray) -> float:
+    """The record's damping ratio: ``settings["zeta_epmc_mode"]`` for an ``epmc`` record, else the
+    EPMC ratio of its fundamental (Eqs. 8-9) with ``mass`` (kg, (n_dof, n_dof)); NaN without a
+    fundamental motion."""
+    if sol.scenario == "epmc":
+        return float(sol.settings.get("zeta_epmc_mode", np.nan))
+    c, s = sol.x_cos[1], sol.x_sin[1]
+    norm = float(c @ mass @ c + s @ mass @ s)
+    power = 0.5 * sol.omega * float(np.sum(sol.f_cos[1] * s - sol.f_sin[1] * c))  # P_1, Eq. 7
+    return power / (sol.omega ** 3 * norm) if norm > 0.0 and sol.omega > 0.0 else float("nan")
+
+
+def _relative(a: float, ref: float) -> float:
+    if a == ref:
+        return 0.0
+    return abs(a - ref) / abs(ref) if ref != 0.0 else float("inf")
+
+
+def relative_change(sol: PeriodicSolution, ref: PeriodicSolution, mass: np.ndarray,
+                    factor: float = 1.0) -> dict:
+    """``{"omega", "zeta"}``: the relative changes of ``sol`` against the refined ``ref`` (both
+    records of one system), times ``factor``."""
+    return {"omega": factor * _relative(sol.omega, ref.omega),
+            "zeta": factor * _relative(damping_ratio(sol, mass), damping_ratio(ref, mass))}
