@@ -81,8 +81,33 @@ def _level(args) -> dict:
     return given
 
 
-def _harmonics(args) -> int:
-    """``--harmonics`` within the solver's bound (the PLL's is its sampling, 63 by default)."""
+def _harmonics_arg(text: str):
+    """``--harmonics``: ``auto`` or an integer (checked against the solver's bound later)."""
+    if text == "auto":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer or 'auto', got {text!r}") from None
+
+
+def _harmonics(args, auto: bool = False):
+    """``--harmonics`` within the solver's bound (the PLL's is its sampling, 63 by default);
+    ``auto`` only where ``auto`` says it applies (``nfa solve --solver hb``). ``--tol`` (when the
+    subcommand has it) only with ``auto``."""
+    from hb.refine import AUTO_TOL, check_tol
+
+    tol = getattr(args, "tol", None)
+    if tol is not None:
+        check_tol("--tol", tol)
+    if args.harmonics == "auto":
+        if not auto:
+            raise InputError(f"--harmonics auto applies to nfa solve --solver hb only (shooting and the PLL "
+                             f"extract N_h harmonics from a time history: their error does not depend on "
+                             f"it), got nfa {args.command} --solver {args.solver}")
+        return "auto", AUTO_TOL if tol is None else tol
+    if tol is not None:
+        raise InputError(f"--tol applies only with --harmonics auto, got --harmonics {args.harmonics}")
     if args.solver == "pll":
         steps = REGISTRY["pll"].load().ExperimentOptions().pll.steps_per_period
         return check_int("--harmonics", args.harmonics, 1, steps // 2 - 1)
@@ -148,6 +173,26 @@ def _num(v, spec=".3g") -> str:
     return "n/a" if v is None or not np.isfinite(v) else format(v, spec)
 
 
+# nfa solve warns when a record's error estimate exceeds this (relative, omega or zeta)
+WARN_ESTIMATE = 1e-3
+
+
+def _print_estimate(rec) -> None:
+    """The error estimate line of ``nfa solve``, and a warning line when it exceeds WARN_ESTIMATE."""
+    est, how = rec.get("error_estimate"), rec["settings"].get("error_estimate_method")
+    if est is None:
+        if how:
+            print(f"  error estimate: {how}")
+        return
+    print(f"  error estimate (relative): omega {_num(est['omega'], '.2e')}  zeta {_num(est['zeta'], '.2e')}"
+          f"  ({how})")
+    big = {k: v for k, v in est.items() if v is None or not v <= WARN_ESTIMATE}
+    if big:
+        hint = "; --harmonics auto --tol T raises N_h until it is below T" if rec["solver"] == "hb" else ""
+        print(f"  warning: the error estimate exceeds {WARN_ESTIMATE:g} in "
+              + " and ".join(f"{k} ({_num(v, '.2e')})" for k, v in big.items()) + hint)
+
+
 def _print_solution(rec, why=""):
     """The human output of ``nfa solve``; ``why``: the failed solve's reason beyond its status."""
     z = rec["zeta"]
@@ -160,6 +205,7 @@ def _print_solution(rec, why=""):
             print(f"  last iterate (not an answer): X1 = {_num(rec['amplitude'], '.10g')} m  omega = "
                   f"{rec['omega']:.12g} rad/s  F1 = {_num(rec['force_amplitude'], '.10g')} N  "
                   f"residual {_num(rec['residual'])}")
+            _print_estimate(rec)
         return
     print(f"{head}: X1 = {rec['amplitude']:.10g} m  omega = {rec['omega']:.12g} rad/s  "
           f"F1 = {rec['force_amplitude']:.10g} N")
@@ -169,16 +215,20 @@ def _print_solution(rec, why=""):
         print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
     print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}{note}")
+    _print_estimate(rec)
 
 
 def cmd_solve(args) -> int:
     _supported(args)
     system, shaker = build_system(args)
     level = _level(args)
-    harmonics = _harmonics(args)
+    harmonics = _harmonics(args, auto=args.solver == "hb")
+    extra = {}
+    if isinstance(harmonics, tuple):
+        harmonics, extra["tol"] = harmonics
     solver = REGISTRY[args.solver].load()
     with collected_warnings() as caught:
-        sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
+        sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level, **extra)
         rec = solution_record(sol, system)
     _note_warnings(rec, caught)
     print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
@@ -319,7 +369,8 @@ def _common(p, solver: bool):
     if solver:
         p.add_argument("--solver", choices=SOLVERS, default="hb")
         p.add_argument("--scenario", choices=ALL_SCENARIOS, default="baseline")
-        p.add_argument("--harmonics", type=int, default=15, help="harmonics N_h (default 15, as in the paper)")
+        p.add_argument("--harmonics", type=_harmonics_arg, default=15,
+                       help="harmonics N_h (default 15, as in the paper); nfa solve --solver hb: also auto")
         p.add_argument("--shaker", choices=sorted(SHAKER_PRESETS), help="shaker preset for --scenario ec")
 
 
@@ -341,6 +392,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--amplitude", type=float, help="fundamental displacement amplitude X1 at the drive DOF, m")
     p.add_argument("--force", type=float, help="fundamental force amplitude F1, N")
     p.add_argument("--voltage", type=float, help="fundamental voltage amplitude, V (ec scenario)")
+    p.add_argument("--tol", type=float, help="with --harmonics auto: hb's relative error estimate in omega "
+                   "and zeta to reach (default 1e-6; 1e-10..0.1)")
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("backbone", help="phase-resonance backbone (continuation, or a grid of amplitudes)")

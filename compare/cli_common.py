@@ -99,7 +99,8 @@ def solution_record(sol, system) -> dict:
         "zeta": {k: float(v) for k, v in zeta.items()},
         "zeta_multiharmonic": float(zeta_multiharmonic(sol, mass=system.M)) if measurable else None,
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
-        "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
+        "stable": sol.stable, "error_estimate": sol.error_estimate, "settings": dict(sol.settings),
+        "parameters": dict(system.parameters),
     }
     if sol.scenario == "epmc":
         rec["xi"] = sol.settings.get("xi")

@@ -32,6 +32,7 @@ from systems.limits import check_harmonics, check_hb_size, check_level, check_sa
 from systems.oscillators import System
 from systems.shaker import ShakerParams, make_shaker
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
+from systems.accuracy import continuation_points
 from systems.solution import Branch, PeriodicSolution, Status
 
 from . import refine
@@ -50,9 +51,6 @@ from .timecheck import TimeCheck, check as check_orbit, record_entries
 
 # Condense by default when at least this many DOFs leave the balance (HBOptions.condense)
 CONDENSE_MIN = 4
-
-# The tolerance of harmonics="auto" when none is given (relative, omega and zeta)
-AUTO_TOL = 1e-6
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -294,11 +292,11 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         raise InputError(f"system must be a systems.System, got {type(system).__name__}")
     auto = isinstance(harmonics, str)
     if auto and harmonics != "auto":
-        raise InputError(f"harmonics must be an integer in [1, 255] or 'auto', got {harmonics!r}")
+        raise InputError(f"harmonics must be an integer, got {harmonics!r} (or 'auto': chosen to the tolerance tol)")
     if tol is not None and not auto:
         raise InputError(f"tol applies only with harmonics='auto', got harmonics={harmonics!r}")
     if auto:
-        tol = refine.check_tol("tol", AUTO_TOL if tol is None else tol)
+        tol = refine.check_tol("tol", refine.AUTO_TOL if tol is None else tol)
     options = HBOptions() if options is None else options
     if not isinstance(options, HBOptions):
         raise InputError(f"options must be an hb.HBOptions, got {type(options).__name__}")
@@ -311,7 +309,7 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         # a refinement of ``start``: its forced harmonics (MPPR: those of the first N_h) stay
         forced = tuple(start.settings["resonant"]) if scenario in ("baseline", "mppr") else resonant
         return _solve_point(system, **kw, harmonics=N, resonant=forced, guess=start,
-                            options=replace(options, n_samples=S))
+                            options=replace(options, n_samples=S, tol=options.tol * 1e-2))
 
     if auto:
         S0 = options.n_samples
@@ -376,6 +374,7 @@ def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
                    settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
 
 
+@continuation_points
 def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,
                  shaker=None, start_amplitude=None, stop_amplitude=None, max_points=None,
                  options: HBOptions | None = None, progress=None, stop_omega=None) -> Branch:

@@ -29,7 +29,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Callable
 
-from systems.accuracy import relative_change
+from systems.accuracy import not_estimated, relative_change
 from systems.errors import InputError, check_finite
 from systems.limits import MAX_HARMONICS, MAX_SAMPLES, check_hb_size
 from systems.solution import PeriodicSolution, Status
@@ -51,6 +51,7 @@ AUTO_SAMPLE_FACTOR = 2
 # Tolerances of harmonics="auto": below 1e-10 the estimate is Newton's residual tolerance
 # (HBOptions.tol = 1e-10, scaled), not truncation; above 0.1 it is not an estimate.
 TOL_RANGE = (1e-10, 0.1)
+AUTO_TOL = 1e-6   # when none is given
 
 Solve = Callable[[int, int, "PeriodicSolution | None"], PeriodicSolution]
 
@@ -97,11 +98,6 @@ def _estimated(sol: PeriodicSolution, ref: PeriodicSolution, mass) -> PeriodicSo
     return replace(sol, error_estimate=est, settings={**sol.settings, "error_estimate_method": how})
 
 
-def _not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
-    return replace(sol, error_estimate=None,
-                   settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
-
-
 def _refine(solve: Solve, sol: PeriodicSolution, mass) -> tuple[PeriodicSolution | None, str]:
     """``(refined orbit, "")``, or ``(None, why not)``."""
     N1, S1 = refinement(sol.harmonics, int(sol.settings["n_samples"]))
@@ -122,7 +118,7 @@ def with_estimate(solve: Solve, sol: PeriodicSolution, mass) -> PeriodicSolution
     if not sol.converged:
         return sol
     ref, why = _refine(solve, sol, mass)
-    return _estimated(sol, ref, mass) if ref is not None else _not_estimated(sol, why)
+    return _estimated(sol, ref, mass) if ref is not None else not_estimated(sol, why)
 
 
 def solve_auto(solve: Solve, n_samples: int, tol: float, mass) -> PeriodicSolution:
@@ -145,7 +141,7 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass) -> PeriodicSoluti
     if best is None:   # the first orbit failed, or could not be refined
         if not sol.converged:
             return _auto(sol, tol, steps, sol.status, f"the solve at N_h = {sol.harmonics} did not converge")
-        return _auto(_not_estimated(sol, why), tol, steps, Status.TOLERANCE_NOT_MET, why)
+        return _auto(not_estimated(sol, why), tol, steps, Status.TOLERANCE_NOT_MET, why)
     e = best.error_estimate
     return _auto(best, tol, steps, Status.TOLERANCE_NOT_MET,
                  f"the estimate at N_h = {best.harmonics} is {e['omega']:.3g} in omega, {e['zeta']:.3g} in "

@@ -16,9 +16,17 @@ tolerance a hundredfold (``shooting.orbit.api``).
 """
 from __future__ import annotations
 
+import functools
+from dataclasses import replace
+
 import numpy as np
 
-from .solution import PeriodicSolution
+from .solution import Branch, PeriodicSolution
+
+# Why a continuation point carries no estimate: one more solve per point would double the cost
+# of a backbone (hb: ~9 ms a Jenkins point at N_h = 15), for points no one reads one by one
+CONTINUATION = ("not computed: a continuation point (one more solve per point would double a backbone's "
+                "cost); a point solve (nfa solve, solve_point) at its level gives it")
 
 
 def damping_ratio(sol: PeriodicSolution, mass: np.ndarray) -> float:
@@ -45,3 +53,20 @@ def relative_change(sol: PeriodicSolution, ref: PeriodicSolution, mass: np.ndarr
     records of one system), times ``factor``."""
     return {"omega": factor * _relative(sol.omega, ref.omega),
             "zeta": factor * _relative(damping_ratio(sol, mass), damping_ratio(ref, mass))}
+
+
+def not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
+    """``sol`` without an estimate, ``settings["error_estimate_method"]`` saying why."""
+    return replace(sol, error_estimate=None,
+                   settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
+
+
+def continuation_points(continuation):
+    """Decorate a solver's ``continuation``: the points of its Branch carry no estimate, and
+    their settings say why (:data:`CONTINUATION`)."""
+    @functools.wraps(continuation)
+    def wrapper(*args, **kwargs) -> Branch:
+        br = continuation(*args, **kwargs)
+        return replace(br, solutions=tuple(replace(s, error_estimate=None, settings={
+            **s.settings, "error_estimate_method": CONTINUATION}) for s in br))
+    return wrapper

@@ -19,7 +19,7 @@ from systems.limits import check_harmonics, check_level
 from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
 from systems.shaker import ShakerParams
-from systems.accuracy import relative_change
+from systems.accuracy import continuation_points, not_estimated, relative_change
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .marching import ArcStep, arc
@@ -308,18 +308,14 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     o = _DEFAULT_OPTIONS if options is None else options
     rtol, atol = max(o.rtol / TIGHTENING, RTOL_FLOOR), max(o.atol / TIGHTENING, RTOL_FLOOR)
     if (rtol, atol) == (o.rtol, o.atol):
-        return _not_estimated(sol, f"rtol and atol are at the integrator's floor {RTOL_FLOOR:g}")
+        return not_estimated(sol, f"rtol and atol are at the integrator's floor {RTOL_FLOOR:g}")
     ref = _solve_point(system, **kw, guess=sol, options=replace(o, rtol=rtol, atol=atol))
     if not ref.converged:
-        return _not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g} did not converge "
+        return not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g} did not converge "
                                    f"({ref.status.value})")
     how = f"shooting at rtol = {rtol:g}, atol = {atol:g}, from this orbit: relative change"
     return replace(sol, error_estimate=relative_change(sol, ref, system.M),
                    settings={**sol.settings, "error_estimate_method": how})
-
-
-def _not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
-    return replace(sol, settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
 
 
 def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
@@ -396,6 +392,7 @@ def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, reso
     return _record(system, scenario, resonant, harmonics, options, res)
 
 
+@continuation_points
 def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, shaker=None,
                  start_amplitude=None, stop_amplitude=None, max_points=None, options=None,
                  progress=None, guess=None) -> Branch:
