@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import math
 
+from hb.refine import factor as refinement_factor
+
 # hb vs shooting for a smooth system at N_h = 15: both solvers promise ~1e-8 relative or better
 # (hb: Newton tolerance on a spectrally converged basis; shooting: integration tolerance of its
 # RK scheme). The same floor covers the Newton/integration part for the non-smooth systems.
@@ -89,8 +91,9 @@ def _rate(rate):
 
 
 def truncation_factor(rate: float | None, harmonics: int, reference: int = REFERENCE_HARMONICS) -> float:
-    """``TRUNCATION_MARGIN / (1 - (N / N_ref)^p)`` (see the module docstring)."""
-    return TRUNCATION_MARGIN / (1.0 - (harmonics / reference) ** _rate(rate))
+    """``TRUNCATION_MARGIN / (1 - (N / N_ref)^p)`` (see the module docstring; without the margin,
+    the factor of hb's own error estimate, :func:`hb.refine.factor`)."""
+    return TRUNCATION_MARGIN * refinement_factor(harmonics, reference, _rate(rate))
 
 
 def reference_factor(rate: float | None, harmonics: int, reference: int = REFERENCE_HARMONICS) -> float:

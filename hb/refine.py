@@ -12,8 +12,11 @@ not remove, for an error ``e(N) ~ C N^-p``::
 
 Harmonics and samples are refined together: the AFT sampling error of a non-smooth law is of the
 truncation error's size (``compare.tolerances``), and refining one alone can agree by
-cancellation. Measured (tests/unit/test_hb_refine.py): Jenkins X1 = 0.36 m, N = 15: estimate
-3.6e-4 in omega, hb against shooting 3.6e-4.
+cancellation. The refined solve's Newton tolerance is 100x tighter (``HBOptions.tol``), so
+that a change below the tolerance is still resolved. Measured (tests/unit/test_hb_refine.py),
+estimate against hb - shooting at N = 15: Jenkins X1 = 0.36 m 4.5e-4 / 3.6e-4 in omega,
+9.7e-4 / 7.9e-4 in zeta; contact X1 = 2 m 2.7e-7 / 2.6e-7 and 5.2e-5 / 7.0e-5; Duffing
+X1 = 1 m below 1e-15 (hb is spectrally exact there).
 
 ``harmonics="auto"`` walks the ladder 15, 31, 63, 127 (samples doubled with the harmonics,
 starting from ``AUTO_SAMPLE_FACTOR`` times the default of a non-smooth law) and returns the first
