@@ -7,6 +7,10 @@ refined solve started from the orbit (hb: 2 N_h + 1 harmonics and twice the samp
 100x tighter integrator tolerances). Then ``harmonics="auto"`` at ``tol`` = 1e-6. Best of
 ``repeats`` after a warm-up that compiles the numba kernels.
 
+Then the estimate's accuracy (not a timing): hb's estimate at N_h = 15 against its true error,
+its difference from shooting (whose own estimate is below 1e-12 here), on a few amplitudes of
+each paper system.
+
 Run: ``python benchmarks/bench_estimate.py``.
 """
 from __future__ import annotations
@@ -22,6 +26,8 @@ import shooting.orbit.api
 from systems import make_system
 
 POINTS = [("duffing", 1.0), ("jenkins", 0.008), ("jenkins", 0.36), ("contact", 2.0)]
+ACCURACY = {"duffing": (0.3, 0.6, 1.0, 1.3), "contact": (0.5, 1.0, 2.0, 3.0),
+            "jenkins": (0.005, 0.01, 0.02, 0.2, 0.36, 0.5)}
 
 
 def _best(fn, repeats):
@@ -55,6 +61,25 @@ def bench(repeats: int = 5) -> list[dict]:
     return rows
 
 
+def accuracy() -> list[dict]:
+    from systems.accuracy import damping_ratio
+
+    rows = []
+    for name, amplitudes in ACCURACY.items():
+        system = make_system(name)
+        for X in amplitudes:
+            h = hb.solve_point(system, amplitude=X)
+            s = shooting.solve_point(system, amplitude=X, guess=h) if h.converged else None
+            if s is None or not s.converged:
+                rows.append(dict(system=name, X1=X, status="failed"))
+                continue
+            true = {"omega": abs(h.omega / s.omega - 1.0),
+                    "zeta": abs(damping_ratio(h, system.M) / damping_ratio(s, system.M) - 1.0)}
+            rows.append(dict(system=name, X1=X, status="ok", estimate=h.error_estimate, true=true,
+                             shooting=s.error_estimate))
+    return rows
+
+
 def main() -> None:
     print(f"{'system':8s} {'X1':>6s} {'hb ms':>8s} {'+est ms':>8s} {'shoot ms':>9s} {'+est ms':>8s} "
           f"{'auto s':>7s} {'auto N':>6s}  hb estimate (omega, zeta) / shooting estimate")
@@ -63,6 +88,14 @@ def main() -> None:
         print(f"{r['system']:8s} {r['X1']:6.3g} {r['hb_ms']:8.2f} {r['hb_estimate_ms']:8.2f} {r['shooting_ms']:9.2f} "
               f"{r['shooting_estimate_ms']:8.2f} {r['auto_s']:7.2f} {r['auto_harmonics']:6d}  "
               f"({he['omega']:.2e}, {he['zeta']:.2e}) / ({se['omega']:.2e}, {se['zeta']:.2e}) {r['auto_status']}")
+    print(f"\n{'system':8s} {'X1':>6s}  hb N_h = 15: estimate / |hb - shooting| in omega, in zeta;  shooting's estimate")
+    for r in accuracy():
+        if r["status"] != "ok":
+            print(f"{r['system']:8s} {r['X1']:6.3g}  {r['status']}")
+            continue
+        e, t, s = r["estimate"], r["true"], r["shooting"]
+        print(f"{r['system']:8s} {r['X1']:6.3g}  omega {e['omega']:.2e} / {t['omega']:.2e}   zeta {e['zeta']:.2e} / "
+              f"{t['zeta']:.2e};  ({s['omega']:.1e}, {s['zeta']:.1e})")
 
 
 if __name__ == "__main__":

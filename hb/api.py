@@ -280,7 +280,8 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
 
     ``harmonics`` is N_h, or ``"auto"``: raise N_h (and the AFT samples with it) from 15 until
     hb's own error estimate is at most ``tol`` (relative, in omega and zeta; in
-    :data:`hb.refine.TOL_RANGE`) (:func:`hb.refine.solve_auto`; ``tol`` only with ``"auto"``).
+    :data:`hb.refine.TOL_RANGE`; an accuracy, not Newton's residual tolerance ``HBOptions.tol``)
+    (:func:`hb.refine.solve_auto`; ``tol`` only with ``"auto"``).
     A converged record carries ``error_estimate`` (:mod:`hb.refine`: the relative change of omega
     and zeta at twice the harmonics and samples, from one more solve started from the orbit),
     None with ``settings["error_estimate_method"]`` saying why when that solve fails.
