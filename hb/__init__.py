@@ -7,7 +7,8 @@ per formulation), :mod:`hb.newton`, :mod:`hb.arclength` (generic pseudo-arclengt
 :mod:`hb.firstorder` (first-order guesses, paper Section 5), :mod:`hb.epmc` (the
 autonomous nonlinear mode, scenario ``"epmc"``), :mod:`hb.timecheck` with
 :mod:`hb.timeflow` (the a-posteriori check of every converged point against a time integration
-of the equations of motion).
+of the equations of motion), :mod:`hb.refine` (the error estimate of a converged point, and
+``harmonics="auto"``).
 """
 from .api import HBOptions, continuation, solve_point
 from .arclength import ContinuationOptions, pseudo_arclength

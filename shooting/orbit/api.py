@@ -289,7 +289,8 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
 
     A converged record carries ``error_estimate`` (:mod:`systems.accuracy`): the relative change
     of omega and zeta when the orbit is solved again, from itself, at ``TIGHTENING`` times
-    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays); None, with
+    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays): the integration's
+    error, not that of a Craig-Bampton model (``reduce``), which both solves share; None, with
     ``settings["error_estimate_method"]`` saying why, when that solve fails or the tolerances
     are already at the integrator's floor.
 
