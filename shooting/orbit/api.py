@@ -289,8 +289,9 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
 
     A converged record carries ``error_estimate`` (:mod:`systems.accuracy`): the relative change
     of omega and zeta when the orbit is solved again, from itself, at ``TIGHTENING`` times
-    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays): the integration's
-    error, not that of a Craig-Bampton model (``reduce``), which both solves share; None, with
+    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays) and, on a
+    Craig-Bampton model (``reduce``), twice its fixed-interface modes (beam_cubic, F1 = 0.5 N:
+    5 modes are 1.4e-5 off hb in omega, 10 modes 5.9e-7); None, with
     ``settings["error_estimate_method"]`` saying why, when that solve fails or the tolerances
     are already at the integrator's floor.
 
@@ -310,11 +311,16 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     rtol, atol = max(o.rtol / TIGHTENING, RTOL_FLOOR), max(o.atol / TIGHTENING, RTOL_FLOOR)
     if (rtol, atol) == (o.rtol, o.atol):
         return not_estimated(sol, f"rtol and atol are at the integrator's floor {RTOL_FLOOR:g}")
-    ref = _solve_point(system, **kw, guess=sol, options=replace(o, rtol=rtol, atol=atol))
+    finer, model = replace(o, rtol=rtol, atol=atol), ""
+    red = sol.settings.get("reduction")
+    if red:   # the Craig-Bampton model's error too: twice its fixed-interface modes
+        finer = replace(finer, modes=max(1, 2 * red["modes"]))
+        model = f" and {finer.modes} fixed-interface modes (not {red['modes']})"
+    ref = _solve_point(system, **kw, guess=sol, options=finer)
     if not ref.converged:
-        return not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g} did not converge "
+        return not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g}{model} did not converge "
                                    f"({ref.status.value})")
-    how = f"shooting at rtol = {rtol:g}, atol = {atol:g}, from this orbit: relative change"
+    how = f"shooting at rtol = {rtol:g}, atol = {atol:g}{model}, from this orbit: relative change"
     return replace(sol, error_estimate=relative_change(sol, ref, system.M),
                    settings={**sol.settings, "error_estimate_method": how})
 

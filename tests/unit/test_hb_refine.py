@@ -148,3 +148,18 @@ def test_error_estimate_field_is_checked():
     with pytest.raises(InputError, match="error_estimate must have the keys omega and zeta"):
         replace(h, error_estimate={"omega": 1.0})
     assert np.isnan(replace(h, error_estimate={"omega": np.nan, "zeta": 1}).error_estimate["omega"])
+
+
+def test_shootings_estimate_covers_its_craig_bampton_model():
+    """beam_cubic (40 DOFs): shooting integrates a 5-mode Craig-Bampton model; its estimate
+    refines the model too (10 modes). hb (condensed exactly) is spectrally exact here, so its
+    difference from shooting is shooting's error: measured 1.38e-5 in omega, estimate 1.32e-5."""
+    system = make_system("beam_cubic")
+    h = hb.solve_point(system, force=0.5)
+    s = shooting.solve_point(system, force=0.5, guess=h)
+    assert h.converged and s.converged and max(h.error_estimate.values()) < DUFFING_TINY
+    true_w, true_z = _true(s, h, system)
+    print(f"beam_cubic: shooting estimate {s.error_estimate}, |shooting - hb| omega {true_w:.3g} zeta {true_z:.3g}")
+    assert true_w / SIZE_FACTOR <= s.error_estimate["omega"] <= SIZE_FACTOR * true_w
+    assert true_z / SIZE_FACTOR <= s.error_estimate["zeta"] <= SIZE_FACTOR * true_z
+    assert "10 fixed-interface modes (not 5)" in s.settings["error_estimate_method"]
