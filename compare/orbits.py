@@ -284,23 +284,30 @@ def _on_bracket(sol: PeriodicSolution, a: PeriodicSolution, b: PeriodicSolution)
     return lo - slack <= sol.omega <= hi + slack
 
 
+def _found(s: PeriodicSolution) -> bool:
+    """An orbit was found: converged, or (hb, harmonics auto) short only of the tolerance asked."""
+    return s.converged or s.status is Status.TOLERANCE_NOT_MET
+
+
 def _same(a: PeriodicSolution, b: PeriodicSolution) -> bool:
     return (abs(a.omega - b.omega) <= SAME_ORBIT * b.omega
             and abs(a.amplitude - b.amplitude) <= SAME_ORBIT * max(b.amplitude, 1e-300))
 
 
 def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "baseline",
-              harmonics: int = 15, shaker=None, options=None, progress=None) -> Catalogue:
+              harmonics: int | str = 15, tol: float | None = None, shaker=None, options=None,
+              progress=None) -> Catalogue:
     """Every orbit of ``solver``'s curve at ``kind`` (``"amplitude"``, ``"force"``,
     ``"voltage"``) = ``level``, each solved exactly at ``harmonics`` from the curve's nearer
-    orbit of its crossing (module docstring)."""
+    orbit of its crossing (module docstring). ``harmonics="auto"`` (hb, with ``tol``): the
+    curve is followed from N_h = 15 and each orbit solved to the tolerance (``hb.refine``)."""
     if kind not in LEVELS:
         raise InputError(f"level kind must be one of {', '.join(LEVELS)}, got {kind!r}")
-    c = curve(solver, system, scenario=scenario, harmonics=harmonics, shaker=shaker,
+    c = curve(solver, system, scenario=scenario, harmonics=15 if harmonics == "auto" else harmonics, shaker=shaker,
               top=2.0 * level if kind == "amplitude" and level > amplitude_range(system)[1] else None,
               progress=progress)
     mod = REGISTRY[solver].load()
-    extra = {} if options is None else {"options": options}
+    extra = ({} if options is None else {"options": options}) | ({} if tol is None else {"tol": tol})
     found: list[Orbit] = []
     pieces = [("up", [s for s in c.up if s.converged])]
     if c.down is not None:
@@ -314,7 +321,9 @@ def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "
             for g in (near, far):
                 s = mod.solve_point(system, scenario=scenario, harmonics=harmonics, shaker=shaker,
                                     guess=g, **{kind: level}, **extra)
-                if s.converged and _on_bracket(s, a, b):
+                # an orbit found but not to the tolerance asked (hb, harmonics auto) is an answer
+                # with its own honest status
+                if _found(s) and _on_bracket(s, a, b):
                     sol = s
                     break
             if sol is None:   # say so rather than report the orbit Newton found elsewhere
@@ -323,9 +332,9 @@ def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "
                     f"(omega {a.omega:.6g}, {b.omega:.6g} rad/s) did not land on the crossing between them"
                     + ("" if s.converged else f": {s.status.value}")
                     + (f"; the curve itself needed N_h = {c.harmonics} (try --harmonics {c.harmonics})"
-                       if c.harmonics != harmonics else ""))},
+                       if isinstance(harmonics, int) and c.harmonics != harmonics else ""))},
                     status=Status.JUMPED if s.converged else s.status)
-            if any(_same(sol, o.solution) for o in found if sol.converged and o.solution.converged):
+            if _found(sol) and any(_same(sol, o.solution) for o in found if _found(o.solution)):
                 continue
             found.append(Orbit(solution=sol, branch=len(found) + 1, piece=piece))
     return Catalogue(kind=kind, level=level, curve=c, system=system, orbits=tuple(found))

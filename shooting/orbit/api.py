@@ -20,6 +20,7 @@ from systems.limits import check_harmonics, check_level
 from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, onset, resonant_set
 from systems.shaker import ShakerParams
+from systems.accuracy import continuation_points, not_estimated, relative_change
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .marching import ArcStep, arc
@@ -36,6 +37,10 @@ from .solve import NewtonResult, OrbitGuess, phase_resonance
 # at ~1e1 of it, an orbit on a kink at ~1e9. Never below newton_tol: a point whose last (chord)
 # update was newton_tol has a residual of that order.
 RESIDUAL_FACTOR = 1e3
+# The error estimate of a converged orbit (solve_point): solved again at this many times tighter
+# integrator tolerances, not below the integrator's floor (shooting.engine.integrator)
+TIGHTENING = 100.0
+RTOL_FLOOR = 1e-15
 # Force floor of the continuation's step metric, as a fraction of the stiffness force at the
 # start amplitude: force changes below it count as absolute, not relative (shooting.orbit.marching.arc)
 FORCE_FLOOR = 1e-2
@@ -310,6 +315,14 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     Without ``guess``, the orbit is reached by continuation in amplitude from the low end of
     ``systems.scenarios.amplitude_range`` (a linear guess there).
 
+    A converged record carries ``error_estimate`` (:mod:`systems.accuracy`): the relative change
+    of omega and zeta when the orbit is solved again, from itself, at ``TIGHTENING`` times
+    tighter integrator tolerances (``rtol``, ``atol``; the ``newton_tol`` stays) and, on a
+    Craig-Bampton model (``reduce``), twice its fixed-interface modes (beam_cubic, F1 = 0.5 N:
+    5 modes are 1.4e-5 off hb in omega, 10 modes 5.9e-7); None, with
+    ``settings["error_estimate_method"]`` saying why, when that solve fails or the tolerances
+    are already at the integrator's floor.
+
     Raises
     ------
     InputError
@@ -317,6 +330,32 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
         a voltage or shaker outside the EC scenario, bad harmonics / resonant set / options /
         guess.
     """
+    kw = dict(amplitude=amplitude, force=force, voltage=voltage, scenario=scenario, harmonics=harmonics,
+              resonant=resonant, shaker=shaker)
+    sol = _solve_point(system, **kw, guess=guess, options=options)
+    if not sol.converged:
+        return sol
+    o = _DEFAULT_OPTIONS if options is None else options
+    rtol, atol = max(o.rtol / TIGHTENING, RTOL_FLOOR), max(o.atol / TIGHTENING, RTOL_FLOOR)
+    if (rtol, atol) == (o.rtol, o.atol):
+        return not_estimated(sol, f"rtol and atol are at the integrator's floor {RTOL_FLOOR:g}")
+    finer, model = replace(o, rtol=rtol, atol=atol), ""
+    red = sol.settings.get("reduction")
+    if red:   # the Craig-Bampton model's error too: twice its fixed-interface modes
+        finer = replace(finer, modes=max(1, 2 * red["modes"]))
+        model = f" and {finer.modes} fixed-interface modes (not {red['modes']})"
+    ref = _solve_point(system, **kw, guess=sol, options=finer)
+    if not ref.converged:
+        return not_estimated(sol, f"the solve at rtol = {rtol:g}, atol = {atol:g}{model} did not converge "
+                                   f"({ref.status.value})")
+    how = f"shooting at rtol = {rtol:g}, atol = {atol:g}{model}, from this orbit: relative change"
+    return replace(sol, error_estimate=relative_change(sol, ref, system.M),
+                   settings={**sol.settings, "error_estimate_method": how})
+
+
+def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
+                 options) -> PeriodicSolution:
+    """:func:`solve_point` without the error estimate."""
     scenario, harmonics, resonant, options = _check_common(system, scenario, harmonics, resonant,
                                                            shaker, voltage, options)
     if scenario == "ec":
@@ -334,10 +373,10 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
                          f"force={force!r}")
     red = _reduction(system, harmonics, options)
     if red is not None:
-        sol = solve_point(red.system, amplitude=amplitude, force=force, scenario=scenario,
-                          harmonics=harmonics, resonant=resonant,
-                          guess=None if guess is None else _project(red, guess),
-                          options=replace(options, reduce=False))
+        sol = _solve_point(red.system, amplitude=amplitude, force=force, voltage=None, scenario=scenario,
+                           harmonics=harmonics, resonant=resonant, shaker=None,
+                           guess=None if guess is None else _project(red, guess),
+                           options=replace(options, reduce=False))
         return _expand(red, sol, options)
     model = model_of(system)
     if amplitude is not None:
@@ -388,6 +427,7 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     return _record(system, scenario, resonant, harmonics, options, res)
 
 
+@continuation_points
 def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, shaker=None,
                  start_amplitude=None, stop_amplitude=None, max_points=None, options=None,
                  progress=None, guess=None) -> Branch:
