@@ -153,3 +153,18 @@ def test_system_file_takes_every_kind():
     with pytest.raises(InputError, match=r"elements\[0\]: unknown key 'k_nl'"):
         parse_system({"linear": {"M": [[1.0]], "K": [[1.0]]},
                       "elements": [{"type": "iwan", "k_T": 1.0, "f_s": 1.0, "k_nl": 1.0}]})
+
+
+def test_large_amplitude_stiffness_is_the_slipping_limit_or_none():
+    # a slipping slider adds no stiffness (its force stays F_s); a cubic or contact force grows
+    # without bound, so there is no large-amplitude linear limit
+    from systems import make_system
+
+    np.testing.assert_array_equal(make_system("jenkins").large_amplitude_stiffness(), [[1.0]])
+    np.testing.assert_array_equal(make_system("iwan").large_amplitude_stiffness(), [[1.0]])
+    chain = make_system("chain3_joint")
+    K = chain.large_amplitude_stiffness()
+    b = np.array([0.0, 1.0, -1.0])
+    np.testing.assert_allclose(chain.small_amplitude_stiffness() - K, 2.0 * np.outer(b, b), atol=0)  # k_T = 2
+    assert make_system("duffing").large_amplitude_stiffness() is None
+    assert make_system("contact").large_amplitude_stiffness() is None
