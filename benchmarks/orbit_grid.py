@@ -1,13 +1,13 @@
 """Do hb and shooting return the same orbit at every level? (issue 13, acceptance)
 
 For each system, a grid of levels over its whole curve: X1 for ``jenkins`` (60 values, log-spaced
-over 0.001-0.5 m), F1 for ``duffing`` and ``contact`` (up to the curve's largest force). At each
-level both solvers apply the primary-orbit rule of ``compare/orbits.py`` on their own curves
-(hb with ``--harmonics auto``), as ``nfa solve`` does. A level *agrees* when both converge
-and their omegas differ (relatively) by at most the larger of the two solvers' own error
-estimates (``error_estimate``), with a floor of 1e-9 (shooting's integration tolerance), or when
-both find no orbit there. Prints one table row per level and a summary per system, as
-Markdown (``--markdown``) for ``docs/findings.md``.
+over 0.001-0.5 m), F1 for ``duffing`` and ``contact`` (over the force range both curves reach).
+At each level both solvers apply the primary-orbit rule of ``compare/orbits.py`` on their own
+curves (hb with ``--harmonics auto``), as ``nfa solve`` does. A level *agrees* when both
+converge and their omegas differ (relatively) by at most the larger of the two solvers' own
+error estimates (``error_estimate``), with a floor of 1e-9 (shooting's integration tolerance),
+or when both find no orbit there; the summary also counts the levels within ``FACTOR`` times
+it. Prints a Markdown table per system (for ``docs/findings.md``) and the summary.
 
     python benchmarks/orbit_grid.py [--systems jenkins,duffing,contact] [--points 60] [--tol 1e-6]
 """
@@ -23,6 +23,9 @@ from systems import make_system
 from systems.scenarios import amplitude_range
 
 FLOOR = 1e-9
+# The estimates are of the error's size, not bounds: hb's against its true error measured 0.7 to
+# 1.3 (docs/cli.md, "Error estimates"); a level also counts "within 3x" the larger estimate
+FACTOR = 3.0
 
 
 def levels(name: str, points: int) -> tuple[str, np.ndarray]:
@@ -30,9 +33,9 @@ def levels(name: str, points: int) -> tuple[str, np.ndarray]:
     lo, hi = amplitude_range(system)
     if name == "jenkins":
         return "amplitude", np.geomspace(lo, hi, points)
-    c = curve("shooting", system)
-    F = np.array([level_of(s, "force") for s in c.orbits()])
-    return "force", np.linspace(F.min(), F.max(), points + 1)[1:]
+    # the force range both curves reach (their ends differ by hb's truncation)
+    F = [np.array([level_of(s, "force") for s in curve(v, system).orbits()]) for v in ("hb", "shooting")]
+    return "force", np.linspace(max(f.min() for f in F), min(f.max() for f in F), points + 1)[:-1]
 
 
 def _estimate(sol) -> float:
@@ -53,12 +56,13 @@ def run(name: str, points: int, tol: float, say=print) -> list[dict]:
             row[solver] = dict(n=cat.multiplicity, sol=sol, seconds=time.perf_counter() - t0)
         a, b = row["hb"]["sol"], row["shooting"]["sol"]
         if a is None or b is None:
-            row["agree"] = a is None and b is None
+            row["agree"] = row["near"] = a is None and b is None
             row["diff"] = None
         else:
             row["diff"] = abs(a.omega - b.omega) / b.omega if a.converged and b.converged else None
             row["allowed"] = max(_estimate(a), _estimate(b), FLOOR)
             row["agree"] = row["diff"] is not None and row["diff"] <= row["allowed"]
+            row["near"] = row["diff"] is not None and row["diff"] <= FACTOR * row["allowed"]
         rows.append(row)
         say(_line(kind, row))
     return rows
@@ -74,7 +78,7 @@ def _cell(r) -> str:
 def _line(kind, row) -> str:
     d = "" if row["diff"] is None else f"{row['diff']:.1e} <= {row['allowed']:.1e}"
     return (f"| {row['level']:.5g} | {_cell(row['hb'])} | {_cell(row['shooting'])} | {d} | "
-            f"{'yes' if row['agree'] else 'NO'} |")
+            f"{'yes' if row['agree'] else 'within 3x' if row['near'] else 'NO'} |")
 
 
 def main(argv=None) -> int:
@@ -90,9 +94,9 @@ def main(argv=None) -> int:
               f"difference <= allowed | same orbit |\n| --- | --- | --- | --- | --- |", flush=True)
         t0 = time.perf_counter()
         rows = run(name, args.points, args.tol, say=lambda line: print(line, flush=True))
-        bad = [r for r in rows if not r["agree"]]
-        summary.append(f"{name}: {len(rows) - len(bad)}/{len(rows)} levels agree "
-                       f"({time.perf_counter() - t0:.0f} s)")
+        agree, near = sum(r["agree"] for r in rows), sum(r["near"] for r in rows)
+        summary.append(f"{name}: {agree}/{len(rows)} levels agree within the larger estimate, {near}/{len(rows)} "
+                       f"within {FACTOR:g}x it ({time.perf_counter() - t0:.0f} s)")
     print("\n" + "\n".join(f"- {s}" for s in summary))
     return 0
 

@@ -284,6 +284,37 @@ def _on_bracket(sol: PeriodicSolution, a: PeriodicSolution, b: PeriodicSolution)
     return lo - slack <= sol.omega <= hi + slack
 
 
+def _at_crossing(mod, system, c: Curve, a, b, kind: str, level: float, scenario, shaker):
+    """The curve's orbit where its force (or voltage) crosses ``level`` between the orbits ``a``
+    and ``b``, found along X1 (a root search of the level over amplitude solves at the curve's
+    N_h), or None. Next to an extremum of the level the two crossings lie close together, and
+    Newton at the level from either bracket orbit lands on whichever is nearer (the Duffing
+    force maximum: both brackets gave the orbit past the fold)."""
+    from scipy.optimize import brentq
+
+    lo, hi = sorted((a.amplitude, b.amplitude))
+    if not lo < hi:
+        return None
+    near = a if abs(level_of(a, kind) - level) <= abs(level_of(b, kind) - level) else b
+    solved = {}
+
+    def g(x):
+        s = solved[x] = mod.solve_point(system, amplitude=float(x), scenario=scenario, harmonics=c.harmonics,
+                                        shaker=shaker, guess=near)
+        if not s.converged:
+            raise ArithmeticError("an amplitude solve on the bracket failed")
+        return level_of(s, kind) - level
+
+    try:
+        ga, gb = g(lo), g(hi)
+        if ga * gb > 0.0:
+            return None
+        x = brentq(g, lo, hi, xtol=1e-12 * hi, rtol=1e-12)
+    except (ArithmeticError, ValueError):
+        return None
+    return solved.get(x) or solved[min(solved, key=lambda y: abs(y - x))]
+
+
 def _found(s: PeriodicSolution) -> bool:
     """An orbit was found: converged, or (hb, harmonics auto) short only of the tolerance asked."""
     return s.converged or s.status is Status.TOLERANCE_NOT_MET
@@ -318,7 +349,8 @@ def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "
             a, b = pts[i], pts[j]
             near, far = (a, b) if abs(level_of(a, kind) - level) <= abs(level_of(b, kind) - level) else (b, a)
             sol = None
-            for g in (near, far):
+            start = _at_crossing(mod, system, c, a, b, kind, level, scenario, shaker) if kind != "amplitude" else None
+            for g in ((start,) if start is not None else ()) + (near, far):
                 s = mod.solve_point(system, scenario=scenario, harmonics=harmonics, shaker=shaker,
                                     guess=g, **{kind: level}, **extra)
                 # an orbit found but not to the tolerance asked (hb, harmonics auto) is an answer
