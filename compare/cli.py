@@ -169,6 +169,13 @@ def _print_solution(rec, why=""):
         print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
     print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}{note}")
+    info = rec["settings"].get("pll_stability")
+    if info is not None:
+        held = "amplitude" if info["mode"] == "amplitude" else "force"
+        verdict = (f"None ({info['message']})" if rec["pll_stable"] is None else
+                   f"{rec['pll_stable']}  max |mu| {info['spectral_radius']:.6g}")
+        design = f" ({info['gains']['design']} gains)" if "gains" in info else ""
+        print(f"  PLL holding the {held}{design}: pll_stable {verdict}")
 
 
 def cmd_solve(args) -> int:
@@ -179,6 +186,10 @@ def cmd_solve(args) -> int:
     solver = REGISTRY[args.solver].load()
     with collected_warnings() as caught:
         sol = solver.solve_point(system, scenario=args.scenario, harmonics=harmonics, shaker=shaker, **level)
+        if args.solver == "shooting" and args.scenario == "baseline" and sol.converged:
+            # would a PLL holding this level hold this orbit (the closed loop's multipliers)
+            mode = "amplitude" if "amplitude" in level else "force"
+            sol = REGISTRY["pll"].load().with_pll_stability(system, sol, mode=mode)
         rec = solution_record(sol, system)
     _note_warnings(rec, caught)
     print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)

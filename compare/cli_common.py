@@ -100,6 +100,9 @@ def solution_record(sol, system) -> dict:
         "zeta_multiharmonic": float(zeta_multiharmonic(sol, mass=system.M)) if measurable else None,
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
         "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
+        "pll_stable": sol.pll_stable,
+        "pll_floquet": (None if sol.pll_floquet is None
+                        else [[float(m.real), float(m.imag)] for m in sol.pll_floquet]),
     }
     if sol.scenario == "epmc":
         rec["xi"] = sol.settings.get("xi")

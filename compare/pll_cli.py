@@ -5,9 +5,15 @@ SNR_DB] [--seed N] [--settle-tol RAD] [--accept-jumps] [--json] [--plot FILE]``:
 line per level on stderr, then a table (or the JSON object ``{"system", "mode", "stop",
 "message", "jumped", "levels": [...], "gains", "tolerances"}`` where each level has ``level``,
 ``status``, ``message``, ``periods`` and, when settled, the solution record of
-``compare.cli_common.solution_record``). Exit status 0 when every level settled on the branch of the
-previous ones, 1 otherwise (a level that jumped branches counts as a failure unless
-``--accept-jumps``).
+``compare.cli_common.solution_record``; and ``followed``, below). Exit status 0 when every level
+settled on the branch of the previous ones, 1 otherwise (a level that jumped branches counts as
+a failure unless ``--accept-jumps``).
+
+Without a shaker the run predicts every level from the closed loop's Floquet multipliers
+(``ExperimentOptions.closed_loop``, ``shooting.pll.stability``): the table's ``closed loop``
+column for a settled record (``pll_stable``), and under a level that did not settle on the
+branch of the previous one a line saying whether the previous lock followed to it is stable,
+unstable or ends at a fold (``followed`` in the JSON).
 
 Lock tolerances. Without noise the run uses ``ExperimentOptions``' own (settle 1e-6 rad). A noisy
 phase estimate cannot settle that tightly: with ``--noise SNR_DB`` the settling, drift and hold
@@ -76,7 +82,8 @@ def run_pll_cli(args) -> int:
     plot = None if args.plot is None else check_output_file("--plot", args.plot, PLOT_EXTENSIONS)
     seed, lock = check_int("--seed", args.seed, 0), lock_tolerances(args)
     pll = REGISTRY["pll"].load()
-    options = pll.ExperimentOptions(seed=seed, **lock)
+    # the closed loop's prediction at every level (ideal exciter: shooting.pll.stability)
+    options = pll.ExperimentOptions(seed=seed, closed_loop=shaker is None, **lock)
     tolerances = {k: getattr(options, k) for k in ("settle_tol", "drift_tol", "hold_tol", "max_hold_factor")}
     with collected_warnings() as caught:
         run = pll.run_experiment(system, levels, mode=mode, shaker=shaker, options=options,
@@ -88,6 +95,9 @@ def run_pll_cli(args) -> int:
                "periods": lv.settle_periods + lv.hold_periods, "max_eps": lv.max_eps}
         if lv.solution is not None:
             rec["solution"] = solution_record(lv.solution, system)
+        if lv.followed is not None:
+            rec["followed"] = dict(lv.followed.summary(), multipliers=None if lv.followed.multipliers is None
+                                   else [[float(m.real), float(m.imag)] for m in lv.followed.multipliers])
         recs.append(rec)
     if args.json:
         print(dump_json({"system": system.name, "mode": run.mode, "stop": run.branch.stop.value,
@@ -98,7 +108,7 @@ def run_pll_cli(args) -> int:
             why = f" (--noise {args.noise:g} dB: max(default, 10^(-SNR/20)))" if args.noise is not None else ""
             print("lock tolerances: " + ", ".join(f"{k} {v:.3g}" for k, v in tolerances.items()) + why)
         print(f"{'level':>12s} {'status':>10s} {'omega rad/s':>16s} {'X1 m':>14s} {'F1 N':>12s} "
-              f"{'zeta EPMC':>12s}")
+              f"{'zeta EPMC':>12s}" + (f"  {'closed loop':>17s}" if options.closed_loop else ""))
         for lv, rec in zip(run.levels, recs):
             s = rec.get("solution")
             if s is None:
@@ -106,7 +116,9 @@ def run_pll_cli(args) -> int:
             else:
                 z = s["zeta"].get("epmc", float("nan"))
                 print(f"{lv.level:12.6g} {lv.status.name:>10s} {s['omega']:16.10g} {s['amplitude']:14.8g} "
-                      f"{s['force_amplitude']:12.6g} {z:12.6g}")
+                      f"{s['force_amplitude']:12.6g} {z:12.6g}" + _closed_loop_cell(s))
+            if lv.followed is not None:
+                print(f"{'':12s} {'':>10s}  {pll.followed_note(lv.followed)}")
         if run.jumped:
             accepted = " (accepted: --accept-jumps)" if args.accept_jumps else ""
             print(f"note: the run jumped between branches at the levels marked JUMPED{accepted}:")
@@ -123,6 +135,17 @@ def run_pll_cli(args) -> int:
         save_pll_figure(run, plot, reference)
     settled = all(lv.status.ok for lv in run.levels)
     return 0 if settled and (args.accept_jumps or not run.jumped) else 1
+
+
+def _closed_loop_cell(rec) -> str:
+    """The table's closed-loop column of a record: ``pll_stable`` and the largest multiplier
+    modulus (empty when not computed)."""
+    info = rec["settings"].get("pll_stability")
+    if info is None:
+        return ""
+    if rec["pll_stable"] is None:
+        return f"  {'n/a':>17s}"
+    return f"  {'stable' if rec['pll_stable'] else 'UNSTABLE':>8s} {info['spectral_radius']:8.4f}"
 
 
 def lock_tolerances(args) -> dict:

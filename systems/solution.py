@@ -63,7 +63,10 @@ class PeriodicSolution:
     omega : rad/s, fundamental frequency.  x_cos, x_sin, f_cos, f_sin : shape (N + 1, n_dof).
     status, residual : outcome and final residual norm of the solver.  settings : the solver's
     options (JSON-serializable).  stable, floquet : stability flag and Floquet multipliers when
-    the solver computed them.
+    the solver computed them (open loop: the plant at this frequency and force).  pll_stable,
+    pll_floquet : whether a phase-locked loop holding this orbit's level is stable about it, and
+    the closed loop's multipliers (``shooting.pll.stability``; its mode and gains in
+    ``settings["pll_stability"]``), when computed.
     """
 
     system: str
@@ -82,6 +85,8 @@ class PeriodicSolution:
     signals: Mapping[str, tuple] = field(default_factory=dict)
     stable: bool | None = None
     floquet: np.ndarray | None = None
+    pll_stable: bool | None = None
+    pll_floquet: np.ndarray | None = None
 
     def __post_init__(self):
         xc = _coeffs("x_cos", self.x_cos)
@@ -99,10 +104,12 @@ class PeriodicSolution:
                 raise InputError(f"signal {key!r} must have {n} harmonics (0..N) in cos and sin")
             sig[key] = (c, s)
         object.__setattr__(self, "signals", sig)
-        if self.floquet is not None:
-            object.__setattr__(self, "floquet", np.asarray(self.floquet, dtype=complex))
-        if self.stable is not None:  # a numpy bool would not survive the JSON of save()
-            object.__setattr__(self, "stable", bool(self.stable))
+        for name in ("floquet", "pll_floquet"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=complex))
+        for name in ("stable", "pll_stable"):  # a numpy bool would not survive the JSON of save()
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, bool(getattr(self, name)))
         for name in ("drive_dof", "response_dof"):
             object.__setattr__(self, name, check_int(name, getattr(self, name), 0, self.n_dof - 1))
 
@@ -218,12 +225,13 @@ class Branch:
             for key, (c, si) in s.signals.items():
                 arrays[f"{i}/signal/{key}/cos"] = c
                 arrays[f"{i}/signal/{key}/sin"] = si
-            if s.floquet is not None:
-                arrays[f"{i}/floquet"] = s.floquet
+            for name in ("floquet", "pll_floquet"):
+                if getattr(s, name) is not None:
+                    arrays[f"{i}/{name}"] = getattr(s, name)
             meta.append(dict(system=s.system, solver=s.solver, scenario=s.scenario, omega=s.omega,
                              drive_dof=s.drive_dof, response_dof=s.response_dof,
                              status=s.status.name, residual=s.residual, settings=dict(s.settings),
-                             signals=sorted(s.signals), stable=s.stable))
+                             signals=sorted(s.signals), stable=s.stable, pll_stable=s.pll_stable))
         header = dict(stop=self.stop.name, message=self.message, solutions=meta)
         # through a file handle: numpy would append ".npz" to a bare path, which load() then misses
         with open(Path(path), "wb") as fh:
@@ -236,8 +244,9 @@ class Branch:
             sols = []
             for i, m in enumerate(header["solutions"]):
                 sig = {k: (z[f"{i}/signal/{k}/cos"], z[f"{i}/signal/{k}/sin"]) for k in m.pop("signals")}
-                floq = z[f"{i}/floquet"] if f"{i}/floquet" in z else None
+                floq = {k: z[f"{i}/{k}"] if f"{i}/{k}" in z else None
+                        for k in ("floquet", "pll_floquet")}
                 sols.append(PeriodicSolution(**{k: z[f"{i}/{k}"] for k in _ARRAYS}, signals=sig,
-                                             floquet=floq, status=Status[m.pop("status")], **m))
+                                             **floq, status=Status[m.pop("status")], **m))
         return cls(solutions=tuple(sols), stop=Status[header["stop"]], message=header["message"])
 

@@ -60,6 +60,7 @@ from ..plant.distance import capture_distance
 from .loop import ClosedLoop, PLLOptions
 from .design import LN_FIVE_PERCENT
 from .schedule import DELTA_INC_FLOOR, linear_design_point, measure, scheduled_gains
+from .stability import ClosedLoopFloquet, follow_lock, with_pll_stability
 
 MODES = ("force", "amplitude", "voltage")
 UNITS = {"force": "N", "amplitude": "m", "voltage": "V"}
@@ -98,6 +99,11 @@ class ExperimentOptions:
     record_per_period : history samples per period (divides ``pll.steps_per_period``).
     schedule : redesign the gains from the plant measured at each settled level
     (``shooting.pll.schedule``); off when ``pll`` overrides a gain.
+    closed_loop : predict each level from the closed loop's Floquet multipliers
+    (``shooting.pll.stability``; ideal exciter only): a settled record gets ``pll_stable`` and
+    ``pll_floquet`` at the gains that held it, and a level that did not settle on the branch of
+    the previous one gets ``LevelResult.followed`` (0.4 to 1 s a level, about as many one-period
+    passes as the level simulated; 2 to 10 s for a followed one).
     """
 
     pll: PLLOptions = field(default_factory=PLLOptions)
@@ -121,6 +127,7 @@ class ExperimentOptions:
     seed: int = 0
     record_per_period: int = 8
     schedule: bool = True
+    closed_loop: bool = False
 
     def __post_init__(self):
         if not isinstance(self.pll, PLLOptions):
@@ -140,8 +147,9 @@ class ExperimentOptions:
                              f"{self.pll.steps_per_period}, got {self.record_per_period}")
         if self.snr_db is not None:
             check_finite("snr_db", self.snr_db)
-        if not isinstance(self.schedule, bool):
-            raise InputError(f"schedule must be True or False, got {self.schedule!r}")
+        for name in ("schedule", "closed_loop"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name} must be True or False, got {getattr(self, name)!r}")
 
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "pll"}
@@ -153,7 +161,12 @@ class ExperimentOptions:
 class LevelResult:
     """One level of the run: the requested ``level`` (N or m), its ``status``, the captured
     ``solution`` (None unless settled), the time (s) and periods spent ramping and settling,
-    holding and capturing, and the largest ``|eps|`` (rad) after the ramp started."""
+    holding and capturing, and the largest ``|eps|`` (rad) after the ramp started; ``gains``
+    (``PLLGains`` fields) are the loops' at the end of the settling, those that held the level
+    or failed to (the closed loop of ``shooting.pll.stability``). ``followed`` (with
+    ``ExperimentOptions.closed_loop``, a level that did not settle on the branch of the previous
+    settled one): ``shooting.pll.stability.follow_lock`` of that level's lock to this level at
+    the gains the level started with: unstable, or ending at a fold, where the test lost it."""
 
     level: float
     status: Status
@@ -164,6 +177,8 @@ class LevelResult:
     hold_periods: int
     max_eps: float
     message: str = ""
+    gains: dict = field(default_factory=dict)
+    followed: ClosedLoopFloquet | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -421,6 +436,24 @@ class _Runner:
         self.cl.release()
 
 
+def closed_loop_note(stable, summary) -> str:
+    """One phrase for a record's closed-loop prediction (``pll_stable`` and its
+    ``settings["pll_stability"]``)."""
+    if stable is None:
+        return f"closed loop: not computed ({summary.get('message') or 'not a converged orbit'})"
+    return (f"closed loop {'stable' if stable else 'UNSTABLE'} (max |mu| "
+            f"{summary['spectral_radius']:.6g})")
+
+
+def followed_note(r) -> str:
+    """One phrase for ``LevelResult.followed`` (a ``shooting.pll.stability.ClosedLoopFloquet``)."""
+    if r.stable is None:
+        return f"closed loop: {r.message}"
+    return (f"closed loop: the previous lock followed to this level is "
+            f"{'stable' if r.stable else 'UNSTABLE'} (max |mu| {r.spectral_radius:.6g} at omega "
+            f"{r.omega:.6g} rad/s, X1 {r.amplitude:.6g} m, F1 {r.force:.6g} N)")
+
+
 def _jump_message(before, after, why) -> str:
     head = "jumped" if before is None else (f"jumped from X1 = {before.amplitude:.6g} m, omega = "
                                             f"{before.omega:.6g} rad/s")
@@ -493,10 +526,13 @@ def run_experiment(system: System, levels, *, mode: str = "force", shaker=None,
     o = options or ExperimentOptions()
     run = _Runner(system, mode, o, progress, shaker)
     results, sols, trend = [], [], []
+    predict, prev = o.closed_loop and shaker is None, None
     stop, message = Status.TARGET_REACHED, ""
     for i, target in enumerate(lv):
         t0 = run.cl.t
+        gains_before = run.cl.gains
         status, periods, max_eps, msg = run.settle(float(target))
+        gains = dict(run.cl.gains.__dict__)
         sol, holds = None, 0
         if status is Status.CONVERGED:
             sol, holds, distance = run.capture(float(target))
@@ -534,22 +570,34 @@ def run_experiment(system: System, levels, *, mode: str = "force", shaker=None,
             if shaker is not None:
                 settings.update(shaker=asdict(shaker), steps_last_period=run.cl.last_steps)
             sol = replace(sol, status=status, residual=abs(lag_err), settings=settings)
+            if predict:
+                sol = with_pll_stability(system, sol, mode=mode, gains=run.cl.gains, options=o.pll)
             sols.append(sol)
             run.resume(sol, previous)
         elif sols and status is not Status.NOT_PERIODIC:
             msg = f"{msg}; {_lost_message(sols[-1], run.hist)}"
+        followed = None
+        if predict and status is not Status.CONVERGED and prev is not None:
+            followed = follow_lock(system, prev, float(target), mode=mode, gains=gains_before,
+                                   options=o.pll)
+        if sol is not None:
+            prev = sol
         results.append(LevelResult(level=float(target), status=status, solution=sol, t_start=t0,
                                    t_end=run.cl.t, settle_periods=periods, hold_periods=holds,
-                                   max_eps=max_eps, message=msg))
+                                   max_eps=max_eps, message=msg, gains=gains, followed=followed))
         if progress:
             unit = UNITS[mode]
             if sol is not None:
                 progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value}; "
                          f"omega {sol.omega:.10g} rad/s, X1 {sol.amplitude:.8g} m, "
                          f"F1 {sol.force_amplitude:.8g} N, lag error {sol.residual:.2e} rad, "
-                         f"{periods} + {holds} + {o.capture_periods} periods, max |eps| {max_eps:.2g} rad")
+                         f"{periods} + {holds} + {o.capture_periods} periods, max |eps| {max_eps:.2g} rad"
+                         + (f"; {closed_loop_note(sol.pll_stable, sol.settings.get('pll_stability', {}))}"
+                            if predict else ""))
             else:
                 progress(f"level {i + 1}/{lv.size} {target:.6g} {unit}: {status.value} ({msg})")
+            if followed is not None:
+                progress(f"  {followed_note(followed)}")
         if status in (Status.OUT_OF_BAND, Status.NOT_FINITE):
             stop, message = status, f"level {i + 1} ({target:.6g}): {msg}"
             break

@@ -122,3 +122,26 @@ def test_backbone_grid_stops_at_a_point_that_is_not_an_orbit(capsys):
     rows = [line for line in out[1:] if not line.startswith("stopped")]
     assert len(rows) == 1 and rows[0].split()[0] == "1.6"
     assert out[-1].startswith(f"stopped: {Status.NOT_AN_ORBIT.value}") and "X1 = 1.78 m: time defect" in out[-1]
+
+
+def test_shooting_solve_says_whether_a_pll_holds_the_orbit(capsys):
+    """Duffing past its force maximum (X1 = 1.3 m): stable open loop and with the amplitude
+    loop; a force-controlled PLL cannot hold it (the closed loop's multipliers)."""
+    assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "1.3"]) == 0
+    out = capsys.readouterr().out
+    assert "stable True" in out and "PLL holding the amplitude (scheduled gains): pll_stable True" in out
+    rec = _json(["solve", "duffing", "--solver", "shooting", "--force", "0.02", "--json"], capsys)
+    assert rec["pll_stable"] is True and rec["settings"]["pll_stability"]["mode"] == "force"
+    assert max(abs(complex(*m)) for m in rec["pll_floquet"]) == pytest.approx(
+        rec["settings"]["pll_stability"]["spectral_radius"], rel=1e-12)
+    # hb records are not predicted
+    hb_rec = _json(["solve", "duffing", "--solver", "hb", "--force", "0.02", "--json"], capsys)
+    assert hb_rec["pll_stable"] is None
+
+
+def test_pll_levels_carry_the_closed_loop_prediction(capsys):
+    assert main(["pll", "duffing", "--levels", "0.01:0.02:2"]) == 0
+    out = capsys.readouterr().out
+    assert "closed loop" in out.splitlines()[0] and out.count("  stable ") == 2
+    rec = _json(["pll", "duffing", "--levels", "0.01:0.02:2", "--json"], capsys)
+    assert all(lv["solution"]["pll_stable"] is True and "followed" not in lv for lv in rec["levels"])

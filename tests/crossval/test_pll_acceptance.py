@@ -1,5 +1,6 @@
 """Acceptance runs of the PLL issue: default settings on the paper systems against shooting's
-phase-resonant orbits at the same force level, and the identifiers' zeta on both."""
+phase-resonant orbits at the same force level, and the identifiers' zeta on both; every level
+settles and is predicted stable by the closed loop's Floquet multipliers."""
 import numpy as np
 import pytest
 
@@ -25,9 +26,11 @@ CASES = [
 @pytest.mark.parametrize("name,mode,levels", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
 def test_default_settings_lock_on_shooting_orbits(name, mode, levels):
     system = make_system(name)
-    run = run_experiment(system, levels, mode=mode)
+    run = run_experiment(system, levels, mode=mode, options=ExperimentOptions(closed_loop=True))
     assert all(lv.status is Status.CONVERGED for lv in run.levels), [lv.message for lv in run.levels]
     for sol in run.branch:
+        # the closed loop's multipliers at the gains that held the level (shooting.pll.stability)
+        assert sol.pll_stable is True, sol.settings["pll_stability"]
         kw = dict(force=sol.force_amplitude) if mode == "force" else dict(amplitude=sol.amplitude)
         ref = shooting.solve_point(system, guess=sol, **kw)
         assert ref.converged
@@ -51,3 +54,24 @@ def test_noise_gives_a_reproducible_zeta_distribution():
     # 1 % noise averaged over the capture: the spread is small but not zero
     assert 0.0 < np.std(zetas) < 0.05 * clean
     assert abs(np.mean(zetas) - clean) < 3 * np.std(zetas) + 1e-3 * clean
+
+
+@pytest.mark.slow
+def test_a_stable_lock_slower_than_the_level_budget():
+    """The report's Duffing PLL run steps to 0.04213 N (hb's force at X1 = 1.3 m, 0.4 % below
+    the force maximum): from 0.0138 N the lock followed there (X1 = 1.178 m) is stable, but its
+    slowest multiplier is 0.953, some 360 periods to the drift tolerance against the 293 the
+    level has (NOT_SETTLED); with three times the budget it settles on that lock."""
+    system = make_system("duffing")
+    levels = (0.013769, 0.04213)
+    slow = run_experiment(system, levels, options=ExperimentOptions(closed_loop=True)).levels[-1]
+    assert slow.status is Status.NOT_SETTLED
+    f = slow.followed
+    assert f.stable is True and 0.94 < f.spectral_radius < 0.96
+    need = f.periods_to_decay(1e-9 / ((1.0 - f.spectral_radius) * 0.28)) + 20
+    budget = (slow.t_end - slow.t_start) * f.omega / (2.0 * np.pi)
+    assert need > budget
+    done = run_experiment(system, levels, options=ExperimentOptions(budget_factor=180.0)).levels[-1]
+    assert done.status is Status.CONVERGED and done.settle_periods > budget
+    assert done.solution.omega == pytest.approx(f.omega, rel=1e-7)
+    assert done.solution.amplitude == pytest.approx(f.amplitude, rel=1e-7)
