@@ -11,6 +11,7 @@ are collected into the result's message instead of being printed.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import contextlib
 import os
 import re
@@ -217,6 +218,13 @@ def _print_solution(rec, why=""):
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
     print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}{note}")
     _print_estimate(rec)
+    info = rec["settings"].get("pll_stability")
+    if info is not None:
+        held = "amplitude" if info["mode"] == "amplitude" else "force"
+        verdict = (f"None ({info['message']})" if rec["pll_stable"] is None else
+                   f"{rec['pll_stable']}  max |mu| {info['spectral_radius']:.6g}")
+        design = f" ({info['gains']['design']} gains)" if "gains" in info else ""
+        print(f"  PLL holding the {held}{design}: pll_stable {verdict}")
 
 
 def cmd_solve(args) -> int:
@@ -249,10 +257,21 @@ def cmd_solve(args) -> int:
             return _no_orbit(args, system, cat)
         orbit = cat.pick(args.branch, args.near_omega)
         sol = orbit.solution
+        if args.solver == "shooting" and args.scenario == "baseline" and sol.converged:
+            # would a PLL holding this level hold this orbit (the closed loop's multipliers)
+            sol = _with_pll(system, sol, kind)
+            orbit = replace(orbit, solution=sol)
         rec = _orbit_record(cat, orbit, system)
     _note_warnings(rec, caught)
     print(dump_json(rec)) if args.json else _print_solution(rec, sol.reason)
     return 0 if sol.converged else 1
+
+
+def _with_pll(system, sol, kind: str):
+    """``sol`` with the closed-loop multipliers of a PLL holding its level (``kind``: X1 with the
+    amplitude loop, else F1; ``shooting.pll.stability``)."""
+    mode = "amplitude" if kind == "amplitude" else "force"
+    return REGISTRY["pll"].load().with_pll_stability(system, sol, mode=mode)
 
 
 def _orbit_record(cat, orbit, system) -> dict:
@@ -289,7 +308,10 @@ def cmd_orbits(args) -> int:
     with collected_warnings() as caught:
         cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
                         shaker=shaker, **extra)
-        recs = [_orbit_record(cat, o, system) for o in cat.orbits]
+        listed = [replace(o, solution=_with_pll(system, o.solution, kind))
+                  if args.solver == "shooting" and args.scenario == "baseline" and o.solution.converged else o
+                  for o in cat.orbits]
+        recs = [_orbit_record(cat, o, system) for o in listed]
     note = warning_note(caught)
     if args.json:
         out = {"system": system.name, "solver": args.solver, "scenario": args.scenario, "level": {kind: value},
@@ -308,12 +330,12 @@ def cmd_orbits(args) -> int:
             print(f"  {cat.unreachable()}")
         else:
             print(f"  {'branch':>6s} {'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>11s} "
-                  f"{'zeta modal':>11s} {'zeta FRF':>11s} {'stable':>7s}  status")
+                  f"{'zeta modal':>11s} {'zeta FRF':>11s} {'stable':>7s} {'PLL':>6s}  status")
         for r in recs:
             z = r["zeta"] or {}
             print(f"  {r['branch']:6d} {r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):11.4g} {z.get('modal', float('nan')):11.4g} "
-                  f"{z.get('frf', float('nan')):11.4g} {str(r['stable']):>7s}  {r['status']}")
+                  f"{z.get('frf', float('nan')):11.4g} {str(r['stable']):>7s} {str(r['pll_stable']):>6s}  {r['status']}")
         if note:
             print(f"  ({note})")
     return 0 if recs and all(r["converged"] for r in recs) else 1
