@@ -99,7 +99,9 @@ def solution_record(sol, system) -> dict:
         "zeta": {k: float(v) for k, v in zeta.items()},
         "zeta_multiharmonic": float(zeta_multiharmonic(sol, mass=system.M)) if measurable else None,
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
-        "stable": sol.stable, "settings": dict(sol.settings), "parameters": dict(system.parameters),
+        "stable": sol.stable,
+        "floquet": None if sol.floquet is None else [[float(m.real), float(m.imag)] for m in sol.floquet],
+        "settings": dict(sol.settings), "parameters": dict(system.parameters),
     }
     if sol.scenario == "epmc":
         rec["xi"] = sol.settings.get("xi")

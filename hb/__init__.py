@@ -7,7 +7,9 @@ per formulation), :mod:`hb.newton`, :mod:`hb.arclength` (generic pseudo-arclengt
 :mod:`hb.firstorder` (first-order guesses, paper Section 5), :mod:`hb.epmc` (the
 autonomous nonlinear mode, scenario ``"epmc"``), :mod:`hb.timecheck` with
 :mod:`hb.timeflow` (the a-posteriori check of every converged point against a time integration
-of the equations of motion).
+of the equations of motion), :mod:`hb.hill` and :mod:`hb.monodromy` (the stability of every
+converged forced point: Hill's method for smooth laws, the monodromy of hb's time flow for
+switching ones; ``hb.api.with_stability``).
 """
 from .api import HBOptions, continuation, solve_point
 from .arclength import ContinuationOptions, pseudo_arclength

@@ -38,6 +38,7 @@ from .basis import HBBasis, problem_basis
 from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .hill import hill
+from .monodromy import monodromy
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -312,18 +313,34 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
 
 
 def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
-    """``sol`` with ``stable`` and ``floquet`` from Hill's method (:mod:`hb.hill`) when it is a
-    converged forced orbit (baseline, MPPR) Hill's method applies to; else ``sol`` as it is
-    (``stable`` None: EC couples the shaker's states, EPMC is autonomous, a hysteretic element
-    or a large Hill matrix is not covered; ``settings["stability"]`` says which)."""
-    if not sol.converged or sol.scenario not in ("baseline", "mppr"):
+    """``sol`` with ``stable`` and ``floquet`` when it is a converged forced orbit (baseline,
+    MPPR). Smooth laws (every element ``polynomial`` or ``C1``): Hill's method (:mod:`hb.hill`).
+    A switching law, or a Hill matrix beyond ``hb.hill.MAX_SIZE``: the monodromy of hb's time
+    flow (:mod:`hb.monodromy`), which locates the switches as events: a slider's tangent
+    remembers its last slip (Hill's method does not apply), and a gap's kink leaves Hill's
+    matrix slowly converging Fourier coefficients (contact at X1 = 1 m, N_h = 15: moduli 0.8795
+    twice against shooting's 0.9083 and 0.8516; the monodromy 0.9076 and 0.8523). Both give the
+    verdict by :func:`hb.hill.verdict`, shooting's rule. ``settings["stability"]`` says which
+    method, or why there is none (EC couples the shaker's states, EPMC is autonomous); an
+    unconverged point is returned as it is."""
+    if not sol.converged:
         return sol
-    h = hill(system, sol)
-    if h is None:
-        return replace(sol, settings={**sol.settings, "stability": "not computed: " + (
-            "a hysteretic element" if any(e.hysteretic for e in system.elements) else "Hill's matrix too large")})
-    return replace(sol, stable=h.stable, floquet=h.multipliers,
-                   settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
+    if sol.scenario not in ("baseline", "mppr"):
+        why = "the shaker's states are not in hb's flow" if sol.scenario == "ec" else "an autonomous orbit"
+        return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}"})
+    switching = [e.kind for e in system.elements if e.smooth == "switching"]
+    h = None if switching else hill(system, sol)
+    if h is not None:
+        return replace(sol, stable=h.stable, floquet=h.multipliers,
+                       settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
+    why = (f"switching element {', '.join(sorted(set(switching)))}" if switching else "Hill's matrix too large")
+    m = monodromy(system, sol)
+    if m is None:
+        return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}, and the time flow's "
+                                      "integration from hb's orbit failed"})
+    return replace(sol, stable=m.stable, floquet=m.multipliers,
+                   settings={**sol.settings, "stability": f"monodromy of hb's time flow ({why})",
+                             "monodromy": m.settings()})
 
 
 def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,
@@ -405,5 +422,6 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
             points[-1], iters[-1], resids[-1] = land.z, land.iterations, land.residual
         else:
             message += " (landing exactly on it failed; the last point lies beyond)"
-    sols = tuple(p.record(z, Status.CONVERGED, r, i, checks[z.tobytes()]) for z, r, i in zip(points, resids, iters))
+    sols = tuple(with_stability(system, p.record(z, Status.CONVERGED, r, i, checks[z.tobytes()]))
+                 for z, r, i in zip(points, resids, iters))
     return Branch(solutions=sols, stop=run.status, message=message)

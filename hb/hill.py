@@ -17,6 +17,11 @@ Jacobian, :meth:`hb.residual.PhaseResonanceResidual.tangents`; not for hystereti
 ``2 n (2 N_h + 1)`` eigenvalues are the ``2 n`` Floquet exponents, each repeated at
 ``lambda + i k omega``; the truncation makes the copies far from ``k = 0`` inaccurate.
 
+An odd orbit of an odd system (``odd_only``, every element odd: ``x(t + T/2) = -x(t)``) has a
+linearization of period ``T/2``, whose coefficients hold the even orders only: Hill's matrix
+splits into the perturbations of even and of odd orders, solved apart (a quarter of the full
+eigenproblem's cost; the same eigenvalues to round-off).
+
 Sorting (:func:`physical`): a copy shifted by ``k`` has its eigenvector shifted by ``k`` orders in
 the complex exponentials ``e^{i m theta}``; the ``2 n`` eigenvectors whose weight is centred
 closest to ``m = 0`` are the physical ones (Lazarus & Thomas 2010, the symmetric-eigenvector
@@ -43,6 +48,16 @@ STABLE_TOL = 1e-6
 # Hill's matrix is dense in n_dof (2 N_h + 1): beyond this size (its eigenproblem costs O(size^3):
 # 8 ms for Duffing at N_h = 15, size 62; 154 s for the 40-DOF beam, 2480) it is not computed
 MAX_SIZE = 600
+
+
+def verdict(mu) -> bool:
+    """The stability verdict of multipliers ``mu``, the rule of shooting's
+    ``shooting.orbit.floquet.is_stable`` at its default ``stability_tol``: stable when every
+    ``|mu| <= 1 + STABLE_TOL``. A multiplier on the unit circle within the tolerance (a neutral
+    direction) counts as stable; the exact neutral directions of the model (a slider that never
+    slips) are left out of ``mu`` by both solvers before the verdict."""
+    mu = np.asarray(mu)
+    return bool(np.max(np.abs(mu), initial=0.0) <= 1.0 + STABLE_TOL)
 
 
 @dataclass(frozen=True)
@@ -90,8 +105,14 @@ def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillRes
     S = int(n_samples or sol.settings.get("n_samples") or 8 * (N + 1))
     n = system.n_dof
     basis = HBBasis(n, N, S, False)
-    if 2 * basis.n_x > MAX_SIZE:
+    nx = basis.n_x
+    if 2 * nx > MAX_SIZE:
         return None
+    # an odd orbit of an odd system: the even and the odd orders apart (module docstring)
+    blocks = [np.arange(nx)]
+    if sol.settings.get("odd_only") and system.odd:
+        even = np.repeat(basis.order_vector() % 2 == 0, n)
+        blocks = [np.flatnonzero(even), np.flatnonzero(~even)]
     res = PhaseResonanceResidual(system, basis, (1,))
     q = basis.from_record(sol.x_cos, sol.x_sin)
     omega = sol.omega
@@ -103,12 +124,18 @@ def hill(system, sol: PeriodicSolution, n_samples: int | None = None) -> HillRes
     D0 = res.linear_operator(omega) + J         # J holds omega J_v (D (x) I) already
     if Jv is not None:
         D1 = D1 + Jv
-    nx = basis.n_x
     Minv = np.kron(eye, np.linalg.inv(M))               # D2^-1: block diagonal
-    A = np.block([[np.zeros((nx, nx)), np.eye(nx)], [-Minv @ D0, -Minv @ D1]])
-    lam, vecs = np.linalg.eig(A)
-    lam, spread = physical(lam, vecs, basis, n)
+    A0, A1 = Minv @ D0, Minv @ D1
+    lam, vecs = [], []
+    for keep in blocks:
+        k = keep.size
+        A = np.block([[np.zeros((k, k)), np.eye(k)], [-A0[np.ix_(keep, keep)], -A1[np.ix_(keep, keep)]]])
+        lk, sub = np.linalg.eig(A)
+        v = np.zeros((2 * nx, lk.size), dtype=complex)
+        v[np.concatenate([keep, nx + keep])] = sub
+        lam.append(lk)
+        vecs.append(v)
+    lam, spread = physical(np.concatenate(lam), np.hstack(vecs), basis, n)
     lam = lam[np.argsort(-lam.real, kind="stable")]
     mu = np.exp(lam * 2.0 * np.pi / omega)
-    return HillResult(exponents=lam, multipliers=mu, stable=bool(np.max(np.abs(mu)) <= 1.0 + STABLE_TOL),
-                      spread=spread)
+    return HillResult(exponents=lam, multipliers=mu, stable=verdict(mu), spread=spread)

@@ -229,17 +229,19 @@ def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     return orders, psi
 
 
-def check_model(system, basis, q, omega: float):
+def check_model(system, basis, q, omega: float, band: float | None = None):
     """``(reduction, flow, description, model_error)``: ``(None, system, ...)`` to integrate the
     structure itself (error 0), or its Craig-Bampton model and that model's flow when modes above
-    the band exist (module docstring). ``system``: a :class:`System`, or a flow made of one
-    (``structure``) that makes its reduced counterpart (``reduced``): hb.epmc's autonomous flow."""
+    ``band`` (default ``CHECK_BAND``) times the highest harmonic frequency exist (module
+    docstring). ``system``: a :class:`System`, or a flow made of one (``structure``) that makes its
+    reduced counterpart (``reduced``): hb.epmc's autonomous flow."""
     itself = None, system, "the structure", 0.0
     structure = system if isinstance(system, System) else system.structure
     if structure.n_dof - structure.interface_dofs.size < REDUCE_MIN:
         return itself
     try:
-        red = craig_bampton(structure, cutoff=CHECK_BAND * basis.harmonics * omega)
+        band = CHECK_BAND if band is None else band
+        red = craig_bampton(structure, cutoff=band * basis.harmonics * omega)
     except InputError:        # K_EE singular: no fixed-interface modes to drop
         return itself
     if not np.isfinite(red.omega_dropped):

@@ -154,16 +154,20 @@ class TimeModel:
     def mode_at(self, y, tol: float = 1e-9) -> np.ndarray:
         """The mode of state ``y``: a contact is closed beyond its gap; a slider slips when its
         spring force is at the slip force (to ``tol``) and the velocity drives it on."""
-        m = np.zeros(len(self.switching), dtype=np.int64)
+        return self.modes_at(np.asarray(y, dtype=float)[None, :], tol)[0]
+
+    def modes_at(self, Y, tol: float = 1e-9) -> np.ndarray:
+        """:meth:`mode_at` of each row of ``Y`` (m, n_y): (m, switching units)."""
+        n = self.n
+        m = np.zeros((Y.shape[0], len(self.switching)), dtype=np.int64)
         for k, (e, u) in enumerate(self.switching):
             b = self._direction(e)
-            r, dr = b @ y[:self.n], b @ y[self.n:2 * self.n]
+            r, dr = Y[:, :n] @ b, Y[:, n:2 * n] @ b
             if u[0] == "gap":
-                m[k] = int(r > u[2])
+                m[:, k] = r > u[2]
             else:
-                f = u[1] * (r - y[self.slider[k]])
-                if abs(f) >= u[2] * (1.0 - tol) and f * dr > 0.0:
-                    m[k] = int(np.sign(f))
+                f = u[1] * (r - Y[:, self.slider[k]])
+                m[:, k] = np.where((np.abs(f) >= u[2] * (1.0 - tol)) & (f * dr > 0.0), np.sign(f), 0)
         return m
 
     def integrate(self, t0: float, t1: float, y0, scale, *, rtol: float, atol, blowup: float, max_step: float):
@@ -317,7 +321,10 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC, 
             mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs):
     """The fraction of the step ``h`` from ``(t, y)`` at which switching function ``s`` changes
     sign (from ``glo`` at 0 to ``ghi`` at 1): Illinois false position, each trial a full DOP853
-    step of that length; returns the end of the final bracket past the switch."""
+    step of that length; returns the end of the final bracket past the switch, or the trial where
+    the function is exactly 0 (returning the bracket's end there left the switch up to the whole
+    bracket late: a slider then slipped with its force past ``F_s`` by ~1e-7 relative, noise that
+    a finite difference of the flow, :mod:`hb.monodromy`, turned into O(1) errors)."""
     lo, hi = 0.0, 1.0
     side = 0
     for _ in range(60):
@@ -325,6 +332,8 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC, 
         _step(t, y, f, th * h, A, c, Bc, Bs, freqs, sm, TA, TB, TC, K, ytry, ftry, tmp)
         _switch(ytry, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
         gm = gt[s]
+        if gm == 0.0:
+            return th
         if (gm < 0.0) == (glo < 0.0):
             lo, glo = th, gm
             if side == -1:
@@ -335,7 +344,7 @@ def _locate(s, glo, ghi, t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC, 
             if side == 1:
                 glo *= 0.5
             side = 1
-        if (hi - lo) * h <= 1e-15 * span or gm == 0.0:
+        if (hi - lo) * h <= 1e-15 * span:
             break
     return hi
 
@@ -394,6 +403,15 @@ def _integrate(t0, t1, y0, mode, y1, A0, c0, dA, dc, Bc, Bs, freqs, sm_cols, sm_
         first, theta = -1, 2.0
         for s in range(ng):
             if (dirs[s] > 0.0 and g0[s] < 0.0 <= g1[s]) or (dirs[s] < 0.0 and g0[s] > 0.0 >= g1[s]):
+                # the same function as one located already (the sliders of an Iwan joint share
+                # the velocity while slipping): the same root
+                seen = False
+                for r in range(s):
+                    if dirs[r] == dirs[s] and g0[r] == g0[s] and g1[r] == g1[s]:
+                        seen = True
+                        break
+                if seen:
+                    continue
                 th = _locate(s, g0[s], g1[s], t, y, f, h, span, A, c, Bc, Bs, freqs, sm, TA, TB, TC,
                              K, ytry, ftry, tmp, mode, kind, dof, dof2, slider, pa, pb, n, gt, dirs)
                 if th < theta:
