@@ -99,7 +99,9 @@ def solution_record(sol, system) -> dict:
         "zeta": {k: float(v) for k, v in zeta.items()},
         "zeta_multiharmonic": float(zeta_multiharmonic(sol, mass=system.M)) if measurable else None,
         "converged": sol.converged, "status": sol.status.value, "residual": sol.residual,
-        "stable": sol.stable, "error_estimate": sol.error_estimate, "settings": dict(sol.settings),
+        "stable": sol.stable,
+        "floquet": None if sol.floquet is None else [[float(m.real), float(m.imag)] for m in sol.floquet],
+        "error_estimate": sol.error_estimate, "settings": dict(sol.settings),
         "parameters": dict(system.parameters),
         "pll_stable": sol.pll_stable,
         "pll_floquet": (None if sol.pll_floquet is None
