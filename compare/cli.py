@@ -252,7 +252,7 @@ def cmd_solve(args) -> int:
     (kind, value), = level.items()
     with collected_warnings() as caught:
         cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
-                        shaker=shaker, **extra)
+                        shaker=shaker, announce=_announce, **extra)
         if not cat.orbits:
             return _no_orbit(args, system, cat)
         orbit = cat.pick(args.branch, args.near_omega)
@@ -272,6 +272,12 @@ def _with_pll(system, sol, kind: str):
     amplitude loop, else F1; ``shooting.pll.stability``)."""
     mode = "amplitude" if kind == "amplitude" else "force"
     return REGISTRY["pll"].load().with_pll_stability(system, sol, mode=mode)
+
+
+def _announce(line: str) -> None:
+    """Where a command follows a whole curve first (seconds, minutes on a large structure), say
+    so on stderr."""
+    print(f"nfa: {line}", file=sys.stderr, flush=True)
 
 
 def _orbit_record(cat, orbit, system) -> dict:
@@ -307,7 +313,7 @@ def cmd_orbits(args) -> int:
     (kind, value), = level.items()
     with collected_warnings() as caught:
         cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
-                        shaker=shaker, **extra)
+                        shaker=shaker, announce=_announce, **extra)
         listed = [replace(o, solution=_with_pll(system, o.solution, kind))
                   if args.solver == "shooting" and args.scenario == "baseline" and o.solution.converged else o
                   for o in cat.orbits]

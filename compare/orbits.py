@@ -22,6 +22,7 @@ Curves are cached per process (a grid of levels follows each curve once).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -128,10 +129,11 @@ def forget() -> None:
 
 
 def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 15, shaker=None,
-          top: float | None = None, progress=None) -> Curve:
+          top: float | None = None, progress=None, announce=None) -> Curve:
     """The phase-resonance curve of ``system`` by ``solver`` ("hb" or "shooting"), over its
     amplitude range (:func:`systems.scenarios.amplitude_range`, its top raised to ``top`` m when
-    given); cached per process by the system's content, scenario, N_h and top."""
+    given); cached per process by the system's content, scenario, N_h and top. ``announce``
+    (optional callable) gets one line before each continuation pair and one with the outcome."""
     entry = REGISTRY[solver]
     if not entry.continuation:
         raise InputError(f"--solver {solver} has no continuation: it has no curve to list orbits on")
@@ -144,7 +146,11 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
     mod = entry.load()
     kw = dict(scenario=scenario, shaker=shaker, progress=progress)
     ladder = (harmonics,) + (tuple(n for n in HB_CURVE_LADDER if n > harmonics) if solver == "hb" else ())
+    t0 = time.perf_counter()
     for n in ladder:
+        if announce:
+            announce(f"following the phase-resonance curve of {system.name} with {solver} at N_h = {n} "
+                     f"over X1 = {lo:g}..{hi:g} m (once per process)")
         up = mod.continuation(system, harmonics=n, start_amplitude=lo, stop_amplitude=hi, **kw)
         reached = len(up) and up[-1].amplitude >= hi * (1 - 1e-9)
         down = None if reached else mod.continuation(system, harmonics=n, start_amplitude=hi,
@@ -153,6 +159,8 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
                   joined=down is not None and _ends_meet(up, down))
         if c.covered:
             break
+    if announce:
+        announce(f"followed in {time.perf_counter() - t0:.1f} s: {c.describe()}")
     _CURVES[key] = c
     return c
 
@@ -327,7 +335,7 @@ def _same(a: PeriodicSolution, b: PeriodicSolution) -> bool:
 
 def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "baseline",
               harmonics: int | str = 15, tol: float | None = None, shaker=None, options=None,
-              progress=None) -> Catalogue:
+              progress=None, announce=None) -> Catalogue:
     """Every orbit of ``solver``'s curve at ``kind`` (``"amplitude"``, ``"force"``,
     ``"voltage"``) = ``level``, each solved exactly at ``harmonics`` from the curve's nearer
     orbit of its crossing (module docstring). ``harmonics="auto"`` (hb, with ``tol``): the
@@ -336,7 +344,7 @@ def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "
         raise InputError(f"level kind must be one of {', '.join(LEVELS)}, got {kind!r}")
     c = curve(solver, system, scenario=scenario, harmonics=15 if harmonics == "auto" else harmonics, shaker=shaker,
               top=2.0 * level if kind == "amplitude" and level > amplitude_range(system)[1] else None,
-              progress=progress)
+              progress=progress, announce=announce)
     mod = REGISTRY[solver].load()
     extra = ({} if options is None else {"options": options}) | ({} if tol is None else {"tol": tol})
     found: list[Orbit] = []
