@@ -116,6 +116,15 @@ def _harmonics(args, auto: bool = False):
     return check_harmonics("--harmonics", args.harmonics)
 
 
+def _harmonics_and_tol(args) -> tuple:
+    """``(harmonics, extra)``: ``--harmonics`` (``"auto"`` for hb) and, with ``auto``, the
+    solve keyword ``tol``."""
+    harmonics = _harmonics(args, auto=args.solver == "hb")
+    if isinstance(harmonics, tuple):
+        return harmonics[0], {"tol": harmonics[1]}
+    return harmonics, {}
+
+
 def cmd_systems(args) -> int:
     for name, p in PRESETS.items():
         params = ", ".join(f"{k}={v:g}" for k, v in p.defaults.items())
@@ -231,10 +240,7 @@ def cmd_solve(args) -> int:
     _supported(args)
     system, shaker = build_system(args)
     level = _level(args)
-    harmonics = _harmonics(args, auto=args.solver == "hb")
-    extra = {}
-    if isinstance(harmonics, tuple):
-        harmonics, extra["tol"] = harmonics
+    harmonics, extra = _harmonics_and_tol(args)
     if not REGISTRY[args.solver].continuation:   # the PLL: the orbit its stepped test locks onto
         if args.branch is not None or args.near_omega is not None:
             raise InputError(f"--branch and --near-omega choose an orbit of a curve; --solver {args.solver} has none")
@@ -306,10 +312,7 @@ def cmd_orbits(args) -> int:
         raise InputError(f"--solver {args.solver} has no curve to list orbits on (use hb or shooting)")
     system, shaker = build_system(args)
     level = _level(args)
-    harmonics = _harmonics(args, auto=args.solver == "hb")
-    extra = {}
-    if isinstance(harmonics, tuple):
-        harmonics, extra["tol"] = harmonics
+    harmonics, extra = _harmonics_and_tol(args)
     (kind, value), = level.items()
     with collected_warnings() as caught:
         cat = orbits_at(args.solver, system, kind, value, scenario=args.scenario, harmonics=harmonics,
