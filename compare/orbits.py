@@ -42,8 +42,9 @@ SAME_ORBIT = 1e-6
 # hb's curve is refollowed at the next N_h where its two ends do not meet: at N_h = 15 the
 # Jenkins curve from the stuck state stalls at X1 = 0.040 m, a truncation artifact that 31 passes.
 HB_CURVE_LADDER = (31, 63)
-# The omega an orbit may move by between N_h = 15 and the N_h of its curve: hb's truncation error
-# on the Jenkins curve is up to 3e-3 (X1 = 0.035 m), its sheets lie >= 5e-2 apart.
+# The omega an orbit may move by between the N_h of its curve and the one asked for: hb's N_h = 15
+# error on the Jenkins curve is up to 1e-2 (X1 = 0.1 m, against N_h = 31), its sheets lie
+# >= 5e-2 apart.
 TRUNCATION_SLACK = 1e-2
 # A level within this (relative) beyond a sampled extremum of the curve's level may still be
 # reached between the samples: the true extremum is found (the Duffing force maximum lies
@@ -284,12 +285,29 @@ def _crossings(pts, kind: str, level: float) -> list[tuple[int, int]]:
 
 
 def _on_bracket(sol: PeriodicSolution, a: PeriodicSolution, b: PeriodicSolution) -> bool:
-    """``sol`` lies between the bracket's orbits in omega, with the bracket's own width as
-    slack, and ``TRUNCATION_SLACK`` more when the curve was followed at another N_h: Newton from
-    the bracket landed on the crossing, not on another sheet."""
+    """``sol`` (at the bracket's N_h) lies between the bracket's orbits in omega, with the
+    bracket's own width as slack: Newton from the bracket landed on the crossing, not on another
+    sheet."""
     lo, hi = sorted((a.omega, b.omega))
-    slack = max(hi - lo, SAME_ORBIT * hi) + (TRUNCATION_SLACK * hi if a.harmonics != sol.harmonics else 0.0)
+    slack = max(hi - lo, SAME_ORBIT * hi)
     return lo - slack <= sol.omega <= hi + slack
+
+
+def _land(mod, system, c: Curve, a, b, kind: str, level: float, scenario, shaker, options):
+    """The orbit of the crossing between the curve's orbits ``a`` and ``b``, solved at the
+    curve's own N_h (from the crossing found along X1 for a force or voltage, else from the
+    nearer, then the farther bracket orbit) and checked to lie on the bracket; else the last
+    attempt (its status says what happened, or JUMPED for an orbit elsewhere)."""
+    near, far = (a, b) if abs(level_of(a, kind) - level) <= abs(level_of(b, kind) - level) else (b, a)
+    start = _at_crossing(mod, system, c, a, b, kind, level, scenario, shaker) if kind != "amplitude" else None
+    extra = {} if options is None else {"options": options}
+    s = None
+    for g in ((start,) if start is not None else ()) + (near, far):
+        s = mod.solve_point(system, scenario=scenario, harmonics=c.harmonics, shaker=shaker, guess=g,
+                            **{kind: level}, **extra)
+        if s.converged and _on_bracket(s, a, b):
+            return s
+    return replace(s, status=Status.JUMPED) if s.converged else s
 
 
 def _at_crossing(mod, system, c: Curve, a, b, kind: str, level: float, scenario, shaker):
@@ -352,30 +370,32 @@ def orbits_at(solver: str, system, kind: str, level: float, *, scenario: str = "
     if c.down is not None:
         pieces.append(("down", [s for s in c.down if s.converged]))
     pieces = [(name, _refined(system, c, pts, kind, level)) for name, pts in pieces]
+    bases: list = []   # each orbit at the curve's own N_h: what tells two crossings apart
     for piece, pts in pieces:
         for i, j in _crossings(pts, kind, level):
             a, b = pts[i], pts[j]
-            near, far = (a, b) if abs(level_of(a, kind) - level) <= abs(level_of(b, kind) - level) else (b, a)
-            sol = None
-            start = _at_crossing(mod, system, c, a, b, kind, level, scenario, shaker) if kind != "amplitude" else None
-            for g in ((start,) if start is not None else ()) + (near, far):
-                s = mod.solve_point(system, scenario=scenario, harmonics=harmonics, shaker=shaker,
-                                    guess=g, **{kind: level}, **extra)
-                # an orbit found but not to the tolerance asked (hb, harmonics auto) is an answer
-                # with its own honest status
-                if _found(s) and _on_bracket(s, a, b):
-                    sol = s
-                    break
-            if sol is None:   # say so rather than report the orbit Newton found elsewhere
-                sol = replace(s, settings={**s.settings, "message": (
-                    f"Newton from the curve's orbits at X1 = {a.amplitude:.6g} and {b.amplitude:.6g} m "
-                    f"(omega {a.omega:.6g}, {b.omega:.6g} rad/s) did not land on the crossing between them"
-                    + ("" if s.converged else f": {s.status.value}")
-                    + (f"; the curve itself needed N_h = {c.harmonics} (try --harmonics {c.harmonics})"
-                       if isinstance(harmonics, int) and c.harmonics != harmonics else ""))},
-                    status=Status.JUMPED if s.converged else s.status)
-            if _found(sol) and any(_same(sol, o.solution) for o in found if _found(o.solution)):
-                continue
+            base = _land(mod, system, c, a, b, kind, level, scenario, shaker, options)
+            sol, why = base, ""
+            if _found(base) and (harmonics != c.harmonics or tol is not None):
+                # the requested N_h (or tolerance) from the curve's orbit of this crossing
+                sol = mod.solve_point(system, scenario=scenario, harmonics=harmonics, shaker=shaker,
+                                      guess=base, **{kind: level}, **extra)
+                if _found(sol) and abs(sol.omega - base.omega) > TRUNCATION_SLACK * base.omega:
+                    why = (f"at N_h = {harmonics} Newton from this crossing's orbit at N_h = {c.harmonics} "
+                           f"(omega {base.omega:.6g} rad/s) went to omega {sol.omega:.6g} rad/s")
+                elif _found(sol) and any(_same(sol, o.solution) for o in found if _found(o.solution)):
+                    why = (f"at N_h = {harmonics} this crossing's orbit (omega {base.omega:.6g} rad/s at "
+                           f"N_h = {c.harmonics}) merges with an orbit already listed")
+            elif not _found(base):
+                why = (f"Newton from the curve's orbits at X1 = {a.amplitude:.6g} and {b.amplitude:.6g} m "
+                       f"(omega {a.omega:.6g}, {b.omega:.6g} rad/s) did not land on the crossing between them"
+                       + ("" if base.converged else f": {base.status.value}"))
+            if _found(base) and any(_same(base, o) for o in bases if _found(o)):
+                continue   # the same crossing reached from the other continuation
+            if why:   # say so rather than report the orbit Newton found elsewhere
+                sol = replace(sol, settings={**sol.settings, "message": why},
+                              status=Status.JUMPED if sol.converged else sol.status)
+            bases.append(base)
             found.append(Orbit(solution=sol, branch=len(found) + 1, piece=piece))
     return Catalogue(kind=kind, level=level, curve=c, system=system, orbits=tuple(found))
 
