@@ -282,8 +282,9 @@ def _with_pll(system, sol, kind: str):
 
 def _announce(line: str) -> None:
     """Where a command follows a whole curve first (seconds, minutes on a large structure), say
-    so on stderr."""
-    print(f"nfa: {line}", file=sys.stderr, flush=True)
+    so on stderr when it is a terminal (a script reading stderr gets errors only)."""
+    if sys.stderr.isatty():
+        print(f"nfa: {line}", file=sys.stderr, flush=True)
 
 
 def _orbit_record(cat, orbit, system) -> dict:
