@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from compare.orbits import orbits_at, curve, level_of
-from systems import make_system
+from systems import Status, make_system
 from systems.scenarios import amplitude_range
 
 FLOOR = 1e-9
@@ -36,6 +36,10 @@ def levels(name: str, points: int) -> tuple[str, np.ndarray]:
     # the force range both curves reach (their ends differ by hb's truncation)
     F = [np.array([level_of(s, "force") for s in curve(v, system).orbits()]) for v in ("hb", "shooting")]
     return "force", np.linspace(max(f.min() for f in F), min(f.max() for f in F), points + 1)[:-1]
+
+
+def _has_orbit(sol) -> bool:
+    return sol.converged or sol.status is Status.TOLERANCE_NOT_MET
 
 
 def _estimate(sol) -> float:
@@ -56,13 +60,15 @@ def run(name: str, points: int, tol: float, say=print) -> list[dict]:
             row[solver] = dict(n=cat.multiplicity, sol=sol, seconds=time.perf_counter() - t0)
         a, b = row["hb"]["sol"], row["shooting"]["sol"]
         if a is None or b is None:
-            row["agree"] = row["near"] = a is None and b is None
+            row["agree"] = row["near"] = row["same"] = a is None and b is None
             row["diff"] = None
         else:
-            row["diff"] = abs(a.omega - b.omega) / b.omega if a.converged and b.converged else None
+            row["diff"] = abs(a.omega - b.omega) / b.omega if _has_orbit(a) and _has_orbit(b) else None
             row["allowed"] = max(_estimate(a), _estimate(b), FLOOR)
-            row["agree"] = row["diff"] is not None and row["diff"] <= row["allowed"]
-            row["near"] = row["diff"] is not None and row["diff"] <= FACTOR * row["allowed"]
+            exact = a.converged and b.converged   # hb short of its tolerance does not agree
+            row["agree"] = exact and row["diff"] <= row["allowed"]
+            row["near"] = exact and row["diff"] <= FACTOR * row["allowed"]
+            row["same"] = row["diff"] is not None and row["diff"] <= FACTOR * row["allowed"]
         rows.append(row)
         say(_line(kind, row))
     return rows
@@ -72,13 +78,15 @@ def _cell(r) -> str:
     s = r["sol"]
     if s is None:
         return "no orbit"
+    if s.status is Status.TOLERANCE_NOT_MET:   # an orbit, short of the tolerance: its estimate
+        return f"{s.omega:.8f} ({r['n']}) est {_estimate(s):.1e}, tol not met {r['seconds']:.1f}s"
     return (f"{s.omega:.8f} ({r['n']})" if s.converged else s.status.name) + f" {r['seconds']:.1f}s"
 
 
 def _line(kind, row) -> str:
     d = "" if row["diff"] is None else f"{row['diff']:.1e} <= {row['allowed']:.1e}"
     return (f"| {row['level']:.5g} | {_cell(row['hb'])} | {_cell(row['shooting'])} | {d} | "
-            f"{'yes' if row['agree'] else 'within 3x' if row['near'] else 'NO'} |")
+            f"{'yes' if row['agree'] else 'within 3x' if row['near'] else 'same orbit, hb short of tol' if row['same'] else 'NO'} |")
 
 
 def main(argv=None) -> int:
@@ -94,9 +102,10 @@ def main(argv=None) -> int:
               f"difference <= allowed | same orbit |\n| --- | --- | --- | --- | --- |", flush=True)
         t0 = time.perf_counter()
         rows = run(name, args.points, args.tol, say=lambda line: print(line, flush=True))
-        agree, near = sum(r["agree"] for r in rows), sum(r["near"] for r in rows)
+        agree, near, same = (sum(r[k] for r in rows) for k in ("agree", "near", "same"))
         summary.append(f"{name}: {agree}/{len(rows)} levels agree within the larger estimate, {near}/{len(rows)} "
-                       f"within {FACTOR:g}x it ({time.perf_counter() - t0:.0f} s)")
+                       f"within {FACTOR:g}x it, {same}/{len(rows)} counting hb's orbits short of the tolerance "
+                       f"({time.perf_counter() - t0:.0f} s)")
     print("\n" + "\n".join(f"- {s}" for s in summary))
     return 0
 
