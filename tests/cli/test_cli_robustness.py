@@ -71,10 +71,12 @@ def test_a_numerical_failure_is_one_line_and_status_1(monkeypatch, capsys):
     """A step numpy cannot take (here a singular matrix put into shooting's linear guess; the
     undamped system that once caused it converges now) is one line and exit status 1."""
     import shooting.orbit.api
+    from compare import orbits
 
     def singular(*args, **kwargs):
         raise np.linalg.LinAlgError("Singular matrix")
 
+    orbits.forget()   # a curve an earlier test followed would answer without the linear guess
     monkeypatch.setattr(shooting.orbit.api, "_linear_guess", singular)
     assert main(["solve", "duffing", "--solver", "shooting", "--amplitude", "0.3"]) == 1
     out, err = capsys.readouterr()
