@@ -11,13 +11,14 @@ Run: ``python benchmarks/bench_condensation.py``.
 """
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 from hb.api import HBOptions, _problem, solve_point
 from systems import CubicSpring, System, make_system
 from systems.generators import beam, modal_damping
+
+try:   # python -m benchmarks.NAME, or the script itself (run_all.py too)
+    from ._timing import best
+except ImportError:
+    from _timing import best
 
 TARGET_RATIO = 2.0
 
@@ -29,21 +30,13 @@ def beam_system(elements: int = 40) -> System:
                   elements=(CubicSpring(dof=b.tip, k_nl=-6e9),), drive_dof=b.tip)
 
 
-def _best(fn, repeats):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
 
 def _case(system, X, condense, repeats):
     options = HBOptions(condense=condense)
     p = _problem(system, "baseline", 15, None, None, options)
     z0 = p.first_order_guess(X)
-    t_newton, r = _best(lambda: p.solve(z0, p.i_amp, X), repeats)
-    t_point, sol = _best(lambda: solve_point(system, amplitude=X, options=options), max(1, repeats // 3))
+    t_newton, r = best(lambda: p.solve(z0, p.i_amp, X), repeats)
+    t_point, sol = best(lambda: solve_point(system, amplitude=X, options=options), max(1, repeats // 3))
     return dict(newton_ms=1e3 * t_newton, point_ms=1e3 * t_point, unknowns=p.res.n_unknowns,
                 omega=sol.omega, status=sol.status.name, model=sol.settings.get("time_check_model"))
 

@@ -11,8 +11,6 @@ Run: ``python -m benchmarks.bench_ec`` or ``python benchmarks/bench_ec.py``.
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 import hb
@@ -21,16 +19,13 @@ from systems import make_system
 from systems.errors import InputError
 from systems.scenarios import amplitude_range
 
+try:   # python -m benchmarks.NAME, or the script itself (run_all.py too)
+    from ._timing import best
+except ImportError:
+    from _timing import best
+
 SYSTEMS = ("duffing", "contact", "jenkins")
 
-
-def _best(fn, repeats):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def bench_hb(repeats: int = 3) -> list[dict]:
@@ -40,7 +35,7 @@ def bench_hb(repeats: int = 3) -> list[dict]:
         row = dict(system=name)
         for scenario in ("baseline", "ec"):
             hb.continuation(system, scenario=scenario)          # warm-up (numba compile)
-            t, br = _best(lambda: hb.continuation(system, scenario=scenario), repeats)
+            t, br = best(lambda: hb.continuation(system, scenario=scenario), repeats)
             row[scenario] = dict(points=len(br), stop=br.stop.name, ms_per_point=1e3 * t / len(br))
         rows.append(row)
     return rows
@@ -59,7 +54,7 @@ def bench_shooting() -> list[dict]:
                 g = hb.solve_point(system, amplitude=float(X), scenario=scenario)
                 try:
                     shooting.solve_point(system, amplitude=float(X), scenario=scenario, guess=g)  # compile
-                    t, s = _best(lambda: shooting.solve_point(system, amplitude=float(X),
+                    t, s = best(lambda: shooting.solve_point(system, amplitude=float(X),
                                                               scenario=scenario, guess=g), 1)
                 except InputError as exc:   # a solver failure is a result of the benchmark, not a crash
                     print(f"{name} X={X:g} {scenario}: shooting raised {exc}")

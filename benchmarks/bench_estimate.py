@@ -15,28 +15,21 @@ Run: ``python benchmarks/bench_estimate.py``.
 """
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 import hb
 import hb.api
 import shooting
 import shooting.orbit.api
 from systems import make_system
 
+try:   # python -m benchmarks.NAME, or the script itself (run_all.py too)
+    from ._timing import best
+except ImportError:
+    from _timing import best
+
 POINTS = [("duffing", 1.0), ("jenkins", 0.008), ("jenkins", 0.36), ("contact", 2.0)]
 ACCURACY = {"duffing": (0.3, 0.6, 1.0, 1.3), "contact": (0.5, 1.0, 2.0, 3.0),
             "jenkins": (0.005, 0.01, 0.02, 0.2, 0.36, 0.5)}
 
-
-def _best(fn, repeats):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def bench(repeats: int = 5) -> list[dict]:
@@ -47,13 +40,13 @@ def bench(repeats: int = 5) -> list[dict]:
         shooting.solve_point(system, amplitude=X, guess=h15)
         kw = dict(amplitude=X, force=None, voltage=None, scenario="baseline", harmonics=15, resonant=None,
                   shaker=None, guess=None)
-        t_hb0, _ = _best(lambda: hb.api.with_stability(system, hb.api._solve_point(
+        t_hb0, _ = best(lambda: hb.api.with_stability(system, hb.api._solve_point(
             system, **kw, options=hb.HBOptions())), repeats)
-        t_hb, sol = _best(lambda: hb.solve_point(system, amplitude=X), repeats)
+        t_hb, sol = best(lambda: hb.solve_point(system, amplitude=X), repeats)
         skw = {**kw, "guess": h15}
-        t_sh0, _ = _best(lambda: shooting.orbit.api._solve_point(system, **skw, options=None), repeats)
-        t_sh, ssol = _best(lambda: shooting.solve_point(system, amplitude=X, guess=h15), repeats)
-        t_auto, auto = _best(lambda: hb.solve_point(system, amplitude=X, harmonics="auto", tol=1e-6), 1)
+        t_sh0, _ = best(lambda: shooting.orbit.api._solve_point(system, **skw, options=None), repeats)
+        t_sh, ssol = best(lambda: shooting.solve_point(system, amplitude=X, guess=h15), repeats)
+        t_auto, auto = best(lambda: hb.solve_point(system, amplitude=X, harmonics="auto", tol=1e-6), 1)
         rows.append(dict(system=name, X1=X, hb_ms=1e3 * t_hb0, hb_estimate_ms=1e3 * (t_hb - t_hb0),
                          hb_est=sol.error_estimate, shooting_ms=1e3 * t_sh0,
                          shooting_estimate_ms=1e3 * (t_sh - t_sh0), shooting_est=ssol.error_estimate,

@@ -15,12 +15,13 @@ Run: ``python -m benchmarks.bench_hb`` or ``python benchmarks/bench_hb.py``.
 """
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 from hb.api import _problem, continuation, solve_point
 from systems import make_system
+
+try:   # python -m benchmarks.NAME, or the script itself (run_all.py too)
+    from ._timing import best
+except ImportError:
+    from _timing import best
 
 CASES = [("duffing", "baseline"), ("duffing", "mppr"), ("contact", "baseline"), ("contact", "mppr"),
          ("jenkins", "baseline"), ("jenkins", "mppr"), ("duffing2dof", "baseline")]
@@ -28,25 +29,17 @@ DUFFING_TARGET_MS = 1.0
 LEVEL_TARGET_RATIO = 2.0
 
 
-def _best(fn, repeats):
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
 
 def bench(repeats: int = 3) -> list[dict]:
     rows = []
     for name, scenario in CASES:
         system = make_system(name)
         continuation(system, scenario=scenario)                      # warm-up (numba compile)
-        t_branch, br = _best(lambda: continuation(system, scenario=scenario), repeats)
+        t_branch, br = best(lambda: continuation(system, scenario=scenario), repeats)
         p = _problem(system, scenario, 15, None, None, None)
         z = p.first_order_guess(0.5 * sum(br.amplitude[[0, -1]]))
         n_eval = 200
-        t_eval, _ = _best(lambda: [p.res(z) for _ in range(n_eval)], repeats)
+        t_eval, _ = best(lambda: [p.res(z) for _ in range(n_eval)], repeats)
         per_point = t_branch / len(br)
         rows.append(dict(system=name, scenario=scenario, points=len(br), stop=br.stop.name,
                          backbone_s=t_branch, point_ms=1e3 * per_point,
@@ -59,9 +52,9 @@ def bench_levels(repeats: int = 9) -> dict:
     at = solve_point(system, amplitude=0.8)
     guess = solve_point(system, amplitude=0.78)
     force = at.force_amplitude
-    t_amp, _ = _best(lambda: solve_point(system, amplitude=0.8, guess=guess), repeats)
-    t_force, warm = _best(lambda: solve_point(system, force=force, guess=guess), repeats)
-    t_cold, cold = _best(lambda: solve_point(system, force=force), max(1, repeats // 3))
+    t_amp, _ = best(lambda: solve_point(system, amplitude=0.8, guess=guess), repeats)
+    t_force, warm = best(lambda: solve_point(system, force=force, guess=guess), repeats)
+    t_cold, cold = best(lambda: solve_point(system, force=force), max(1, repeats // 3))
     return dict(amplitude_ms=1e3 * t_amp, force_ms=1e3 * t_force, cold_force_ms=1e3 * t_cold,
                 ratio=t_force / t_amp, omega_diff=max(abs(warm.omega - at.omega), abs(cold.omega - at.omega)))
 
