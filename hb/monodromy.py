@@ -51,7 +51,7 @@ from systems.solution import PeriodicSolution
 
 from .basis import HBBasis
 from .hill import verdict
-from .timecheck import ATOL_FRACTION, BLOWUP, check_model, sampled_states
+from .timecheck import ATOL_FRACTION, BLOWUP, forced_flow
 from .timeflow import OK, TimeModel
 
 # The Craig-Bampton model of a large linear part keeps the fixed-interface modes below BAND x the
@@ -143,16 +143,7 @@ def _model(system, sol: PeriodicSolution):
     basis = HBBasis(system.n_dof, N, S, bool(sol.settings.get("odd_only", False)))
     q = basis.from_record(sol.x_cos, sol.x_sin)
     force = basis.from_record(sol.f_cos, sol.f_sin)
-    omega = float(sol.omega)
-    red, flow, what, _ = check_model(system, basis, q, omega, band=BAND)
-    if red is not None:
-        q, force = red.project(q), force @ red.T
-    d, orders = flow.drive_dof, basis.orders
-    fc = np.array([force[basis.cos_index(int(n)), d] for n in orders])
-    fs = np.array([force[basis.sin_index(int(n)), d] for n in orders])
-    on = (fc != 0.0) | (fs != 0.0)
-    model = TimeModel(flow, omega, orders[on], fc[on], fs[on], force[0, d] if basis.dc else 0.0)
-    Y, scale = sampled_states(model, basis, q, omega)
+    model, Y, scale, what, _ = forced_flow(system, basis, q, force, float(sol.omega), band=BAND)
     return model, Y, scale, what
 
 

@@ -229,6 +229,22 @@ def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     return orders, psi
 
 
+def forced_flow(system, basis, q, force, omega: float, band: float | None = None):
+    """``(model, Y, scale, description, model_error)``: the time model of hb's forced orbit
+    ``q`` (the drive DOF's harmonics of ``force``; on :func:`check_model`'s flow, ``band`` as
+    there), its states at the samples and their scales."""
+    red, flow, what, model_error = check_model(system, basis, q, omega, band=band)
+    if red is not None:       # hb's orbit and force in the model's coordinates
+        q, force = red.project(q), force @ red.T
+    d, orders = flow.drive_dof, basis.orders
+    fc = np.array([force[basis.cos_index(int(n)), d] for n in orders])
+    fs = np.array([force[basis.sin_index(int(n)), d] for n in orders])
+    keep = (fc != 0.0) | (fs != 0.0)
+    model = TimeModel(flow, omega, orders[keep], fc[keep], fs[keep], force[0, d] if basis.dc else 0.0)
+    Y, scale = sampled_states(model, basis, q, omega)
+    return model, Y, scale, what, model_error
+
+
 def check_model(system, basis, q, omega: float, band: float | None = None):
     """``(reduction, flow, description, model_error)``: ``(None, system, ...)`` to integrate the
     structure itself (error 0), or its Craig-Bampton model and that model's flow when modes above
@@ -298,15 +314,7 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
     if not (np.isfinite(omega) and omega > 0.0):
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
     estimate = truncation_estimate(system, check_basis, q, omega)
-    red, flow, what, model_error = check_model(system, basis, q, omega)
-    if red is not None:       # hb's orbit and force in the model's coordinates
-        q, force = red.project(q), force @ red.T
-    d, orders = flow.drive_dof, basis.orders
-    fc = np.array([force[basis.cos_index(int(n)), d] for n in orders])
-    fs = np.array([force[basis.sin_index(int(n)), d] for n in orders])
-    keep = (fc != 0.0) | (fs != 0.0)
-    model = TimeModel(flow, omega, orders[keep], fc[keep], fs[keep], force[0, d] if basis.dc else 0.0)
-    Y, scale = sampled_states(model, basis, q, omega)
+    model, Y, scale, what, model_error = forced_flow(system, basis, q, force, omega)
     defect = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS))
     return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,
                    floor=floor + model_error, model=what, model_error=model_error)
