@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from systems import PRESETS, SHAKER_PRESETS, InputError  # noqa: E402
 from systems.errors import check_int  # noqa: E402
 from systems.limits import check_harmonics, check_level, record_bytes  # noqa: E402
-from systems.scenarios import ALL_SCENARIOS, SCENARIOS, amplitude_range  # noqa: E402
+from systems.scenarios import ALL_SCENARIOS, SCENARIOS  # noqa: E402
 
 from .cli_common import (add_system_arguments, build_system, collected_warnings, dump_json,  # noqa: E402
                          parse_range, solution_record, warning_note)

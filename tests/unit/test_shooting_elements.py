@@ -10,17 +10,15 @@ import pytest
 import shooting
 from shooting.plant import _elements as E
 from shooting.engine.integrator import IntegratorOptions
-from shooting.plant.model import StructureModel, model_of
-from shooting.orbit.period import PeriodMap, period_map
-from systems import (CubicSpring, InputError, IwanJoint, JenkinsElement, PolynomialSpring,
-                     QuadraticDamper, Status, System, TanhCoulomb, make_system)
+from shooting.plant.model import StructureModel
+from shooting.orbit.period import PeriodMap
+from period_fd import period_and_jacobians
+from systems import InputError, JenkinsElement, PolynomialSpring, Status, System, TanhCoulomb, make_system
 
-OPT = IntegratorOptions(rtol=1e-13, atol=1e-13)
 # central differences of a law with step 1e-6 of its argument's size: truncation ~1e-12 of the
 # third derivative, rounding ~1e-16 / 1e-6
 LAW_TOL = 1e-8
-# the period map's: as tests/unit/test_shooting_period.py (same step, same tolerance)
-FD_STEP = 1e-6
+# the period map's (tests/unit/period_fd.py): as tests/unit/test_shooting_period.py
 FD_TOL = 1e-7
 # the quadratic damper's df/dv = 2 c_q |v| has a kink at v = 0 that the integrator does not
 # locate, and the sensitivities of a smooth model ride along outside the step control
@@ -109,12 +107,6 @@ def _system(*elements, k=1.0, c=0.05):
     return System(name="sdof", M=[[1.0]], C=[[c]], K=[[k]], elements=elements)
 
 
-def _outputs(model, p, N):
-    r = period_map(model, p[:model.n_y], p[model.n_y], (1, 3), p[model.n_y + 1:], harmonics=N,
-                   sensitivities=False, options=OPT)
-    return np.concatenate([r.y_end, r.x_cos.ravel(), r.x_sin[1:].ravel()])
-
-
 SYSTEMS = {  # a period from a start away from any switch (every slider stuck, unloaded)
     "quadratic_damper": (lambda: make_system("duffing_quadratic"), [0.0, 0.5], 0.95, 0.05, 0),
     "polynomial": (lambda: _system(PolynomialSpring(a=(0.2, 0.3, -0.4))), [0.1, 0.4], 1.1, 0.05, 0),
@@ -127,18 +119,8 @@ SYSTEMS = {  # a period from a start away from any switch (every slider stuck, u
 def test_period_map_sensitivities_match_finite_differences(name):
     build, y0, om, F, min_events = SYSTEMS[name]
     model = StructureModel.from_system(build())
-    N = 3
-    r = period_map(model, y0, om, (1, 3), [F, 0.3 * F], harmonics=N, sensitivities=True,
-                   options=OPT)
+    r, J, Ja = period_and_jacobians(model, y0, om, F)
     assert r.stats.ok and r.stats.events >= min_events
-    p0 = np.concatenate([r.y0, [om, F, 0.3 * F]])
-    J = np.empty((_outputs(model, p0, N).size, p0.size))
-    for j in range(p0.size):
-        e = np.zeros(p0.size)
-        e[j] = FD_STEP * max(1.0, abs(p0[j]))
-        J[:, j] = (_outputs(model, p0 + e, N) - _outputs(model, p0 - e, N)) / (2 * e[j])
-    dc, ds = r.dcoeff()
-    Ja = np.vstack([r.sens[:model.n_y], dc.reshape(-1, p0.size), ds[1:].reshape(-1, p0.size)])
     tol = FD_TOL_KINK if name == "quadratic_damper" else FD_TOL
     assert np.abs(J - Ja).max() < tol * max(1.0, np.abs(J).max())
 

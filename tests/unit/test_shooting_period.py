@@ -11,6 +11,7 @@ from shooting.orbit.period import period_map
 from shooting.plant import _layout as L
 from shooting.plant._structure import apply_event
 from shooting.plant.model import StructureModel
+from period_fd import period_and_jacobians
 from systems import make_system
 from systems.errors import InputError
 
@@ -27,29 +28,13 @@ CASES = {  # a period with every kind of switching event of the system
 }
 
 
-def _outputs(model, p, N):
-    r = period_map(model, p[:model.n_y], p[model.n_y], (1, 3), p[model.n_y + 1:], harmonics=N,
-                   sensitivities=False, options=OPT)
-    return np.concatenate([r.y_end, r.x_cos.ravel(), r.x_sin[1:].ravel()])
-
-
 @pytest.mark.parametrize("name", list(CASES))
 def test_sensitivities_match_finite_differences(name):
     y0, om, F = CASES[name]
     model = StructureModel.from_system(make_system(name))
-    N = 3
-    r = period_map(model, y0, om, (1, 3), [F, 0.3 * F], harmonics=N, sensitivities=True,
-                   options=OPT)
+    r, J, Ja = period_and_jacobians(model, y0, om, F)
     if name != "duffing" and name != "duffing2dof":
         assert r.stats.events >= 2
-    p0 = np.concatenate([r.y0, [om, F, 0.3 * F]])
-    J = np.empty((_outputs(model, p0, N).size, p0.size))
-    for j in range(p0.size):
-        e = np.zeros(p0.size)
-        e[j] = FD_STEP * max(1.0, abs(p0[j]))
-        J[:, j] = (_outputs(model, p0 + e, N) - _outputs(model, p0 - e, N)) / (2 * e[j])
-    dc, ds = r.dcoeff()
-    Ja = np.vstack([r.sens[:model.n_y], dc.reshape(-1, p0.size), ds[1:].reshape(-1, p0.size)])
     assert np.abs(J - Ja).max() < FD_TOL * max(1.0, np.abs(J).max())
 
 
