@@ -314,12 +314,11 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
                             options=replace(options, n_samples=S, tol=options.tol * 1e-2))
 
     if auto:
-        S0 = options.n_samples
+        S0, degree = options.n_samples, polynomial_degree(system)
         if S0 is None:
-            degree = polynomial_degree(system)
             S0 = (default_samples(refine.AUTO_START, True, degree) if degree is not None
                   else refine.AUTO_SAMPLE_FACTOR * default_samples(refine.AUTO_START, False))
-        sol = refine.solve_auto(solve, S0, tol, system.M)
+        sol = refine.solve_auto(solve, S0, tol, system.M, resample=degree is None or options.n_samples is not None)
     else:
         sol = refine.with_estimate(solve, solve(harmonics, None, None), system.M)
     return with_stability(system, sol)

@@ -18,14 +18,24 @@ estimate against hb - shooting at N = 15: Jenkins X1 = 0.36 m 4.5e-4 / 3.6e-4 in
 9.7e-4 / 7.9e-4 in zeta; contact X1 = 2 m 2.7e-7 / 2.6e-7 and 5.2e-5 / 7.0e-5; Duffing
 X1 = 1 m below 1e-15 (hb is spectrally exact there).
 
-``harmonics="auto"`` walks the ladder 15, 31, 63, 127 (samples doubled with the harmonics,
-starting from ``AUTO_SAMPLE_FACTOR`` times the default of a non-smooth law) and returns the first
-orbit whose estimate is below ``tol`` in omega and in zeta; each refined solve is both the
-previous orbit's reference and the next candidate, so a step costs one solve. The ladder ends at
-``AUTO_CAP`` = 127 harmonics (refined to 255, the bound of ``--harmonics``), or earlier when the
-refinement exceeds the memory budget of ``systems.limits`` or does not converge; then the last
-estimated orbit is returned with status ``TOLERANCE_NOT_MET`` (not converged: the accuracy
-asked for was not reached) and ``settings["message"]`` says why.
+``harmonics="auto"`` walks the ladder ``LADDER`` = 15, 31, 63, 127, 255 (samples in proportion
+to N_h + 1, starting from ``AUTO_SAMPLE_FACTOR`` times the default of a non-smooth law) and
+returns the first *refined* orbit whose change from the step before is at most ``tol`` in omega
+and in zeta. Its estimate is that change, without the factor: it bounds the refined orbit's
+error whenever the error at least halves per step (``e' <= e / 2`` gives
+``|q - q'| >= e - e' >= e'``). Where the AFT is not exact (non-polynomial laws, or samples given
+by the user) each step is also re-solved at the next step's samples, and the estimate is the
+larger of the two changes: the truncation and sampling errors of a stick-slip orbit can cancel in
+the joint refinement. Jenkins at X1 = 0.2392 m (shooting: 0.98393617 rad/s): N_h = 31 at 4096
+samples is 4.4e-6 off, N_h = 63 at 8192 is 4.3e-6 off, so their joint change is 5e-8; at 8192
+samples N_h = 31 moves by 2.0e-6, which the resampling sees. The error of a stick-slip orbit
+oscillates in N_h, and no two-step estimate is a bound: at Jenkins X1 = 0.0927 m N_h = 127 is
+closer to shooting than 255, which is 2.08e-8 off after a change of 2.07e-8
+(``docs/findings.md``, the grid of ``benchmarks/orbit_grid.py``).
+
+The ladder ends at 255 harmonics, the bound of ``--harmonics``, or earlier when a solve exceeds the memory budget of ``systems.limits`` or does not converge. Then
+the last estimated orbit is returned with status ``TOLERANCE_NOT_MET`` (not converged: the
+accuracy asked for was not reached) and ``settings["message"]`` says why.
 """
 from __future__ import annotations
 
@@ -42,9 +52,11 @@ from systems.solution import PeriodicSolution, Status
 # tests/convergence/test_hb_rates.py). At the ladder's doubling the factor is 1.13..1.14.
 RATE = 3.0
 
-# The ladder of harmonics="auto": its first step (the paper's N_h) and the last one it refines.
-AUTO_START = 15
-AUTO_CAP = 127
+# The ladder of harmonics="auto": doubling from the paper's N_h to the bound of --harmonics.
+# Doubling, not finer steps: the errors of nearby N_h are alike, so their change understates them
+# (Jenkins X1 = 0.2 m: 127 -> 191 changes by 5e-8 where 191 is 1.3e-7 off shooting).
+LADDER = (15, 31, 63, 127, 255)
+AUTO_START = LADDER[0]
 
 # AFT samples of harmonics="auto" for a non-smooth law, as a multiple of the default: at the
 # default the sampling error stays of the truncation error's size up to N = 127 (Jenkins, X1 =
@@ -101,9 +113,11 @@ def _estimated(sol: PeriodicSolution, ref: PeriodicSolution, mass) -> PeriodicSo
     return replace(sol, error_estimate=est, settings={**sol.settings, "error_estimate_method": how})
 
 
-def _refine(solve: Solve, sol: PeriodicSolution, mass) -> tuple[PeriodicSolution | None, str]:
-    """``(refined orbit, "")``, or ``(None, why not)``."""
-    N1, S1 = refinement(sol.harmonics, int(sol.settings["n_samples"]))
+def _refine(solve: Solve, sol: PeriodicSolution, mass, to: tuple[int, int] | None = None
+            ) -> tuple[PeriodicSolution | None, str]:
+    """``(refined orbit, "")`` at ``to`` = ``(N', S')`` (default :func:`refinement`), or
+    ``(None, why not)``."""
+    N1, S1 = to or refinement(sol.harmonics, int(sol.settings["n_samples"]))
     why = _too_large(sol.n_dof, N1, S1)
     if why:
         return None, f"the refinement to N_h = {N1} at {S1} samples is too large ({why})"
@@ -124,23 +138,35 @@ def with_estimate(solve: Solve, sol: PeriodicSolution, mass) -> PeriodicSolution
     return _estimated(sol, ref, mass) if ref is not None else not_estimated(sol, why)
 
 
-def solve_auto(solve: Solve, n_samples: int, tol: float, mass) -> PeriodicSolution:
-    """The first orbit of the ladder whose estimate is below ``tol`` in omega and zeta (module
-    docstring); ``n_samples`` is the first step's, ``solve`` as for :func:`with_estimate`."""
+def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = True) -> PeriodicSolution:
+    """The first refined orbit of the ladder whose estimate is at most ``tol`` in omega and zeta
+    (module docstring); ``n_samples`` is the first step's, ``solve`` as for :func:`with_estimate`;
+    ``resample``: also re-solve each step at the next step's samples (False where the AFT is
+    exact, polynomial laws at their default samples)."""
     sol = solve(AUTO_START, n_samples, None)
-    steps, best, why = [], None, ""
-    while sol.converged:
-        if sol.harmonics > AUTO_CAP:
-            why = f"N_h = {best.harmonics} is the largest the ladder refines (to {sol.harmonics})"
+    steps, best, why = [], None, f"N_h = {LADDER[-1]} is its last step"
+    for N1 in LADDER[1:]:
+        if not sol.converged:
             break
-        ref, why = _refine(solve, sol, mass)
+        S1 = n_samples * (N1 + 1) // (AUTO_START + 1)
+        ref, why = _refine(solve, sol, mass, (N1, S1))
         if ref is None:
             break
-        cand = _estimated(sol, ref, mass)
-        steps.append({"harmonics": cand.harmonics, "n_samples": cand.settings["n_samples"], **cand.error_estimate})
-        if max(cand.error_estimate.values()) <= tol:
+        est, how = relative_change(sol, ref, mass), f"hb at N_h = {sol.harmonics}, {sol.settings['n_samples']} samples"
+        if resample:
+            again, why = _resampled(solve, sol, S1)
+            if again is None:
+                break
+            est = {k: max(v, relative_change(sol, again, mass)[k]) for k, v in est.items()}
+            how += f" and at {S1} samples"
+        cand = replace(ref, error_estimate=est, settings={
+            **ref.settings, "error_estimate_method": f"the relative change from the step before ({how}) to this orbit: "
+                                                     "an upper estimate of its error where the error halves per step"})
+        steps.append({"harmonics": cand.harmonics, "n_samples": cand.settings["n_samples"], **est})
+        if max(est.values()) <= tol:
             return _auto(cand, tol, steps, Status.CONVERGED, f"met at N_h = {cand.harmonics}")
         best, sol = cand, ref
+        why = f"N_h = {LADDER[-1]} is its last step"
     if best is None:   # the first orbit failed, or could not be refined
         if not sol.converged:
             return _auto(sol, tol, steps, sol.status, f"the solve at N_h = {sol.harmonics} did not converge")
@@ -149,6 +175,17 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass) -> PeriodicSoluti
     return _auto(best, tol, steps, Status.TOLERANCE_NOT_MET,
                  f"the estimate at N_h = {best.harmonics} is {e['omega']:.3g} in omega, {e['zeta']:.3g} in "
                  f"zeta, above the tolerance {tol:g}; the ladder ends: {why}")
+
+
+def _resampled(solve: Solve, sol: PeriodicSolution, S1: int) -> tuple[PeriodicSolution | None, str]:
+    """``sol``'s level re-solved at its harmonics and ``S1`` samples, or ``(None, why not)``."""
+    why = _too_large(sol.n_dof, sol.harmonics, S1)
+    if why:
+        return None, f"the resampling of N_h = {sol.harmonics} to {S1} samples is too large ({why})"
+    again = solve(sol.harmonics, S1, sol)
+    if not again.converged:
+        return None, f"the resampling of N_h = {sol.harmonics} to {S1} samples did not converge ({again.status.value})"
+    return again, ""
 
 
 def _auto(sol: PeriodicSolution, tol: float, steps: list, status: Status, outcome: str) -> PeriodicSolution:

@@ -78,21 +78,38 @@ def test_auto_meets_shooting_on_the_large_slip_branch(X):
     assert max(a.error_estimate.values()) <= AUTO_TOL
     assert true_w <= AUTO_TOL and true_z <= AUTO_TOL
     steps = a.settings["harmonics_auto"]["steps"]
-    assert [st["harmonics"] for st in steps] == [15, 31, 63, 127][:len(steps)]
+    assert [st["harmonics"] for st in steps] == list(refine.LADDER[1:len(steps) + 1])
     assert a.harmonics == steps[-1]["harmonics"] and a.settings["n_samples"] == steps[-1]["n_samples"]
+
+
+def test_auto_resamples_where_truncation_and_sampling_cancel():
+    """Jenkins X1 = 0.2392 m: N_h = 31 at 4096 samples and 63 at 8192 are both ~4.3e-6 off
+    shooting, and 5e-8 apart; re-solving N_h = 31 at 8192 samples moves it by 2e-6, so the ladder
+    goes on, to an orbit within its estimate of shooting (measured 3.3e-8 against 4.9e-7)."""
+    system = make_system("jenkins")
+    a = hb.solve_point(system, amplitude=0.2392, harmonics="auto", tol=AUTO_TOL)
+    s = shooting.solve_point(system, amplitude=0.2392, guess=a)
+    assert a.converged and s.converged
+    steps = a.settings["harmonics_auto"]["steps"]
+    assert steps[1]["harmonics"] == 63 and steps[1]["omega"] > 1e-6   # the resampling saw it
+    true_w, true_z = _true(a, s, system)
+    assert true_w <= a.error_estimate["omega"] and true_z <= a.error_estimate["zeta"]
+    assert "samples" in a.settings["error_estimate_method"].split(":")[0]
 
 
 def test_auto_stops_at_the_first_step_when_it_meets_the_tolerance():
     a = hb.solve_point(make_system("duffing"), amplitude=1.0, harmonics="auto", tol=1e-10)
-    assert a.converged and a.harmonics == 15 and a.stable is not None
-    assert a.settings["harmonics_auto"]["outcome"] == "met at N_h = 15"
+    assert a.converged and a.harmonics == 31 and a.stable is not None   # the refined orbit
+    assert a.settings["harmonics_auto"]["outcome"] == "met at N_h = 31"
+    assert len(a.settings["harmonics_auto"]["steps"]) == 1
+    assert " and at " not in a.settings["error_estimate_method"]   # a polynomial AFT is exact: no resampling
 
 
 def test_auto_past_the_cap_is_not_converged_and_says_why():
     a = hb.solve_point(make_system("jenkins"), amplitude=0.36, harmonics="auto", tol=1e-9)
     assert a.status is Status.TOLERANCE_NOT_MET and not a.converged
-    assert a.harmonics == refine.AUTO_CAP and max(a.error_estimate.values()) > 1e-9
-    assert "the ladder ends: N_h = 127 is the largest the ladder refines" in a.reason
+    assert a.harmonics == refine.LADDER[-1] and max(a.error_estimate.values()) > 1e-9
+    assert "the ladder ends: N_h = 255 is its last step" in a.reason
 
 
 def test_refinement_beyond_the_bounds_gives_no_estimate_and_says_why():
