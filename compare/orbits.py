@@ -18,7 +18,8 @@ same. The rule (issue 13), applied by each solver with its own continuation:
 3. A level the computed curve never reaches is an answer too: :class:`Unreachable`, with the
    largest level on the curve and where it lies.
 
-Curves are cached per process (a grid of levels follows each curve once).
+Curves are cached per process (a grid of levels follows each curve once) and on disk between
+processes (:mod:`compare.curve_store`, keyed by everything they depend on, the code included).
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ import numpy as np
 from systems import Branch, InputError, PeriodicSolution, Status
 from systems.scenarios import amplitude_range
 
+from . import curve_store
 from .solvers import REGISTRY
 
 # Two branch ends closer than this (relative, in X1, omega and F1) are one orbit: the junction
@@ -144,6 +146,14 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
     hit = _CURVES.get(key)
     if hit is not None:
         return hit
+    stored = curve_store.key(solver, (solver, *_content(system), scenario, harmonics, hi, repr(shaker)))
+    c = _stored(stored, solver, scenario)
+    if c is not None:
+        if announce:
+            announce(f"read the curve of {system.name} by {solver} from {curve_store.directory()} "
+                     f"(followed by an earlier process): {c.describe()}")
+        _CURVES[key] = c
+        return c
     mod = entry.load()
     kw = dict(scenario=scenario, shaker=shaker, progress=progress)
     ladder = (harmonics,) + (tuple(n for n in HB_CURVE_LADDER if n > harmonics) if solver == "hb" else ())
@@ -163,7 +173,17 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
     if announce:
         announce(f"followed in {time.perf_counter() - t0:.1f} s: {c.describe()}")
     _CURVES[key] = c
+    curve_store.save(stored, dict(harmonics=c.harmonics, span=list(c.span), joined=c.joined), c.up, c.down)
     return c
+
+
+def _stored(k: str, solver: str, scenario: str) -> Curve | None:
+    got = curve_store.load(k)
+    if got is None:
+        return None
+    header, up, down = got
+    return Curve(solver=solver, scenario=scenario, harmonics=int(header["harmonics"]),
+                 span=tuple(header["span"]), up=up, down=down, joined=bool(header["joined"]))
 
 
 def _content(system) -> tuple:

@@ -3,12 +3,17 @@ quick report for the whole session (the smoke test and the browser test read the
 import contextlib
 import io
 import json
+import os
 from types import SimpleNamespace
 from pathlib import Path
 
 import pytest
 
 CONSTANTS = Path(__file__).parent / "constants"
+
+# No curves from an earlier process (compare.curve_store): tests patch solver code and call
+# orbits.forget() to follow a curve again; the store's own tests point it at a temporary directory.
+os.environ["NFA_CACHE_DIR"] = "off"
 
 
 @pytest.fixture(scope="module")
