@@ -9,7 +9,9 @@ error estimates (``error_estimate``), with a floor of 1e-9 (shooting's integrati
 or when both find no orbit there; the summary also counts the levels within ``FACTOR`` times
 it. Prints a Markdown table per system (for ``docs/findings.md``) and the summary.
 
-    python benchmarks/orbit_grid.py [--systems jenkins,duffing,contact] [--points 60] [--tol 1e-6]
+    python benchmarks/orbit_grid.py [--systems jenkins,duffing,contact] [--points 60] [--tol T]
+
+(``T`` defaults to ``--harmonics auto``'s, :data:`hb.refine.AUTO_TOL`.)
 """
 from __future__ import annotations
 
@@ -19,12 +21,13 @@ import time
 import numpy as np
 
 from compare.orbits import orbits_at, curve, level_of
+from hb.refine import AUTO_TOL
 from systems import Status, make_system
 from systems.scenarios import amplitude_range
 
 FLOOR = 1e-9
-# The estimates are of the error's size, not bounds: hb's against its true error measured 0.7 to
-# 1.3 (docs/cli.md, "Error estimates"); a level also counts "within 3x" the larger estimate
+# The estimates are of the error's size, not bounds (docs/cli.md, "Error estimates"): a level also
+# counts "within 3x" the larger estimate
 FACTOR = 3.0
 
 
@@ -93,7 +96,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--systems", default="jenkins,duffing,contact")
     ap.add_argument("--points", type=int, default=60)
-    ap.add_argument("--tol", type=float, default=1e-6)
+    ap.add_argument("--tol", type=float, default=AUTO_TOL)
     args = ap.parse_args(argv)
     summary = []
     for name in args.systems.split(","):

@@ -537,7 +537,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", type=float, help="fundamental force amplitude F1, N")
     p.add_argument("--voltage", type=float, help="fundamental voltage amplitude, V (ec scenario)")
     p.add_argument("--tol", type=float, help="with --harmonics auto: hb's relative error estimate in omega "
-                   "and zeta to reach (default 1e-6; 1e-10..0.1)")
+                   "and zeta to reach (default 1e-5; 1e-10..0.1)")
     p.add_argument("--branch", type=int, metavar="K",
                    help="the K-th orbit of this level (nfa orbits lists them; default 1, the primary)")
     p.add_argument("--near-omega", type=float, metavar="W", help="the orbit of this level nearest to W rad/s")

@@ -66,7 +66,10 @@ AUTO_SAMPLE_FACTOR = 2
 # Tolerances of harmonics="auto": below 1e-10 the estimate is Newton's residual tolerance
 # (HBOptions.tol = 1e-10, scaled), not truncation; above 0.1 it is not an estimate.
 TOL_RANGE = (1e-10, 0.1)
-AUTO_TOL = 1e-6   # when none is given
+# When none is given: the tightest the ladder reaches at every level of the paper's systems (at
+# 1e-6 it stops short at 11 of 60 Jenkins levels between 0.040 and 0.174 m, whose changes from
+# N_h = 127 to 255 are 5.5e-7..2.3e-6), ten times below a test's frequency resolution (~1e-4)
+AUTO_TOL = 1e-5
 
 Solve = Callable[[int, int, "PeriodicSolution | None"], PeriodicSolution]
 

@@ -17,19 +17,20 @@ def test_auto_json_meets_the_tolerance(capsys):
                            "--json"], capsys)
     rec = json.loads(out)
     assert code == 0 and rec["converged"], err
-    # measured: 3.5e-6 in omega, 6.8e-6 in zeta at N_h = 63 (8.6e-5 in zeta at 31)
-    assert rec["harmonics"] == 63 and max(rec["error_estimate"].values()) <= 1e-5
+    # measured: the change from N_h = 63 to the returned 127 is 3.1e-6 in omega, 6.0e-6 in zeta
+    # (from 31 to 63: 3.9e-5, 7.6e-5)
+    assert rec["harmonics"] == 127 and max(rec["error_estimate"].values()) <= 1e-5
     auto = rec["settings"]["harmonics_auto"]
-    assert auto["tol"] == 1e-5 and auto["outcome"] == "met at N_h = 63"
-    assert [s["harmonics"] for s in auto["steps"]] == [15, 31, 63]
+    assert auto["tol"] == 1e-5 and auto["outcome"] == "met at N_h = 127"
+    assert [s["harmonics"] for s in auto["steps"]] == [31, 63, 127]
 
 
 def test_auto_that_misses_the_tolerance_is_exit_1_and_leads_with_the_verdict(capsys):
     code, out, _ = _run(["solve", "jenkins", "--amplitude", "0.36", "--harmonics", "auto", "--tol", "1e-9"], capsys)
     first = out.splitlines()[0]
     assert code == 1
-    assert first.startswith("jenkins [hb, baseline, N_h=127]: NOT CONVERGED: the error estimate did not fall "
-                            "below the requested tolerance: the estimate at N_h = 127 is")
+    assert first.startswith("jenkins [hb, baseline, N_h=255]: NOT CONVERGED: the error estimate did not fall "
+                            "below the requested tolerance: the estimate at N_h = 255 is")
     assert "error estimate (relative): omega" in out
 
 
