@@ -318,7 +318,8 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         if S0 is None:
             S0 = (default_samples(refine.AUTO_START, True, degree) if degree is not None
                   else refine.AUTO_SAMPLE_FACTOR * default_samples(refine.AUTO_START, False))
-        sol = refine.solve_auto(solve, S0, tol, system.M, resample=degree is None or options.n_samples is not None)
+        sol = refine.solve_auto(solve, S0, tol, system.M, resample=degree is None or options.n_samples is not None,
+                                switching=any(e.smooth == "switching" for e in system.elements))
     else:
         sol = refine.with_estimate(solve, solve(harmonics, None, None), system.M)
     return with_stability(system, sol)

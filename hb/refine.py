@@ -28,10 +28,13 @@ by the user) each step is also re-solved at the next step's samples, and the est
 larger of the two changes: the truncation and sampling errors of a stick-slip orbit can cancel in
 the joint refinement. Jenkins at X1 = 0.2392 m (shooting: 0.98393617 rad/s): N_h = 31 at 4096
 samples is 4.4e-6 off, N_h = 63 at 8192 is 4.3e-6 off, so their joint change is 5e-8; at 8192
-samples N_h = 31 moves by 2.0e-6, which the resampling sees. The error of a stick-slip orbit
-oscillates in N_h, and no two-step estimate is a bound: at Jenkins X1 = 0.0927 m N_h = 127 is
-closer to shooting than 255, which is 2.08e-8 off after a change of 2.07e-8
-(``docs/findings.md``, the grid of ``benchmarks/orbit_grid.py``).
+samples N_h = 31 moves by 2.0e-6, which the resampling sees. The error of an orbit of a
+switching law oscillates in N_h, so one change can also collapse by coincidence: at Jenkins
+X1 = 0.0927 m the change falls from 9.2e-7 (63 -> 127) to 2.07e-8 (127 -> 255), and N_h = 255 is
+2.08e-8 off shooting (127 was closer). For switching laws the estimate therefore falls no faster
+than ``ENVELOPE_RATE``: at least ``(N / N')^5`` times the step before's (1/32 per doubling),
+a rate above the fastest mean rates measured. With both guards every level of the grid of
+``benchmarks/orbit_grid.py`` agrees with shooting within the estimate (``docs/findings.md``).
 
 The ladder ends at 255 harmonics, the bound of ``--harmonics``, or earlier when a solve exceeds the memory budget of ``systems.limits`` or does not converge. Then
 the last estimated orbit is returned with status ``TOLERANCE_NOT_MET`` (not converged: the
@@ -57,6 +60,12 @@ RATE = 3.0
 # (Jenkins X1 = 0.2 m: 127 -> 191 changes by 5e-8 where 191 is 1.3e-7 off shooting).
 LADDER = (15, 31, 63, 127, 255)
 AUTO_START = LADDER[0]
+
+# How fast the estimate of a switching law may fall per step, as a rate p in N^-p: above the
+# fastest mean rates measured (omega: Jenkins N^-3.51, contact N^-4.43), so it binds only where
+# one change collapses by coincidence (Jenkins X1 = 0.0927 m: 9.2e-7, then 2.1e-8 with N_h = 255
+# 2.1e-8 off shooting, a fall of 44x; 2^5 = 32x allowed).
+ENVELOPE_RATE = 5.0
 
 # AFT samples of harmonics="auto" for a non-smooth law, as a multiple of the default: at the
 # default the sampling error stays of the truncation error's size up to N = 127 (Jenkins, X1 =
@@ -141,11 +150,13 @@ def with_estimate(solve: Solve, sol: PeriodicSolution, mass) -> PeriodicSolution
     return _estimated(sol, ref, mass) if ref is not None else not_estimated(sol, why)
 
 
-def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = True) -> PeriodicSolution:
+def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = True,
+               switching: bool = True) -> PeriodicSolution:
     """The first refined orbit of the ladder whose estimate is at most ``tol`` in omega and zeta
     (module docstring); ``n_samples`` is the first step's, ``solve`` as for :func:`with_estimate`;
     ``resample``: also re-solve each step at the next step's samples (False where the AFT is
-    exact, polynomial laws at their default samples)."""
+    exact, polynomial laws at their default samples); ``switching``: an element switches
+    (contact, slider), so the estimate does not fall faster than ``ENVELOPE_RATE``."""
     sol = solve(AUTO_START, n_samples, None)
     steps, best, why = [], None, f"N_h = {LADDER[-1]} is its last step"
     for N1 in LADDER[1:]:
@@ -162,6 +173,10 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = 
                 break
             est = {k: max(v, relative_change(sol, again, mass)[k]) for k, v in est.items()}
             how += f" and at {S1} samples"
+        if switching and steps:
+            f = (sol.harmonics / ref.harmonics) ** ENVELOPE_RATE
+            est = {k: max(v, f * steps[-1][k]) for k, v in est.items()}
+            how += f"; at least (N_h ratio)^{ENVELOPE_RATE:g} times the step before's"
         cand = replace(ref, error_estimate=est, settings={
             **ref.settings, "error_estimate_method": f"the relative change from the step before ({how}) to this orbit: "
                                                      "an upper estimate of its error where the error halves per step"})

@@ -101,3 +101,16 @@ def test_jenkins_backbone_covers_the_curve_with_the_junction_marked(solver, caps
     assert out["covered"] and X.min() == pytest.approx(1e-3) and X.max() == pytest.approx(0.5)
     assert out["junction"]["amplitude"] == pytest.approx(0.05924, rel=1e-3)
     assert {p["piece"] for p in out["points"]} == {"up", "down"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("X", [0.0927, 0.2392])
+def test_jenkins_auto_primary_within_its_estimate_of_shootings(X):
+    """Levels of the acceptance grid where a two-step estimate understated the error (the change
+    collapsed at 0.0927 m; truncation and sampling cancelled at 0.2392 m): hb at the default
+    tolerance and shooting return the same primary orbit within hb's estimate."""
+    s = make_system("jenkins")
+    a = orbits.orbits_at("hb", s, "amplitude", X, harmonics="auto").pick().solution
+    b = orbits.orbits_at("shooting", s, "amplitude", X).pick().solution
+    assert a.converged and b.converged
+    assert abs(a.omega / b.omega - 1.0) <= max(a.error_estimate["omega"], b.error_estimate["omega"])
