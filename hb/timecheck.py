@@ -69,6 +69,8 @@ from systems.oscillators import System
 from systems.reduction import craig_bampton
 from systems.solution import Status
 
+from . import expflow
+from .expflow import ExpFlow
 from .laws import element_force, slider_positions
 from .timeflow import DIVERGED, OK, TimeModel
 
@@ -105,6 +107,14 @@ BLOWUP = 1e3
 # response are reduced.
 CHECK_BAND = 20.0
 REDUCE_MIN = 4
+# The integrators of the windows (TimeCheck.integrator); the exponential one on a smooth model
+# whose fastest mode is above STIFF x its highest harmonic frequency (hb.expflow: measured on the
+# 40-element beam's Craig-Bampton models at X1 = 2 mm, N_h = 15 and 31, within 2.1e-12 of DOP853
+# at rtol 1e-13 per window and state; 3 .. 6 ms per check instead of 23 .. 77 ms)
+DOP853_NAME = "DOP853"
+EXP_NAME = (f"exponential collocation ({expflow.NODES} Gauss nodes, N_h omega h <= "
+            f"{expflow.STEP_PHASE:g} rad)")
+STIFF = 4.0
 # Steps per window at least: a contact closed for less than one step (T / 64) would go unseen,
 # as it does in an N_h = 15 series.
 STEPS_PER_WINDOW = 4
@@ -123,6 +133,7 @@ class TimeCheck:
     reason: str | None
     model: str = "the structure"
     model_error: float = 0.0
+    integrator: str = "DOP853"
 
     @property
     def passed(self) -> bool:
@@ -133,7 +144,8 @@ class TimeCheck:
         return dict(sample_check=self.sample_check, sample_check_limit=SAMPLE_LIMIT,
                     time_defect=self.defect, truncation_estimate=self.estimate,
                     time_defect_limit=self.limit, time_check=self.reason or "passed",
-                    time_check_model=self.model, time_check_model_error=self.model_error)
+                    time_check_model=self.model, time_check_model_error=self.model_error,
+                    time_check_integrator=self.integrator)
 
 
 def _relative(x, e):
@@ -182,7 +194,7 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
 
 
 def verdict(*, omega: float, sample_check: float, defect: float, estimate: float, floor: float,
-            model: str = "the structure", model_error: float = 0.0) -> TimeCheck:
+            model: str = "the structure", model_error: float = 0.0, integrator: str = "DOP853") -> TimeCheck:
     """The rule of the module docstring (``floor`` includes ``model_error``)."""
     limit = min(MARGIN * estimate + floor, CEILING)
     reason = None
@@ -200,15 +212,27 @@ def verdict(*, omega: float, sample_check: float, defect: float, estimate: float
                   f"truncation estimate {estimate:.2e} + {floor:.1e}, {CEILING:g})")
     return TimeCheck(defect=float(defect), estimate=float(estimate), limit=float(limit),
                      sample_check=float(sample_check), reason=reason, model=model,
-                     model_error=float(model_error))
+                     model_error=float(model_error), integrator=integrator)
 
 
-def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float:
+def time_defect(model: TimeModel, Y, scale, omega: float, windows: int, harmonics: int | None = None):
     """The windowed defect of the module docstring: inf when a window diverges, NaN when its
     integration cannot complete; ``Y`` holds hb's state at the S samples of one period,
-    ``windows`` divides S."""
+    ``windows`` divides S. With ``harmonics`` (N_h), returns ``(defect, integrator)``: a stiff
+    smooth model (:func:`integrator_for`) is integrated by exponential collocation
+    (:mod:`hb.expflow`), DOP853 when that fails or does not apply."""
     S = Y.shape[0]
     T = 2.0 * np.pi / omega
+    if harmonics is not None:
+        if integrator_for(model, harmonics, omega) != DOP853_NAME:
+            steps = expflow.steps_per_window(harmonics, windows)
+            j0 = np.arange(windows) * S // windows
+            y1, outcome = ExpFlow(model, T / (windows * steps)).run(j0 * T / S, Y[j0], steps, scale, BLOWUP)
+            if outcome == expflow.DIVERGED:
+                return np.inf, EXP_NAME
+            if outcome == expflow.OK:
+                return float(np.max(np.abs(y1 - Y[(j0 + S // windows) % S]) / scale)), EXP_NAME
+        return time_defect(model, Y, scale, omega, windows), DOP853_NAME
     atol = ATOL_FRACTION * RTOL * scale
     defect = 0.0
     for k in range(windows):
@@ -219,6 +243,16 @@ def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float
             return np.inf if outcome == DIVERGED else np.nan
         defect = max(defect, float(np.max(np.abs(y1 - Y[j1]) / scale)))
     return defect
+
+
+def integrator_for(model: TimeModel, harmonics: int, omega: float) -> str:
+    """``EXP_NAME`` for a model without switching units whose fastest linear mode exceeds
+    ``STIFF`` times its highest harmonic frequency (explicit steps would be set by that mode,
+    not by the orbit), else ``DOP853_NAME``."""
+    if not expflow.applies(model):
+        return DOP853_NAME
+    fastest = float(np.max(np.abs(np.linalg.eigvals(model.A0[:2 * model.n, :2 * model.n]))))
+    return EXP_NAME if fastest > STIFF * harmonics * omega else DOP853_NAME
 
 
 def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
@@ -315,9 +349,9 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
     estimate = truncation_estimate(system, check_basis, q, omega)
     model, Y, scale, what, model_error = forced_flow(system, basis, q, force, omega)
-    defect = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS))
+    defect, integrator = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS), basis.harmonics)
     return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,
-                   floor=floor + model_error, model=what, model_error=model_error)
+                   floor=floor + model_error, model=what, model_error=model_error, integrator=integrator)
 
 
 def record_entries(problem, z, status, verified: TimeCheck | None = None):
