@@ -115,9 +115,10 @@ class ExpFlow:
             yp += (rot @ self.Yk).real
         return yp
 
-    def run(self, t0, y0, steps: int, scale, blowup: float):
+    def run(self, t0, y0, steps: int, scale, blowup: float, tangent: bool = False):
         """Integrate from each ``(t0[w], y0[w])`` over ``steps`` steps: ``(y1 (windows, ny),
-        outcome)`` (``OK``; ``DIVERGED``: a component beyond ``blowup`` scales;
+        outcome)``, and with ``tangent`` the map's derivatives ``dy1 / dy0`` (windows, ny, ny)
+        third (``OK``; ``DIVERGED``: a component beyond ``blowup`` scales;
         ``NO_CONVERGENCE``: Newton on a step's collocation equations did not converge)."""
         t0 = np.asarray(t0, dtype=float)
         y0 = np.atleast_2d(np.asarray(y0, dtype=float))
@@ -127,9 +128,10 @@ class ExpFlow:
         u1 = np.empty_like(u0)
         p_end = self.particular(t0 + steps * self.h)
         m = self.model
+        phi = np.empty((u0.shape[0], self.ny, self.ny) if tangent else (0, self.ny, self.ny))
         out = _run(u0, np.ascontiguousarray(obs_p), self.OE, self.OW, self.Eh, self.Wh, m.sm_int, m.sm_par,
-                   np.asarray(scale, dtype=float) * blowup, p_end, u1)
-        return u1 + p_end, int(out)
+                   np.asarray(scale, dtype=float) * blowup, p_end, u1, tangent, phi)
+        return (u1 + p_end, int(out), phi) if tangent else (u1 + p_end, int(out))
 
 
 # --- numba kernels ----------------------------------------------------------------------------
@@ -145,9 +147,10 @@ def _forces(obs, rows, par, F):
 
 
 @njit(cache=True)
-def _solve(J, b):
-    """``J x = b`` in place (``b`` becomes ``x``), Gaussian elimination with partial pivoting."""
-    n = b.shape[0]
+def _solve_many(J, B):
+    """``J X = B`` in place (``B`` (n, m) becomes ``X``, ``J`` is destroyed), Gaussian
+    elimination with partial pivoting."""
+    n, m = B.shape
     for k in range(n):
         p = k
         for i in range(k + 1, n):
@@ -156,21 +159,74 @@ def _solve(J, b):
         if p != k:
             for j in range(n):
                 J[k, j], J[p, j] = J[p, j], J[k, j]
-            b[k], b[p] = b[p], b[k]
+            for j in range(m):
+                B[k, j], B[p, j] = B[p, j], B[k, j]
         for i in range(k + 1, n):
             f = J[i, k] / J[k, k]
             for j in range(k, n):
                 J[i, j] -= f * J[k, j]
-            b[i] -= f * b[k]
+            for j in range(m):
+                B[i, j] -= f * B[k, j]
     for k in range(n - 1, -1, -1):
-        s = b[k]
-        for j in range(k + 1, n):
-            s -= J[k, j] * b[j]
-        b[k] = s / J[k, k]
+        for j in range(m):
+            s = B[k, j]
+            for i in range(k + 1, n):
+                s -= J[k, i] * B[i, j]
+            B[k, j] = s / J[k, k]
 
 
 @njit(cache=True)
-def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF):
+def _solve(J, b):
+    """``J x = b`` in place (``b`` becomes ``x``)."""
+    _solve_many(J, b.reshape(b.shape[0], 1))
+
+
+@njit(cache=True)
+def _derivatives(obs, rows, par, op, fp, fm, D):
+    """``D[i, r]``: the derivative of node ``i``'s force of unit ``r // 2`` by its observable
+    ``r`` (a unit's force depends on its own two observables at its node only), by central
+    differences with a step 1e-7 of the observable's range over the nodes."""
+    nodes, nobs = obs.shape
+    nu = rows.shape[0]
+    for i in range(nodes):
+        for rr in range(nobs):
+            op[i, rr] = obs[i, rr]
+    for r in range(nobs):
+        m = r // 2
+        d = 0.0
+        for i in range(nodes):
+            d = max(d, abs(obs[i, r]))
+        d = 1e-7 * d if d > 0.0 else 1e-30
+        for i in range(nodes):
+            op[i, r] = obs[i, r] + d
+        _forces(op, rows, par, fp)
+        for i in range(nodes):
+            op[i, r] = obs[i, r] - d
+        _forces(op, rows, par, fm)
+        for i in range(nodes):
+            D[i, r] = (fp[i * nu + m] - fm[i * nu + m]) / (2.0 * d)
+            op[i, r] = obs[i, r]
+
+
+@njit(cache=True)
+def _jacobian(obs, OW, rows, par, op, fp, fm, D, J):
+    """``J = I + (d f / d obs) OW``: the collocation equations' Jacobian in the node forces."""
+    nodes, nobs = obs.shape
+    nu = rows.shape[0]
+    nf = J.shape[0]
+    _derivatives(obs, rows, par, op, fp, fm, D)
+    for a in range(nf):
+        for b in range(nf):
+            J[a, b] = 1.0 if a == b else 0.0
+    for i in range(nodes):
+        for r in range(nobs):
+            a = i * nu + r // 2
+            for b in range(nf):
+                J[a, b] += D[i, r] * OW[i, r, b]
+
+
+@njit(cache=True)
+def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF, D):
     """Newton on ``F = f(OE u + obs_p - OW F)`` (the collocation equations); ``F`` holds the
     start and returns the solution. False when it did not converge."""
     nodes, nobs, ny = OE.shape
@@ -186,7 +242,7 @@ def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF):
     fp = np.empty(nf)
     fm = np.empty(nf)
     op = np.empty((nodes, nobs))
-    for it in range(NEWTON_MAX):
+    for _ in range(NEWTON_MAX):
         for i in range(nodes):
             for r in range(nobs):
                 s = base[i, r]
@@ -198,29 +254,7 @@ def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF):
         for j in range(nf):
             dF[j] = dF[j] - F[j]                       # -(residual)
             size = max(size, abs(F[j]))
-        # J = I + (d f / d obs) OW; a unit's force depends on its own two observables at its
-        # node only, differentiated centrally (a step 1e-7 of the observable's range)
-        for a in range(nf):
-            for b in range(nf):
-                J[a, b] = 1.0 if a == b else 0.0
-        for r in range(nobs):
-            m = r // 2
-            d = 0.0
-            for i in range(nodes):
-                d = max(d, abs(obs[i, r]))
-            d = 1e-7 * d if d > 0.0 else 1e-30
-            for i in range(nodes):
-                for rr in range(nobs):
-                    op[i, rr] = obs[i, rr]
-                op[i, r] = obs[i, r] + d
-            _forces(op, rows, par, fp)
-            for i in range(nodes):
-                op[i, r] = obs[i, r] - d
-            _forces(op, rows, par, fm)
-            for i in range(nodes):
-                g = (fp[i * nu + m] - fm[i * nu + m]) / (2.0 * d)
-                for b in range(nf):
-                    J[i * nu + m, b] += g * OW[i, r, b]
+        _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
         _solve(J, dF)
         change = 0.0
         for j in range(nf):
@@ -234,29 +268,78 @@ def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF):
 
 
 @njit(cache=True)
-def _run(U0, OBS_P, OE, OW, Eh, Wh, rows, par, limit, P_END, U1):
+def _observe(u, obs_p, OE, OW, F, obs):
+    """The node observables ``OE u + obs_p - OW F``."""
+    nodes, nobs, ny = OE.shape
+    for i in range(nodes):
+        for r in range(nobs):
+            s = obs_p[i, r]
+            for j in range(ny):
+                s += OE[i, r, j] * u[j]
+            for j in range(F.shape[0]):
+                s -= OW[i, r, j] * F[j]
+            obs[i, r] = s
+
+
+@njit(cache=True)
+def _run(U0, OBS_P, OE, OW, Eh, Wh, rows, par, limit, P_END, U1, tangent, PHI):
+    """Each window ``w`` from ``U0[w]`` over its steps into ``U1[w]``; with ``tangent``, the
+    derivative of the discrete map into ``PHI[w]``: per step ``Eh - Wh J^-1 D OE`` (``D`` the
+    forces' derivatives by the observables, ``J`` the collocation equations' Jacobian)."""
     windows, steps, nodes, nobs = OBS_P.shape
     ny = U0.shape[1]
     nf = Wh.shape[1]
+    nu = rows.shape[0]
     F = np.zeros(nf)
     dF = np.empty(nf)
     obs = np.empty((nodes, nobs))
     J = np.empty((nf, nf))
+    D = np.empty((nodes, nobs))
+    op = np.empty((nodes, nobs))
+    fp = np.empty(nf)
+    fm = np.empty(nf)
+    K = np.empty((nf, ny))
+    S = np.empty((ny, ny))
+    P = np.empty((ny, ny))
     u = np.empty(ny)
     unew = np.empty(ny)
     for w in range(windows):
         for j in range(ny):
             u[j] = U0[w, j]
-        for i in range(nodes):                          # the first start: the forces on the drive's response
-            for r in range(nobs):
-                s = OBS_P[w, 0, i, r]
-                for j in range(ny):
-                    s += OE[i, r, j] * u[j]
-                obs[i, r] = s
+            for i in range(ny):
+                P[i, j] = 1.0 if i == j else 0.0
+        F[:] = 0.0                                      # the first start: the forces on the drive's response
+        _observe(u, OBS_P[w, 0], OE, OW, F, obs)
         _forces(obs, rows, par, F)
         for k in range(steps):
-            if not _step_forces(u, OBS_P[w, k], OE, OW, rows, par, F, obs, J, dF):
+            if not _step_forces(u, OBS_P[w, k], OE, OW, rows, par, F, obs, J, dF, D):
                 return NO_CONVERGENCE
+            if tangent:
+                _observe(u, OBS_P[w, k], OE, OW, F, obs)
+                _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
+                for i in range(nodes):
+                    for m in range(nu):
+                        a = i * nu + m
+                        for j in range(ny):
+                            K[a, j] = D[i, 2 * m] * OE[i, 2 * m, j] + D[i, 2 * m + 1] * OE[i, 2 * m + 1, j]
+                _solve_many(J, K)
+                for i in range(ny):
+                    for j in range(ny):
+                        s = Eh[i, j]
+                        for a in range(nf):
+                            s -= Wh[i, a] * K[a, j]
+                        S[i, j] = s
+                for i in range(ny):
+                    for j in range(ny):
+                        s = 0.0
+                        for a in range(ny):
+                            s += S[i, a] * P[a, j]
+                        unew[j] = s
+                    for j in range(ny):
+                        PHI[w, i, j] = unew[j]
+                for i in range(ny):
+                    for j in range(ny):
+                        P[i, j] = PHI[w, i, j]
             for i in range(ny):
                 s = 0.0
                 for j in range(ny):

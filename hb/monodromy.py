@@ -51,7 +51,8 @@ from systems.solution import PeriodicSolution
 
 from .basis import HBBasis
 from .hill import verdict
-from .timecheck import ATOL_FRACTION, BLOWUP, forced_flow
+from .expflow import ExpFlow, steps_per_window
+from .timecheck import ATOL_FRACTION, BLOWUP, DOP853_NAME, forced_flow, integrator_for
 from .timeflow import OK, TimeModel
 
 # The Craig-Bampton model of a large linear part keeps the fixed-interface modes below BAND x the
@@ -71,6 +72,10 @@ GROWTH = 30.0
 NEUTRAL = 1e-8
 # Steps per window at least (a contact closed for less than a step would go unseen)
 STEPS_PER_WINDOW = 16
+# How Phi was made (MonodromyResult.method): the module docstring's differences, or on a stiff
+# smooth model (hb.timecheck.integrator_for) the exact derivative of hb.expflow's one-period map
+DIFFERENCES = f"central differences of {DOP853_NAME}"
+TANGENT = "the derivative of the exponential collocation's one-period map"
 
 
 @dataclass(frozen=True)
@@ -89,12 +94,13 @@ class MonodromyResult:
     margin: float
     dropped: tuple
     model: str
+    method: str = DIFFERENCES
 
     def settings(self) -> dict:
         """The record's ``settings["monodromy"]`` (JSON-serializable)."""
         return dict(start_sample=self.start, windows=self.windows,
                     clearance=self.margin if np.isfinite(self.margin) else None,
-                    neutral_sliders=list(self.dropped), model=self.model)
+                    neutral_sliders=list(self.dropped), model=self.model, method=self.method)
 
 
 def _directions(model: TimeModel):
@@ -233,6 +239,10 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
     """Floquet multipliers of hb's forced orbit ``sol`` of ``system`` (module docstring); None
     when an integration of the flow fails."""
     model, Y, scale, what = _model(system, sol)
+    if integrator_for(model, sol.harmonics, float(sol.omega)) != DOP853_NAME:
+        tangent = _tangent(model, Y, scale, float(sol.omega), sol.harmonics, what)
+        if tangent is not None:
+            return tangent
     flow = _Flow(model, Y, scale, 2.0 * np.pi / float(sol.omega), eps)
     # sliders hb's march never moves: no coordinates, if the flow keeps them stuck too
     fixed = [s for u, _, s in _directions(model) if u[0] == "slider" and np.ptp(Y[:, s]) == 0.0
@@ -265,3 +275,19 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
     margin = float(min(flow.clear[a % flow.S] for a in starts))
     return MonodromyResult(multipliers=mu, stable=verdict(mu), matrix=Phi, start=int(j0), windows=len(starts),
                            margin=margin, dropped=tuple(sorted(dropped)), model=what)
+
+
+def _tangent(model, Y, scale, omega: float, harmonics: int, what: str) -> MonodromyResult | None:
+    """The monodromy of a smooth model from sample 0 (shooting's ``tau = 0``): the derivative of
+    :mod:`hb.expflow`'s map over one period (its steps as the time check's), no switches to
+    straddle and no sliders; None when a step's collocation does not converge."""
+    steps = steps_per_window(harmonics, 1)
+    _, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
+                                                                        tangent=True)
+    if outcome != OK:
+        return None
+    Phi = phi[0]
+    mu = np.linalg.eigvals(Phi)
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    return MonodromyResult(multipliers=mu, stable=verdict(mu), matrix=Phi, start=0, windows=1, margin=np.inf,
+                           dropped=(), model=what, method=TANGENT)
