@@ -168,7 +168,8 @@ class _Problem:
         """The check of :mod:`hb.timecheck` on the orbit ``z``."""
         q, fq, omega = self.res.unpack(z)
         return check_orbit(self.system, self.basis, self.check.basis, q, fq, omega,
-                           sample_check=self.sample_check(z), step_tol=self.options.step_tol)
+                           sample_check=self.sample_check(z), step_tol=self.options.step_tol,
+                           response=getattr(self.res, "response", None))
 
     def record(self, z, status: Status, residual: float, iterations: int,
                verified: TimeCheck | None = None) -> PeriodicSolution:

@@ -113,6 +113,12 @@ class ModalReceptance:
         A = self._inv_den(orders, omega)[:, :, None] * self.phi_R.T[None]
         return -_real_times(self.phi_E, A) @ Dc
 
+    def response(self, w: np.ndarray, f_R: np.ndarray):
+        """``(H_RR f_R, H_ER f_R)`` at the frequencies ``w`` (rad/s) for the forces ``f_R``
+        (len(w), n_R) on the retained DOFs (complex amplitudes)."""
+        g = (f_R @ self.phi_R) / (self.omega2[None, :] - w[:, None] ** 2 + 1j * w[:, None] * self.c[None, :])
+        return g @ self.phi_R.T, g @ self.phi_E.T
+
     def _inv_den(self, orders, omega):
         W = (orders * omega)[:, None]
         return 1.0 / (self.omega2[None, :] - W * W + 1j * W * self.c[None, :])    # (orders, modes)
@@ -157,6 +163,15 @@ class CondensedResidual:
         # depend on the basis; by default computed and checked here
         self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
                       if isinstance(modal, str) else modal)
+
+    def response(self, w: np.ndarray, f: np.ndarray) -> np.ndarray | None:
+        """The structure's steady response ``D(w)^-1 f`` (len(w), n_dof) to forces ``f`` on the
+        retained DOFs only, from the modes; None off the modal path."""
+        if self.modal is None:
+            return None
+        out = np.zeros(f.shape, dtype=complex)
+        out[:, self.R], out[:, self.E] = self.modal.response(w, f[:, self.R])
+        return out
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property

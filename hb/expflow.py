@@ -101,18 +101,20 @@ class ExpFlow:
         G = ex[:, :ny, ny:].reshape(taus.size, ny, nodes, u)          # per coefficient k
         # per node value j: W[i] (ny, nodes * u), the response to F at the nodes (node-major)
         W = np.einsum("tykm,kj->tyjm", G, Vinv).reshape(taus.size, ny, nodes * u)
+        # the next step's start: this step's force polynomial continued to its nodes c_j + 1
+        self.X = np.ascontiguousarray(((c[:, None] + 1.0) ** k[None, :] / fact[None, :]) @ Vinv)
         self.OE = np.ascontiguousarray(R @ E[:-1])                    # (nodes, 2u, ny)
         self.OW = np.ascontiguousarray(R @ W[:-1])                    # (nodes, 2u, nodes * u)
         self.Eh = np.ascontiguousarray(E[-1])
         self.Wh = np.ascontiguousarray(W[-1])
 
-    def particular(self, t) -> np.ndarray:
-        """``y_p`` at the times ``t`` (..., ny)."""
+    def particular(self, t, rows=None) -> np.ndarray:
+        """``y_p`` at the times ``t`` (..., ny), or its rows ``rows @ y_p`` (..., rows)."""
         t = np.asarray(t, dtype=float)
-        rot = np.exp(1j * t[..., None] * np.asarray(self.model.freqs)[None, :]) if self.Yk.size else None
-        yp = np.broadcast_to(self.yc, t.shape + (self.ny,)).copy()
-        if rot is not None:
-            yp += (rot @ self.Yk).real
+        Yk, yc = (self.Yk, self.yc) if rows is None else (self.Yk @ rows.T, rows @ self.yc)
+        yp = np.broadcast_to(yc, t.shape + yc.shape).copy()
+        if Yk.size:
+            yp += (np.exp(1j * t[..., None] * np.asarray(self.model.freqs)) @ Yk).real
         return yp
 
     def run(self, t0, y0, steps: int, scale, blowup: float, tangent: bool = False):
@@ -123,13 +125,13 @@ class ExpFlow:
         t0 = np.asarray(t0, dtype=float)
         y0 = np.atleast_2d(np.asarray(y0, dtype=float))
         tn = t0[:, None, None] + (np.arange(steps)[None, :, None] + self.c[None, None, :]) * self.h
-        obs_p = self.particular(tn) @ self.R.T                         # (windows, steps, nodes, 2u)
+        obs_p = self.particular(tn, self.R)                            # (windows, steps, nodes, 2u)
         u0 = y0 - self.particular(t0)
         u1 = np.empty_like(u0)
         p_end = self.particular(t0 + steps * self.h)
         m = self.model
         phi = np.empty((u0.shape[0], self.ny, self.ny) if tangent else (0, self.ny, self.ny))
-        out = _run(u0, np.ascontiguousarray(obs_p), self.OE, self.OW, self.Eh, self.Wh, m.sm_int, m.sm_par,
+        out = _run(u0, np.ascontiguousarray(obs_p), self.OE, self.OW, self.Eh, self.Wh, self.X, m.sm_int, m.sm_par,
                    np.asarray(scale, dtype=float) * blowup, p_end, u1, tangent, phi)
         return (u1 + p_end, int(out), phi) if tangent else (u1 + p_end, int(out))
 
@@ -282,7 +284,7 @@ def _observe(u, obs_p, OE, OW, F, obs):
 
 
 @njit(cache=True)
-def _run(U0, OBS_P, OE, OW, Eh, Wh, rows, par, limit, P_END, U1, tangent, PHI):
+def _run(U0, OBS_P, OE, OW, Eh, Wh, X, rows, par, limit, P_END, U1, tangent, PHI):
     """Each window ``w`` from ``U0[w]`` over its steps into ``U1[w]``; with ``tangent``, the
     derivative of the discrete map into ``PHI[w]``: per step ``Eh - Wh J^-1 D OE`` (``D`` the
     forces' derivatives by the observables, ``J`` the collocation equations' Jacobian)."""
@@ -312,6 +314,15 @@ def _run(U0, OBS_P, OE, OW, Eh, Wh, rows, par, limit, P_END, U1, tangent, PHI):
         _observe(u, OBS_P[w, 0], OE, OW, F, obs)
         _forces(obs, rows, par, F)
         for k in range(steps):
+            if k > 0:                                   # start from the last step's polynomial
+                for a in range(nf):
+                    dF[a] = F[a]
+                for i in range(nodes):
+                    for m in range(nu):
+                        s = 0.0
+                        for j in range(nodes):
+                            s += X[i, j] * dF[j * nu + m]
+                        F[i * nu + m] = s
             if not _step_forces(u, OBS_P[w, k], OE, OW, rows, par, F, obs, J, dF, D):
                 return NO_CONVERGENCE
             if tangent:

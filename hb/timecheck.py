@@ -166,10 +166,12 @@ def sampled_states(model: TimeModel, basis, q, omega: float):
     return np.hstack(cols), np.where(scale > 0.0, scale, 1.0)
 
 
-def truncation_estimate(system: System, basis, q, omega: float) -> float:
+def truncation_estimate(system: System, basis, q, omega: float, response=None) -> float:
     """The scaled bound of the displacement harmonics above N_h that the nonlinear force of
     hb's orbit ``q`` drives (module docstring). ``basis`` must resolve the force's spectrum above
-    N_h: the record's check basis (twice the solve's samples)."""
+    N_h: the record's check basis (twice the solve's samples). ``response(w, f)``: ``D(w)^-1 f``
+    for forces on the elements' DOFs when known otherwise (the modes of a condensed residual,
+    :meth:`hb.condensed.CondensedResidual.response`; None: solved densely)."""
     x = basis.to_samples(q)
     rate = any(e.rate_dependent for e in system.elements)
     v = omega * basis.to_samples(basis.derivative_matrix() @ q) if rate else None
@@ -186,9 +188,12 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     if n.size == 0 or x_peak == 0.0:
         return 0.0
     w = n * omega
-    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-    D = K - w[:, None, None] ** 2 * M + 1j * w[:, None, None] * C
-    dx = np.abs(np.linalg.solve(D, spec[n][..., None])[..., 0])     # (orders, n_dof)
+    dx = None if response is None else response(w, spec[n])
+    if dx is None:
+        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+        D = K - w[:, None, None] ** 2 * M + 1j * w[:, None, None] * C
+        dx = np.linalg.solve(D, spec[n][..., None])[..., 0]
+    dx = np.abs(dx)                                                  # (orders, n_dof)
     v_peak = np.max(np.abs(omega * basis.to_samples(basis.derivative_matrix() @ q)))
     return float(max(np.max(dx.sum(axis=0)) / x_peak, np.max((w[:, None] * dx).sum(axis=0)) / v_peak))
 
@@ -339,15 +344,15 @@ def _windowed_model_defect(model: System, orders, d, basis, q, omega: float) -> 
 
 
 def check(system: System, basis, check_basis, q, force, omega: float, *, sample_check: float,
-          step_tol: float) -> TimeCheck:
+          step_tol: float, response=None) -> TimeCheck:
     """Check one hb orbit (module docstring): displacement and force coefficients ``q``,
     ``force`` (n_coef, n_dof) in ``basis``, omega (rad/s), the residual with twice the samples
     ``sample_check`` and Newton's ``step_tol``; ``check_basis`` has twice the samples (for the
-    truncation estimate)."""
+    truncation estimate); ``response`` as for :func:`truncation_estimate`."""
     floor = FLOOR + basis.harmonics * step_tol
     if not (np.isfinite(omega) and omega > 0.0):
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
-    estimate = truncation_estimate(system, check_basis, q, omega)
+    estimate = truncation_estimate(system, check_basis, q, omega, response)
     model, Y, scale, what, model_error = forced_flow(system, basis, q, force, omega)
     defect, integrator = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS), basis.harmonics)
     return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,

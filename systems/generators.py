@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import InputError, check_int, check_nonnegative, check_positive
 from .limits import check_magnitude
+from .memo import by_content
 
 
 def _positive(name, value):
@@ -68,6 +69,7 @@ def beam(*, length: float, width: float, height: float, E: float, rho: float, el
     return BeamModel(M=M[2:, 2:], K=K[2:, 2:], tip=2 * (n_el - 1), EI=EI, rho_A=rho_A, length=L)
 
 
+@by_content
 def accurate_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(omega, phi)`` of ``K phi = omega^2 M phi``, ascending, ``phi^T M phi = I``.
 
@@ -76,7 +78,7 @@ def accurate_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray
     a small relative error, while ``eigh(K, M)`` loses about ``eps omega_max^2/omega_1^2`` on
     the first (a beam's ``omega_max/omega_1`` is 1e3-1e5; measured on an 80-element cantilever:
     mode 1 within 1.3e-9 of the closed form here, 4.0e-8 by ``eigh``). ``K`` must be positive
-    definite.
+    definite. Memoized by content (:mod:`systems.memo`): the arrays returned are read-only.
     """
     from scipy.linalg import cholesky, eigh, solve_triangular
 
