@@ -26,7 +26,7 @@ the Schur complement is the inverse of the receptance's ``R`` block,
 costs about what the retained DOFs alone cost. The modes come once per residual from the Cholesky
 factor of ``K`` (:func:`systems.generators.accurate_modes`, accurate on the low modes that dominate
 the receptance), and the modal path is taken only where its ``D_c`` reproduces the dense one at
-the lowest mode's frequency to ``MODAL_MATCH`` (non-modal damping or a free mode does not); the two
+the lowest mode's frequency to ``MODAL_MATCH`` (at the basis's lowest and highest orders) (non-modal damping or a free mode does not); the two
 paths agree to 1e-14 on chains and 1e-11 on the beam (tests/unit/test_hb_condensed.py).
 
 The nonlinear forces, the layout of the unknowns and the phase-resonance conditions are those
@@ -79,7 +79,7 @@ class ModalReceptance:
     @classmethod
     def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
         """The modal receptance of ``system`` if it reproduces ``schur(orders, omega, False)``
-        (the dense path) to ``MODAL_MATCH``, else None."""
+        (the dense path) at the first and last of ``orders`` to ``MODAL_MATCH``, else None."""
         M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
         try:
             omega, phi = accurate_modes(M, K)
@@ -87,9 +87,10 @@ class ModalReceptance:
             return None          # K singular: a free mode has no receptance at Omega = 0
         modal = cls(omega**2, np.einsum("ir,ij,jr->r", phi, C, phi), phi[R], phi[E])
         w1 = omega[0]
+        ends = orders[[0, -1]]      # the lowest order (at resonance: the worst) and the highest
         with np.errstate(all="ignore"):
-            got = modal.orders(orders, w1, derivative=False)[1]
-        want = schur(orders, w1, derivative=False)[1]
+            got = modal.orders(ends, w1, derivative=False)[1]
+        want = schur(ends, w1, derivative=False)[1]
         scale = np.abs(want).max(axis=(1, 2))
         ok = np.all(np.isfinite(got)) and np.all(np.abs(got - want).max(axis=(1, 2)) <= MODAL_MATCH * scale)
         return modal if ok else None

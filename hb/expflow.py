@@ -28,6 +28,8 @@ the same model, tests/unit/test_hb_expflow.py.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numba import njit
 from scipy.linalg import expm
@@ -54,6 +56,20 @@ def steps_per_window(harmonics: int, windows: int) -> int:
     return max(1, int(np.ceil(2.0 * np.pi * harmonics / (STEP_PHASE * windows))))
 
 
+@lru_cache(maxsize=4)
+def _nodes(nodes: int):
+    """``(c, V^-1, X)``: the Gauss-Legendre nodes on (0, 1); the inverse of ``V_jk = c_j^k / k!``
+    (the input's polynomial ``sum_k a_k (s/h)^k / k!`` has the node values ``V a``); ``X`` continues
+    a step's polynomial to the next step's nodes ``c_j + 1`` (Newton's start there)."""
+    x, _ = np.polynomial.legendre.leggauss(nodes)
+    c = 0.5 * (x + 1.0)
+    k = np.arange(nodes)
+    fact = np.cumprod(np.concatenate([[1.0], k[1:]]))
+    Vinv = np.linalg.inv(c[:, None] ** k[None, :] / fact[None, :])
+    X = np.ascontiguousarray(((c[:, None] + 1.0) ** k[None, :] / fact[None, :]) @ Vinv)
+    return c, Vinv, X
+
+
 class ExpFlow:
     """The exponential-collocation map of a smooth :class:`hb.timeflow.TimeModel` over steps of
     length ``h`` (s)."""
@@ -78,14 +94,8 @@ class ExpFlow:
             if d2 >= 0:
                 R[2 * m, d2], R[2 * m + 1, n + d2] = -1.0, -1.0
         self.R = R
-        x, _ = np.polynomial.legendre.leggauss(nodes)
-        c = 0.5 * (x + 1.0)
+        c, Vinv, self.X = _nodes(nodes)
         self.c = c
-        # the input's polynomial z_0(s) = sum_k a_k (s/h)^k / k!: its node values F_j = V a
-        k = np.arange(nodes)
-        fact = np.cumprod(np.concatenate([[1.0], k[1:]]))
-        V = c[:, None] ** k[None, :] / fact[None, :]
-        Vinv = np.linalg.inv(V)
         # Van Loan: expm of [[A tau, Cols tau, 0..], [0, 0, (tau/h) I, ..], ...] per node and the end
         size = ny + u * nodes
         taus = np.append(c, 1.0) * h
@@ -101,8 +111,6 @@ class ExpFlow:
         G = ex[:, :ny, ny:].reshape(taus.size, ny, nodes, u)          # per coefficient k
         # per node value j: W[i] (ny, nodes * u), the response to F at the nodes (node-major)
         W = np.einsum("tykm,kj->tyjm", G, Vinv).reshape(taus.size, ny, nodes * u)
-        # the next step's start: this step's force polynomial continued to its nodes c_j + 1
-        self.X = np.ascontiguousarray(((c[:, None] + 1.0) ** k[None, :] / fact[None, :]) @ Vinv)
         self.OE = np.ascontiguousarray(R @ E[:-1])                    # (nodes, 2u, ny)
         self.OW = np.ascontiguousarray(R @ W[:-1])                    # (nodes, 2u, nodes * u)
         self.Eh = np.ascontiguousarray(E[-1])

@@ -306,7 +306,8 @@ def check_model(system, basis, q, omega: float, band: float | None = None):
     M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
     Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (flow.M, flow.C, flow.K))
     W = (orders * omega)[:, None, None]
-    f = ((K - W * W * M + 1j * W * C) @ psi[:, :, None])[:, :, 0]          # the forces of hb's orbit
+    w = W[:, :, 0]
+    f = psi @ K - w * w * (psi @ M) + 1j * w * (psi @ C)                   # the forces of hb's orbit (symmetric M, C, K)
     u = np.linalg.solve(Kr - W * W * Mr + 1j * W * Cr, (f @ red.T)[:, :, None])[:, :, 0]
     d = u - red.project(psi.real) - 1j * red.project(psi.imag)            # (orders, n_reduced)
     error = _windowed_model_defect(flow, orders, d, basis, red.project(q), omega)
