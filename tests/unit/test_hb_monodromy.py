@@ -61,7 +61,7 @@ def test_record_says_which_method():
     assert mppr.settings["stability"] == "Hill's method" and mppr.stable is True
     jen = hb.solve_point(make_system("jenkins"), amplitude=0.02)
     assert jen.settings["stability"] == "monodromy of hb's time flow (switching element jenkins)"
-    assert set(jen.settings["monodromy"]) == {"start_sample", "windows", "clearance", "neutral_sliders", "model"}
+    assert set(jen.settings["monodromy"]) == {"start_sample", "windows", "clearance", "neutral_sliders", "model", "method"}
     con = hb.solve_point(make_system("contact"), amplitude=1.0)
     assert con.settings["stability"] == "monodromy of hb's time flow (switching element contact)"
 
