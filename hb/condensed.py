@@ -75,6 +75,9 @@ class ModalReceptance:
 
     def __init__(self, omega2, c, phi_R, phi_E):
         self.omega2, self.c, self.phi_R, self.phi_E = omega2, c, phi_R, phi_E
+        # P[m, (i, j)] = phi_R[i, m] phi_R[j, m]: H (orders, i, j) = inv_den @ P, one real product
+        nR = phi_R.shape[0]
+        self._P = np.einsum("im,jm->mij", phi_R, phi_R).reshape(-1, nR * nR)
 
     @classmethod
     def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
@@ -99,14 +102,18 @@ class ModalReceptance:
         """``(None, D_c, dD_c/domega)`` stacked over ``orders`` (dD_c None without ``derivative``;
         ``X`` comes from :meth:`eliminated`, only when the full coefficients are asked for)."""
         inv_den = self._inv_den(orders, omega)
-        H = np.einsum("im,om,jm->oij", self.phi_R, inv_den, self.phi_R)
-        Dc = 1.0 / H if H.shape[1] == 1 else np.linalg.inv(H)
-        dDc = None
+        nR, no = self.phi_R.shape[0], len(orders)
         if derivative:
             # d(1/den)/domega = -n (-2 Omega + i c_r) / den^2
             W = (orders * omega)[:, None]
             slope = -orders[:, None] * (-2.0 * W + 1j * self.c[None, :]) * inv_den**2
-            dDc = -Dc @ np.einsum("im,om,jm->oij", self.phi_R, slope, self.phi_R) @ Dc
+            inv_den = np.concatenate([inv_den, slope])
+        G = ((inv_den.real @ self._P) + 1j * (inv_den.imag @ self._P)).reshape(-1, nR, nR)
+        H = G[:no]
+        Dc = 1.0 / H if nR == 1 else np.linalg.inv(H)
+        dDc = None
+        if derivative:
+            dDc = -(Dc * Dc) * G[no:] if nR == 1 else -Dc @ G[no:] @ Dc
         return None, Dc, dDc
 
     def eliminated(self, orders: np.ndarray, omega: float, Dc: np.ndarray) -> np.ndarray:

@@ -157,24 +157,37 @@ def _forces(obs, rows, par, F):
 
 
 @njit(cache=True)
-def _solve_many(J, B):
-    """``J X = B`` in place (``B`` (n, m) becomes ``X``, ``J`` is destroyed), Gaussian
-    elimination with partial pivoting."""
-    n, m = B.shape
+def _lu(J, piv):
+    """``J`` in place into its LU factors with partial pivoting (row swaps in ``piv``)."""
+    n = J.shape[0]
     for k in range(n):
         p = k
         for i in range(k + 1, n):
             if abs(J[i, k]) > abs(J[p, k]):
                 p = i
+        piv[k] = p
         if p != k:
             for j in range(n):
                 J[k, j], J[p, j] = J[p, j], J[k, j]
+        for i in range(k + 1, n):
+            J[i, k] /= J[k, k]
+            f = J[i, k]
+            for j in range(k + 1, n):
+                J[i, j] -= f * J[k, j]
+
+
+@njit(cache=True)
+def _lu_solve(J, piv, B):
+    """``B`` (n, m) in place into ``J^-1 B`` from :func:`_lu`'s factors."""
+    n, m = B.shape
+    for k in range(n):
+        p = piv[k]
+        if p != k:
             for j in range(m):
                 B[k, j], B[p, j] = B[p, j], B[k, j]
+    for k in range(n):
         for i in range(k + 1, n):
-            f = J[i, k] / J[k, k]
-            for j in range(k, n):
-                J[i, j] -= f * J[k, j]
+            f = J[i, k]
             for j in range(m):
                 B[i, j] -= f * B[k, j]
     for k in range(n - 1, -1, -1):
@@ -183,12 +196,6 @@ def _solve_many(J, B):
             for i in range(k + 1, n):
                 s -= J[k, i] * B[i, j]
             B[k, j] = s / J[k, k]
-
-
-@njit(cache=True)
-def _solve(J, b):
-    """``J x = b`` in place (``b`` becomes ``x``)."""
-    _solve_many(J, b.reshape(b.shape[0], 1))
 
 
 @njit(cache=True)
@@ -236,36 +243,29 @@ def _jacobian(obs, OW, rows, par, op, fp, fm, D, J):
 
 
 @njit(cache=True)
-def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, dF, D):
-    """Newton on ``F = f(OE u + obs_p - OW F)`` (the collocation equations); ``F`` holds the
-    start and returns the solution. False when it did not converge."""
+def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, piv, dF, D):
+    """Newton on ``F = f(OE u + obs_p - OW F)`` (the collocation equations), its Jacobian taken
+    at the start (``F``'s value on entry: the previous step's polynomial continued, close enough
+    that the chord iteration converges at once); ``F`` returns the solution, ``J`` and ``piv``
+    the start's factors. False when it did not converge."""
     nodes, nobs, ny = OE.shape
     nu = rows.shape[0]
     nf = nodes * nu
-    base = np.empty((nodes, nobs))
-    for i in range(nodes):
-        for r in range(nobs):
-            s = obs_p[i, r]
-            for j in range(ny):
-                s += OE[i, r, j] * u[j]
-            base[i, r] = s
     fp = np.empty(nf)
     fm = np.empty(nf)
     op = np.empty((nodes, nobs))
-    for _ in range(NEWTON_MAX):
-        for i in range(nodes):
-            for r in range(nobs):
-                s = base[i, r]
-                for j in range(nf):
-                    s -= OW[i, r, j] * F[j]
-                obs[i, r] = s
+    r = dF.reshape(nf, 1)
+    for it in range(NEWTON_MAX):
+        _observe(u, obs_p, OE, OW, F, obs)
+        if it == 0:
+            _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
+            _lu(J, piv)
         _forces(obs, rows, par, dF)
         size = 0.0
         for j in range(nf):
             dF[j] = dF[j] - F[j]                       # -(residual)
             size = max(size, abs(F[j]))
-        _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
-        _solve(J, dF)
+        _lu_solve(J, piv, r)
         change = 0.0
         for j in range(nf):
             F[j] += dF[j]
@@ -304,6 +304,7 @@ def _run(U0, OBS_P, OE, OW, Eh, Wh, X, rows, par, limit, P_END, U1, tangent, PHI
     dF = np.empty(nf)
     obs = np.empty((nodes, nobs))
     J = np.empty((nf, nf))
+    piv = np.empty(nf, dtype=np.int64)
     D = np.empty((nodes, nobs))
     op = np.empty((nodes, nobs))
     fp = np.empty(nf)
@@ -331,17 +332,18 @@ def _run(U0, OBS_P, OE, OW, Eh, Wh, X, rows, par, limit, P_END, U1, tangent, PHI
                         for j in range(nodes):
                             s += X[i, j] * dF[j * nu + m]
                         F[i * nu + m] = s
-            if not _step_forces(u, OBS_P[w, k], OE, OW, rows, par, F, obs, J, dF, D):
+            if not _step_forces(u, OBS_P[w, k], OE, OW, rows, par, F, obs, J, piv, dF, D):
                 return NO_CONVERGENCE
             if tangent:
                 _observe(u, OBS_P[w, k], OE, OW, F, obs)
                 _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
+                _lu(J, piv)
                 for i in range(nodes):
                     for m in range(nu):
                         a = i * nu + m
                         for j in range(ny):
                             K[a, j] = D[i, 2 * m] * OE[i, 2 * m, j] + D[i, 2 * m + 1] * OE[i, 2 * m + 1, j]
-                _solve_many(J, K)
+                _lu_solve(J, piv, K)
                 for i in range(ny):
                     for j in range(ny):
                         s = Eh[i, j]
