@@ -36,8 +36,10 @@ principal blocks of ``M``, ``C``, ``K`` and the elements renumbered).
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from systems.errors import InputError
 from systems.generators import accurate_modes
@@ -75,9 +77,9 @@ class ModalReceptance:
 
     def __init__(self, omega2, c, phi_R, phi_E):
         self.omega2, self.c, self.phi_R, self.phi_E = omega2, c, phi_R, phi_E
-        # P[m, (i, j)] = phi_R[i, m] phi_R[j, m]: H (orders, i, j) = inv_den @ P, one real product
+        # P[m, (i, j)] = phi_R[i, m] phi_R[j, m]: H (orders, i, j) = sum_m P[m] / den_m
         nR = phi_R.shape[0]
-        self._P = np.einsum("im,jm->mij", phi_R, phi_R).reshape(-1, nR * nR)
+        self._P = np.ascontiguousarray(np.einsum("im,jm->mij", phi_R, phi_R).reshape(-1, nR * nR))
 
     @classmethod
     def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
@@ -101,19 +103,14 @@ class ModalReceptance:
     def orders(self, orders: np.ndarray, omega: float, derivative: bool):
         """``(None, D_c, dD_c/domega)`` stacked over ``orders`` (dD_c None without ``derivative``;
         ``X`` comes from :meth:`eliminated`, only when the full coefficients are asked for)."""
-        inv_den = self._inv_den(orders, omega)
-        nR, no = self.phi_R.shape[0], len(orders)
-        if derivative:
-            # d(1/den)/domega = -n (-2 Omega + i c_r) / den^2
-            W = (orders * omega)[:, None]
-            slope = -orders[:, None] * (-2.0 * W + 1j * self.c[None, :]) * inv_den**2
-            inv_den = np.concatenate([inv_den, slope])
-        G = ((inv_den.real @ self._P) + 1j * (inv_den.imag @ self._P)).reshape(-1, nR, nR)
-        H = G[:no]
+        nR = self.phi_R.shape[0]
+        H, dH = _modal_sums(self.omega2, self.c, self._P, np.asarray(orders, dtype=float), float(omega),
+                            bool(derivative))
+        H, dH = H.reshape(-1, nR, nR), dH.reshape(-1, nR, nR)
         Dc = 1.0 / H if nR == 1 else np.linalg.inv(H)
         dDc = None
         if derivative:
-            dDc = -(Dc * Dc) * G[no:] if nR == 1 else -Dc @ G[no:] @ Dc
+            dDc = -(Dc * Dc) * dH if nR == 1 else -Dc @ dH @ Dc
         return None, Dc, dDc
 
     def eliminated(self, orders: np.ndarray, omega: float, Dc: np.ndarray) -> np.ndarray:
@@ -130,6 +127,28 @@ class ModalReceptance:
     def _inv_den(self, orders, omega):
         W = (orders * omega)[:, None]
         return 1.0 / (self.omega2[None, :] - W * W + 1j * W * self.c[None, :])    # (orders, modes)
+
+
+@njit(cache=True)
+def _modal_sums(omega2, c, P, orders, omega, derivative):
+    """``H = sum_r P_r / den_r`` and (with ``derivative``) ``dH/domega = sum_r P_r d(1/den_r)/domega``
+    per order, ``den_r = omega_r^2 - Omega^2 + i Omega c_r``, ``Omega = n omega``,
+    ``d(1/den)/domega = -n (-2 Omega + i c_r) / den^2``; (orders, n_R^2) each (a loop: the
+    numpy expression cost 80 us per residual on the 80-DOF beam, the nonlinear part 120 us)."""
+    no, nm, nk = orders.shape[0], P.shape[0], P.shape[1]
+    H = np.zeros((no, nk), dtype=np.complex128)
+    dH = np.zeros((no, nk) if derivative else (0, nk), dtype=np.complex128)
+    for o in range(no):
+        W = orders[o] * omega
+        for m in range(nm):
+            inv = 1.0 / (omega2[m] - W * W + 1j * W * c[m])
+            for k in range(nk):
+                H[o, k] += P[m, k] * inv
+            if derivative:
+                sl = -orders[o] * (-2.0 * W + 1j * c[m]) * inv * inv
+                for k in range(nk):
+                    dH[o, k] += P[m, k] * sl
+    return H, dH
 
 
 def _reduced_system(system: System, R: np.ndarray) -> System:
@@ -156,10 +175,7 @@ class CondensedResidual:
         self.basis, self.resonant = rb, self.inner.resonant
         self.n_free, self.n_unknowns, self.n_equations = (self.inner.n_free, self.inner.n_unknowns,
                                                           self.inner.n_equations)
-        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-        R, E = self.R, self.E
-        self._blocks = {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
-                        for name, a in (("M", M), ("C", C), ("K", K))}
+        R = self.R
         self._cache = (None, None)
         # row indices of each order's cos and sin blocks in x = q.ravel() (coefficient-major)
         nR = self.R.size
@@ -180,6 +196,14 @@ class CondensedResidual:
         out = np.zeros(f.shape, dtype=complex)
         out[:, self.R], out[:, self.E] = self.modal.response(w, f[:, self.R])
         return out
+
+    @cached_property
+    def _blocks(self) -> dict:
+        """The ``RR, RE, ER, EE`` blocks of ``M``, ``C``, ``K`` (the dense path's)."""
+        R, E = self.R, self.E
+        mats = {name: np.asarray(getattr(self.system, name), dtype=float) for name in ("M", "C", "K")}
+        return {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
+                for name, a in mats.items()}
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property
