@@ -254,9 +254,21 @@ def _step_forces(u, obs_p, OE, OW, rows, par, F, obs, J, piv, dF, D):
     fp = np.empty(nf)
     fm = np.empty(nf)
     op = np.empty((nodes, nobs))
+    base = np.empty((nodes, nobs))
     r = dF.reshape(nf, 1)
+    for i in range(nodes):                  # the part of the observables without the forces
+        for q in range(nobs):
+            s = obs_p[i, q]
+            for j in range(ny):
+                s += OE[i, q, j] * u[j]
+            base[i, q] = s
     for it in range(NEWTON_MAX):
-        _observe(u, obs_p, OE, OW, F, obs)
+        for i in range(nodes):
+            for q in range(nobs):
+                s = base[i, q]
+                for j in range(nf):
+                    s -= OW[i, q, j] * F[j]
+                obs[i, q] = s
         if it == 0:
             _jacobian(obs, OW, rows, par, op, fp, fm, D, J)
             _lu(J, piv)
