@@ -52,6 +52,12 @@ per harmonic: the reduced model's response to the forces of hb's orbit, ``D_r(n 
 D(n w) psi_n``, against the projection of ``psi_n`` (scaled and summed as the estimate below).
 It is added to the floor and recorded, so the check is as sharp as the model is exact.
 
+Stiff smooth models (:func:`integrator_for`): the model of a large linear part is still stiff
+(the 40-element beam's keeps modes up to 9.7e4 rad/s), so without switching elements its windows
+are integrated by exponential collocation (:mod:`hb.expflow`: the linear part exact, the elements'
+forces through 8 Gauss nodes per step), which agrees with DOP853 to ~2e-12 per window and costs
+3 .. 6 ms per check instead of 23 .. 78 ms; ``TimeCheck.integrator`` records which.
+
 The rule (:func:`verdict`): a point is not CONVERGED when omega is not a positive finite
 frequency, when ``sample_check > SAMPLE_LIMIT``, when the integration diverges, or when
 ``time_defect > min(MARGIN * truncation_estimate + floor, CEILING)``, ``floor = FLOOR +
