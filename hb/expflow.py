@@ -2,8 +2,8 @@
 nonlinear force as its input (the time check of :mod:`hb.timecheck` on stiff models).
 
 An explicit step on a structure's model is fixed by its fastest mode, not by the orbit: the
-Craig-Bampton model of the 40-element beam keeps modes up to ~9e4 rad/s for an orbit whose
-harmonics reach 4.6e3 rad/s, and DOP853 spends its ~60 ms per check there. Here the flow of
+Craig-Bampton model of the 40-element beam keeps modes up to ~9.7e4 rad/s for an orbit whose
+harmonics reach 4.2e3 rad/s (N_h = 15), and DOP853 spends its 23 .. 78 ms per check there. Here the flow of
 :mod:`hb.timeflow` without switching units,
 
     y' = A y + c + f(t) - sum_m col_m f_m(r_m, r_m'),     r_m = b_m . x,
@@ -23,8 +23,10 @@ force's smoothness along the orbit alone. The node forces solve the collocation 
 matrix per node (Van Loan 1978): no diagonalization, defective or rigid modes included.
 
 Steps: ``h`` with ``N_h omega h <= STEP_PHASE`` (rad), a whole number of steps per window. The
-error is the interpolation error of ``F`` over a step: measured against DOP853 (rtol 1e-12) on
-the same model, tests/unit/test_hb_expflow.py.
+error is the interpolation error of ``F`` over a step: measured against DOP853 (rtol 1e-13) on
+the same model, 1.5e-12 .. 2.1e-12 per window (tests/unit/test_hb_expflow.py). ``ExpFlow`` raises
+``numpy.linalg.LinAlgError`` when the drive has no steady response (``i w_k - A`` singular, or
+``A`` with a mean force); the time check then integrates by DOP853.
 """
 from __future__ import annotations
 

@@ -280,10 +280,14 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
 def _tangent(model, Y, scale, omega: float, harmonics: int, what: str) -> MonodromyResult | None:
     """The monodromy of a smooth model from sample 0 (shooting's ``tau = 0``): the derivative of
     :mod:`hb.expflow`'s map over one period (its steps as the time check's), no switches to
-    straddle and no sliders; None when a step's collocation does not converge."""
+    straddle and no sliders; None (the differences of DOP853 then) when a step's collocation
+    does not converge or the drive has no steady response."""
     steps = steps_per_window(harmonics, 1)
-    _, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
-                                                                        tangent=True)
+    try:
+        _, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
+                                                                            tangent=True)
+    except np.linalg.LinAlgError:             # no steady response to the drive
+        return None
     if outcome != OK:
         return None
     Phi = phi[0]

@@ -238,7 +238,10 @@ def time_defect(model: TimeModel, Y, scale, omega: float, windows: int, harmonic
         if integrator_for(model, harmonics, omega) != DOP853_NAME:
             steps = expflow.steps_per_window(harmonics, windows)
             j0 = np.arange(windows) * S // windows
-            y1, outcome = ExpFlow(model, T / (windows * steps)).run(j0 * T / S, Y[j0], steps, scale, BLOWUP)
+            try:
+                y1, outcome = ExpFlow(model, T / (windows * steps)).run(j0 * T / S, Y[j0], steps, scale, BLOWUP)
+            except np.linalg.LinAlgError:     # no steady response to the drive: DOP853 below
+                outcome = expflow.NO_CONVERGENCE
             if outcome == expflow.DIVERGED:
                 return np.inf, EXP_NAME
             if outcome == expflow.OK:

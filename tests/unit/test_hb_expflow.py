@@ -201,3 +201,18 @@ def test_diverging_window_is_reported():
     model = TimeModel(system, 1.3, [1.0], [0.0], [0.0])
     y1, outcome = ExpFlow(model, 0.05).run([0.0], [[3.0, 3.0]], 200, np.ones(2), BLOWUP)
     assert outcome in (expflow.DIVERGED, expflow.NO_CONVERGENCE)
+
+
+def test_drive_without_steady_response_falls_back_to_dop853(monkeypatch):
+    """Undamped and driven at its natural frequency, the drive has no steady response (``i w - A``
+    singular): the collocation refuses, and the time check integrates by DOP853."""
+    system = System(name="t", M=[[1.0]], C=[[0.0]], K=[[1.0]], elements=(CubicSpring(k_nl=0.1),))
+    model = TimeModel(system, 1.0, [1.0], [0.1], [0.0])
+    with pytest.raises(np.linalg.LinAlgError):
+        ExpFlow(model, 0.1)
+    monkeypatch.setattr(timecheck, "STIFF", 0.0)
+    assert timecheck.integrator_for(model, 1, 1.0) == EXP_NAME
+    t = np.arange(4) * np.pi / 2
+    Y = np.stack([np.sin(t), np.cos(t)], axis=1)
+    defect, how = time_defect(model, Y, np.ones(2), 1.0, 4, 1)
+    assert how == timecheck.DOP853_NAME and defect == time_defect(model, Y, np.ones(2), 1.0, 4)
