@@ -7,7 +7,9 @@ Run: ``python benchmarks/bench_stability.py [PRESET ...]`` (default: the paper's
 2-DOF Duffing and the three-mass chain; ``iwan`` and ``beam_cubic`` take minutes).
 Measured (2-core machine under load, OPENBLAS_NUM_THREADS=1): Duffing 0.142 -> 0.258 s
 (+3.5 ms / point), contact +2.7, Jenkins 1.51 -> 2.39 s (+5.4), duffing2dof +10.1, chain3_joint
-+8.6, iwan 10.1 -> 25.7 s (+99), beam_cubic 6.5 -> 29.1 s (+302 ms / point).
++8.6, iwan 10.1 -> 25.7 s (+99), beam_cubic 6.5 -> 29.1 s (+302 ms / point). Since the time
+check and the monodromy integrate stiff smooth models by exponential collocation (hb.expflow;
+2026-12-21, same machine, load ~3): beam_cubic 0.961 -> 1.965 s (75 points, +13.4 ms / point).
 """
 from __future__ import annotations
 
