@@ -183,6 +183,11 @@ class CondensedResidual:
         self._cos_rows = (self._cos[:, None] * nR + np.arange(nR))[:, :, None]       # (orders, n_R, 1)
         self._sin_rows = self._cos_rows + nR
         self._mean = np.arange(nR)[:, None]
+        # the same places in the flattened (n_x * n_x) operator, for _real: per order, row-major
+        nx = rb.n_x
+        c, sn = self._cos_rows, self._sin_rows
+        self._flat_blocks = tuple((a * nx + b.transpose(0, 2, 1)).ravel() for a, b in ((c, c), (c, sn), (sn, c), (sn, sn)))
+        self._flat_mean = (self._mean * nx + self._mean.T).ravel()
         # ``modal``: the ModalReceptance (or None) of a residual of the same system, which does not
         # depend on the basis; by default computed and checked here
         self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
@@ -285,14 +290,15 @@ class CondensedResidual:
     def _real(self, G: np.ndarray) -> np.ndarray:
         """The (n_x, n_x) real operator of the per-order complex blocks ``G`` (stacked as
         :meth:`_orders` stacks them; module docstring)."""
-        L = np.zeros((self.basis.n_x, self.basis.n_x))
+        nx = self.basis.n_x
+        L = np.zeros(nx * nx)
         k0 = int(self.basis.dc)
         if k0:
-            L[self._mean, self._mean.T] = G[0].real
-        c, s, Gr, Gi = self._cos_rows, self._sin_rows, G[k0:].real, G[k0:].imag
-        L[c, c.transpose(0, 2, 1)], L[c, s.transpose(0, 2, 1)] = Gr, Gi
-        L[s, c.transpose(0, 2, 1)], L[s, s.transpose(0, 2, 1)] = -Gi, Gr
-        return L
+            L[self._flat_mean] = G[0].real.ravel()
+        Gr, Gi = G[k0:].real.ravel(), G[k0:].imag.ravel()
+        cc, cs, sc, ss = self._flat_blocks
+        L[cc], L[cs], L[sc], L[ss] = Gr, Gi, -Gi, Gr
+        return L.reshape(nx, nx)
 
     def linear_operator(self, omega: float) -> np.ndarray:
         """``L_c(omega)`` (n_x, n_x) on the retained DOFs' coefficients."""
