@@ -149,7 +149,7 @@ def _model(system, sol: PeriodicSolution):
     basis = HBBasis(system.n_dof, N, S, bool(sol.settings.get("odd_only", False)))
     q = basis.from_record(sol.x_cos, sol.x_sin)
     force = basis.from_record(sol.f_cos, sol.f_sin)
-    model, Y, scale, what, _ = forced_flow(system, basis, q, force, float(sol.omega), band=BAND)
+    model, Y, scale, what, _ = forced_flow(system, basis, q, force, float(sol.omega), band=BAND, error=False)
     return model, Y, scale, what
 
 

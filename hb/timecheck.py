@@ -277,11 +277,11 @@ def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     return orders, psi
 
 
-def forced_flow(system, basis, q, force, omega: float, band: float | None = None):
+def forced_flow(system, basis, q, force, omega: float, band: float | None = None, error: bool = True):
     """``(model, Y, scale, description, model_error)``: the time model of hb's forced orbit
-    ``q`` (the drive DOF's harmonics of ``force``; on :func:`check_model`'s flow, ``band`` as
-    there), its states at the samples and their scales."""
-    red, flow, what, model_error = check_model(system, basis, q, omega, band=band)
+    ``q`` (the drive DOF's harmonics of ``force``; on :func:`check_model`'s flow, ``band`` and
+    ``error`` as there), its states at the samples and their scales."""
+    red, flow, what, model_error = check_model(system, basis, q, omega, band=band, error=error)
     if red is not None:       # hb's orbit and force in the model's coordinates
         q, force = red.project(q), force @ red.T
     d, orders = flow.drive_dof, basis.orders
@@ -293,12 +293,13 @@ def forced_flow(system, basis, q, force, omega: float, band: float | None = None
     return model, Y, scale, what, model_error
 
 
-def check_model(system, basis, q, omega: float, band: float | None = None):
+def check_model(system, basis, q, omega: float, band: float | None = None, error: bool = True):
     """``(reduction, flow, description, model_error)``: ``(None, system, ...)`` to integrate the
     structure itself (error 0), or its Craig-Bampton model and that model's flow when modes above
     ``band`` (default ``CHECK_BAND``) times the highest harmonic frequency exist (module
-    docstring). ``system``: a :class:`System`, or a flow made of one (``structure``) that makes its
-    reduced counterpart (``reduced``): hb.epmc's autonomous flow."""
+    docstring; without ``error`` the model's error is not computed and NaN). ``system``: a
+    :class:`System`, or a flow made of one (``structure``) that makes its reduced counterpart
+    (``reduced``): hb.epmc's autonomous flow."""
     itself = None, system, "the structure", 0.0
     structure = system if isinstance(system, System) else system.structure
     if structure.n_dof - structure.interface_dofs.size < REDUCE_MIN:
@@ -311,6 +312,8 @@ def check_model(system, basis, q, omega: float, band: float | None = None):
     if not np.isfinite(red.omega_dropped):
         return itself
     flow = red.system if structure is system else system.reduced(red.system)
+    if not error:
+        return red, flow, _description(red, structure), np.nan
     orders, psi = _psi(basis, q)
     M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
     Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (flow.M, flow.C, flow.K))
