@@ -82,7 +82,6 @@ class ExpFlow:
         A = np.asarray(model.A0, dtype=float)
         cols = model.sm_cols                          # (ny, units)
         u = cols.shape[1]
-        self.units = u
         # the exact steady response to the drive: y_p(t) = Re(sum_k Y_k e^{i w_k t}) + y_c
         eye = np.eye(ny)
         self.Yk = np.array([np.linalg.solve(1j * w * eye - A, model.Bc[:, k] - 1j * model.Bs[:, k])
@@ -130,8 +129,9 @@ class ExpFlow:
     def run(self, t0, y0, steps: int, scale, blowup: float, tangent: bool = False):
         """Integrate from each ``(t0[w], y0[w])`` over ``steps`` steps: ``(y1 (windows, ny),
         outcome)``, and with ``tangent`` the map's derivatives ``dy1 / dy0`` (windows, ny, ny)
-        third (``OK``; ``DIVERGED``: a component beyond ``blowup`` scales;
-        ``NO_CONVERGENCE``: Newton on a step's collocation equations did not converge)."""
+        third (``OK``; ``DIVERGED``: a window ends with a component beyond ``blowup`` scales;
+        ``NO_CONVERGENCE``: Newton on a step's collocation equations did not converge, as it does
+        not on a window that escapes within)."""
         t0 = np.asarray(t0, dtype=float)
         y0 = np.atleast_2d(np.asarray(y0, dtype=float))
         tn = t0[:, None, None] + (np.arange(steps)[None, :, None] + self.c[None, None, :]) * self.h
@@ -333,7 +333,7 @@ def _run(U0, OBS_P, OE, OW, Eh, Wh, X, rows, par, limit, P_END, U1, tangent, PHI
             u[j] = U0[w, j]
             for i in range(ny):
                 P[i, j] = 1.0 if i == j else 0.0
-        F[:] = 0.0                                      # the first start: the forces on the drive's response
+        F[:] = 0.0                                      # the first step starts at the linear prediction's forces
         _observe(u, OBS_P[w, 0], OE, OW, F, obs)
         _forces(obs, rows, par, F)
         for k in range(steps):
