@@ -26,7 +26,7 @@ the Schur complement is the inverse of the receptance's ``R`` block,
 costs about what the retained DOFs alone cost. The modes come once per residual from the Cholesky
 factor of ``K`` (:func:`systems.generators.accurate_modes`, accurate on the low modes that dominate
 the receptance), and the modal path is taken only where its ``D_c`` reproduces the dense one at
-the lowest mode's frequency to ``MODAL_MATCH`` (non-modal damping or a free mode does not); the two
+the lowest mode's frequency to ``MODAL_MATCH`` (at the basis's lowest and highest orders) (non-modal damping or a free mode does not); the two
 paths agree to 1e-14 on chains and 1e-11 on the beam (tests/unit/test_hb_condensed.py).
 
 The nonlinear forces, the layout of the unknowns and the phase-resonance conditions are those
@@ -36,8 +36,10 @@ principal blocks of ``M``, ``C``, ``K`` and the elements renumbered).
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from systems.errors import InputError
 from systems.generators import accurate_modes
@@ -75,11 +77,14 @@ class ModalReceptance:
 
     def __init__(self, omega2, c, phi_R, phi_E):
         self.omega2, self.c, self.phi_R, self.phi_E = omega2, c, phi_R, phi_E
+        # P[m, (i, j)] = phi_R[i, m] phi_R[j, m]: H (orders, i, j) = sum_m P[m] / den_m
+        nR = phi_R.shape[0]
+        self._P = np.ascontiguousarray(np.einsum("im,jm->mij", phi_R, phi_R).reshape(-1, nR * nR))
 
     @classmethod
     def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
         """The modal receptance of ``system`` if it reproduces ``schur(orders, omega, False)``
-        (the dense path) to ``MODAL_MATCH``, else None."""
+        (the dense path) at the first and last of ``orders`` to ``MODAL_MATCH``, else None."""
         M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
         try:
             omega, phi = accurate_modes(M, K)
@@ -87,9 +92,10 @@ class ModalReceptance:
             return None          # K singular: a free mode has no receptance at Omega = 0
         modal = cls(omega**2, np.einsum("ir,ij,jr->r", phi, C, phi), phi[R], phi[E])
         w1 = omega[0]
+        ends = orders[[0, -1]]      # the lowest order (at resonance: the worst) and the highest
         with np.errstate(all="ignore"):
-            got = modal.orders(orders, w1, derivative=False)[1]
-        want = schur(orders, w1, derivative=False)[1]
+            got = modal.orders(ends, w1, derivative=False)[1]
+        want = schur(ends, w1, derivative=False)[1]
         scale = np.abs(want).max(axis=(1, 2))
         ok = np.all(np.isfinite(got)) and np.all(np.abs(got - want).max(axis=(1, 2)) <= MODAL_MATCH * scale)
         return modal if ok else None
@@ -97,15 +103,14 @@ class ModalReceptance:
     def orders(self, orders: np.ndarray, omega: float, derivative: bool):
         """``(None, D_c, dD_c/domega)`` stacked over ``orders`` (dD_c None without ``derivative``;
         ``X`` comes from :meth:`eliminated`, only when the full coefficients are asked for)."""
-        inv_den = self._inv_den(orders, omega)
-        H = np.einsum("im,om,jm->oij", self.phi_R, inv_den, self.phi_R)
-        Dc = 1.0 / H if H.shape[1] == 1 else np.linalg.inv(H)
+        nR = self.phi_R.shape[0]
+        H, dH = _modal_sums(self.omega2, self.c, self._P, np.asarray(orders, dtype=float), float(omega),
+                            bool(derivative))
+        H, dH = H.reshape(-1, nR, nR), dH.reshape(-1, nR, nR)
+        Dc = 1.0 / H if nR == 1 else np.linalg.inv(H)
         dDc = None
         if derivative:
-            # d(1/den)/domega = -n (-2 Omega + i c_r) / den^2
-            W = (orders * omega)[:, None]
-            slope = -orders[:, None] * (-2.0 * W + 1j * self.c[None, :]) * inv_den**2
-            dDc = -Dc @ np.einsum("im,om,jm->oij", self.phi_R, slope, self.phi_R) @ Dc
+            dDc = -(Dc * Dc) * dH if nR == 1 else -Dc @ dH @ Dc
         return None, Dc, dDc
 
     def eliminated(self, orders: np.ndarray, omega: float, Dc: np.ndarray) -> np.ndarray:
@@ -113,9 +118,37 @@ class ModalReceptance:
         A = self._inv_den(orders, omega)[:, :, None] * self.phi_R.T[None]
         return -_real_times(self.phi_E, A) @ Dc
 
+    def response(self, w: np.ndarray, f_R: np.ndarray):
+        """``(H_RR f_R, H_ER f_R)`` at the frequencies ``w`` (rad/s) for the forces ``f_R``
+        (len(w), n_R) on the retained DOFs (complex amplitudes)."""
+        g = (f_R @ self.phi_R) / (self.omega2[None, :] - w[:, None] ** 2 + 1j * w[:, None] * self.c[None, :])
+        return g @ self.phi_R.T, g @ self.phi_E.T
+
     def _inv_den(self, orders, omega):
         W = (orders * omega)[:, None]
         return 1.0 / (self.omega2[None, :] - W * W + 1j * W * self.c[None, :])    # (orders, modes)
+
+
+@njit(cache=True)
+def _modal_sums(omega2, c, P, orders, omega, derivative):
+    """``H = sum_r P_r / den_r`` and (with ``derivative``) ``dH/domega = sum_r P_r d(1/den_r)/domega``
+    per order, ``den_r = omega_r^2 - Omega^2 + i Omega c_r``, ``Omega = n omega``,
+    ``d(1/den)/domega = -n (-2 Omega + i c_r) / den^2``; (orders, n_R^2) each (a loop: the
+    numpy expression cost 80 us per residual on the 80-DOF beam, the nonlinear part 120 us)."""
+    no, nm, nk = orders.shape[0], P.shape[0], P.shape[1]
+    H = np.zeros((no, nk), dtype=np.complex128)
+    dH = np.zeros((no, nk) if derivative else (0, nk), dtype=np.complex128)
+    for o in range(no):
+        W = orders[o] * omega
+        for m in range(nm):
+            inv = 1.0 / (omega2[m] - W * W + 1j * W * c[m])
+            for k in range(nk):
+                H[o, k] += P[m, k] * inv
+            if derivative:
+                sl = -orders[o] * (-2.0 * W + 1j * c[m]) * inv * inv
+                for k in range(nk):
+                    dH[o, k] += P[m, k] * sl
+    return H, dH
 
 
 def _reduced_system(system: System, R: np.ndarray) -> System:
@@ -142,10 +175,7 @@ class CondensedResidual:
         self.basis, self.resonant = rb, self.inner.resonant
         self.n_free, self.n_unknowns, self.n_equations = (self.inner.n_free, self.inner.n_unknowns,
                                                           self.inner.n_equations)
-        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-        R, E = self.R, self.E
-        self._blocks = {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
-                        for name, a in (("M", M), ("C", C), ("K", K))}
+        R = self.R
         self._cache = (None, None)
         # row indices of each order's cos and sin blocks in x = q.ravel() (coefficient-major)
         nR = self.R.size
@@ -153,10 +183,32 @@ class CondensedResidual:
         self._cos_rows = (self._cos[:, None] * nR + np.arange(nR))[:, :, None]       # (orders, n_R, 1)
         self._sin_rows = self._cos_rows + nR
         self._mean = np.arange(nR)[:, None]
+        # the same places in the flattened (n_x * n_x) operator, for _real: per order, row-major
+        nx = rb.n_x
+        c, sn = self._cos_rows, self._sin_rows
+        self._flat_blocks = tuple((a * nx + b.transpose(0, 2, 1)).ravel() for a, b in ((c, c), (c, sn), (sn, c), (sn, sn)))
+        self._flat_mean = (self._mean * nx + self._mean.T).ravel()
         # ``modal``: the ModalReceptance (or None) of a residual of the same system, which does not
         # depend on the basis; by default computed and checked here
         self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
                       if isinstance(modal, str) else modal)
+
+    def response(self, w: np.ndarray, f: np.ndarray) -> np.ndarray | None:
+        """The structure's steady response ``D(w)^-1 f`` (len(w), n_dof) to forces ``f`` on the
+        retained DOFs only, from the modes; None off the modal path."""
+        if self.modal is None:
+            return None
+        out = np.zeros(f.shape, dtype=complex)
+        out[:, self.R], out[:, self.E] = self.modal.response(w, f[:, self.R])
+        return out
+
+    @cached_property
+    def _blocks(self) -> dict:
+        """The ``RR, RE, ER, EE`` blocks of ``M``, ``C``, ``K`` (the dense path's)."""
+        R, E = self.R, self.E
+        mats = {name: np.asarray(getattr(self.system, name), dtype=float) for name in ("M", "C", "K")}
+        return {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
+                for name, a in mats.items()}
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property
@@ -238,14 +290,15 @@ class CondensedResidual:
     def _real(self, G: np.ndarray) -> np.ndarray:
         """The (n_x, n_x) real operator of the per-order complex blocks ``G`` (stacked as
         :meth:`_orders` stacks them; module docstring)."""
-        L = np.zeros((self.basis.n_x, self.basis.n_x))
+        nx = self.basis.n_x
+        L = np.zeros(nx * nx)
         k0 = int(self.basis.dc)
         if k0:
-            L[self._mean, self._mean.T] = G[0].real
-        c, s, Gr, Gi = self._cos_rows, self._sin_rows, G[k0:].real, G[k0:].imag
-        L[c, c.transpose(0, 2, 1)], L[c, s.transpose(0, 2, 1)] = Gr, Gi
-        L[s, c.transpose(0, 2, 1)], L[s, s.transpose(0, 2, 1)] = -Gi, Gr
-        return L
+            L[self._flat_mean] = G[0].real.ravel()
+        Gr, Gi = G[k0:].real.ravel(), G[k0:].imag.ravel()
+        cc, cs, sc, ss = self._flat_blocks
+        L[cc], L[cs], L[sc], L[ss] = Gr, Gi, -Gi, Gr
+        return L.reshape(nx, nx)
 
     def linear_operator(self, omega: float) -> np.ndarray:
         """``L_c(omega)`` (n_x, n_x) on the retained DOFs' coefficients."""

@@ -52,6 +52,12 @@ per harmonic: the reduced model's response to the forces of hb's orbit, ``D_r(n 
 D(n w) psi_n``, against the projection of ``psi_n`` (scaled and summed as the estimate below).
 It is added to the floor and recorded, so the check is as sharp as the model is exact.
 
+Stiff smooth models (:func:`integrator_for`): the model of a large linear part is still stiff
+(the 40-element beam's keeps modes up to 9.7e4 rad/s), so without switching elements its windows
+are integrated by exponential collocation (:mod:`hb.expflow`: the linear part exact, the elements'
+forces through 8 Gauss nodes per step), which agrees with DOP853 to ~2e-12 per window and costs
+3 .. 6 ms per check instead of 23 .. 78 ms; ``TimeCheck.integrator`` records which.
+
 The rule (:func:`verdict`): a point is not CONVERGED when omega is not a positive finite
 frequency, when ``sample_check > SAMPLE_LIMIT``, when the integration diverges, or when
 ``time_defect > min(MARGIN * truncation_estimate + floor, CEILING)``, ``floor = FLOOR +
@@ -69,6 +75,8 @@ from systems.oscillators import System
 from systems.reduction import craig_bampton
 from systems.solution import Status
 
+from . import expflow
+from .expflow import ExpFlow
 from .laws import element_force, slider_positions
 from .timeflow import DIVERGED, OK, TimeModel
 
@@ -105,6 +113,14 @@ BLOWUP = 1e3
 # response are reduced.
 CHECK_BAND = 20.0
 REDUCE_MIN = 4
+# The integrators of the windows (TimeCheck.integrator); the exponential one on a smooth model
+# whose fastest mode is above STIFF x its highest harmonic frequency (hb.expflow: measured on the
+# 40-element beam's Craig-Bampton models at X1 = 2 mm, N_h = 15 and 31, within 2.1e-12 of DOP853
+# at rtol 1e-13 per window and state; 3 .. 6 ms per check instead of 23 .. 77 ms)
+DOP853_NAME = "DOP853"
+EXP_NAME = (f"exponential collocation ({expflow.NODES} Gauss nodes, N_h omega h <= "
+            f"{expflow.STEP_PHASE:g} rad)")
+STIFF = 4.0
 # Steps per window at least: a contact closed for less than one step (T / 64) would go unseen,
 # as it does in an N_h = 15 series.
 STEPS_PER_WINDOW = 4
@@ -123,6 +139,7 @@ class TimeCheck:
     reason: str | None
     model: str = "the structure"
     model_error: float = 0.0
+    integrator: str = "DOP853"
 
     @property
     def passed(self) -> bool:
@@ -133,7 +150,8 @@ class TimeCheck:
         return dict(sample_check=self.sample_check, sample_check_limit=SAMPLE_LIMIT,
                     time_defect=self.defect, truncation_estimate=self.estimate,
                     time_defect_limit=self.limit, time_check=self.reason or "passed",
-                    time_check_model=self.model, time_check_model_error=self.model_error)
+                    time_check_model=self.model, time_check_model_error=self.model_error,
+                    time_check_integrator=self.integrator)
 
 
 def _relative(x, e):
@@ -154,10 +172,12 @@ def sampled_states(model: TimeModel, basis, q, omega: float):
     return np.hstack(cols), np.where(scale > 0.0, scale, 1.0)
 
 
-def truncation_estimate(system: System, basis, q, omega: float) -> float:
+def truncation_estimate(system: System, basis, q, omega: float, response=None) -> float:
     """The scaled bound of the displacement harmonics above N_h that the nonlinear force of
     hb's orbit ``q`` drives (module docstring). ``basis`` must resolve the force's spectrum above
-    N_h: the record's check basis (twice the solve's samples)."""
+    N_h: the record's check basis (twice the solve's samples). ``response(w, f)``: ``D(w)^-1 f``
+    for forces on the elements' DOFs when known otherwise (the modes of a condensed residual,
+    :meth:`hb.condensed.CondensedResidual.response`; None: solved densely)."""
     x = basis.to_samples(q)
     rate = any(e.rate_dependent for e in system.elements)
     v = omega * basis.to_samples(basis.derivative_matrix() @ q) if rate else None
@@ -174,15 +194,18 @@ def truncation_estimate(system: System, basis, q, omega: float) -> float:
     if n.size == 0 or x_peak == 0.0:
         return 0.0
     w = n * omega
-    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-    D = K - w[:, None, None] ** 2 * M + 1j * w[:, None, None] * C
-    dx = np.abs(np.linalg.solve(D, spec[n][..., None])[..., 0])     # (orders, n_dof)
+    dx = None if response is None else response(w, spec[n])
+    if dx is None:
+        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+        D = K - w[:, None, None] ** 2 * M + 1j * w[:, None, None] * C
+        dx = np.linalg.solve(D, spec[n][..., None])[..., 0]
+    dx = np.abs(dx)                                                  # (orders, n_dof)
     v_peak = np.max(np.abs(omega * basis.to_samples(basis.derivative_matrix() @ q)))
     return float(max(np.max(dx.sum(axis=0)) / x_peak, np.max((w[:, None] * dx).sum(axis=0)) / v_peak))
 
 
 def verdict(*, omega: float, sample_check: float, defect: float, estimate: float, floor: float,
-            model: str = "the structure", model_error: float = 0.0) -> TimeCheck:
+            model: str = "the structure", model_error: float = 0.0, integrator: str = "DOP853") -> TimeCheck:
     """The rule of the module docstring (``floor`` includes ``model_error``)."""
     limit = min(MARGIN * estimate + floor, CEILING)
     reason = None
@@ -200,15 +223,30 @@ def verdict(*, omega: float, sample_check: float, defect: float, estimate: float
                   f"truncation estimate {estimate:.2e} + {floor:.1e}, {CEILING:g})")
     return TimeCheck(defect=float(defect), estimate=float(estimate), limit=float(limit),
                      sample_check=float(sample_check), reason=reason, model=model,
-                     model_error=float(model_error))
+                     model_error=float(model_error), integrator=integrator)
 
 
-def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float:
+def time_defect(model: TimeModel, Y, scale, omega: float, windows: int, harmonics: int | None = None):
     """The windowed defect of the module docstring: inf when a window diverges, NaN when its
     integration cannot complete; ``Y`` holds hb's state at the S samples of one period,
-    ``windows`` divides S."""
+    ``windows`` divides S. With ``harmonics`` (N_h), returns ``(defect, integrator)``: a stiff
+    smooth model (:func:`integrator_for`) is integrated by exponential collocation
+    (:mod:`hb.expflow`), DOP853 when that fails or does not apply."""
     S = Y.shape[0]
     T = 2.0 * np.pi / omega
+    if harmonics is not None:
+        if integrator_for(model, harmonics, omega) != DOP853_NAME:
+            steps = expflow.steps_per_window(harmonics, windows)
+            j0 = np.arange(windows) * S // windows
+            try:
+                y1, outcome = ExpFlow(model, T / (windows * steps)).run(j0 * T / S, Y[j0], steps, scale, BLOWUP)
+            except np.linalg.LinAlgError:     # no steady response to the drive: DOP853 below
+                outcome = expflow.NO_CONVERGENCE
+            if outcome == expflow.DIVERGED:
+                return np.inf, EXP_NAME
+            if outcome == expflow.OK:
+                return float(np.max(np.abs(y1 - Y[(j0 + S // windows) % S]) / scale)), EXP_NAME
+        return time_defect(model, Y, scale, omega, windows), DOP853_NAME
     atol = ATOL_FRACTION * RTOL * scale
     defect = 0.0
     for k in range(windows):
@@ -221,6 +259,16 @@ def time_defect(model: TimeModel, Y, scale, omega: float, windows: int) -> float
     return defect
 
 
+def integrator_for(model: TimeModel, harmonics: int, omega: float) -> str:
+    """``EXP_NAME`` for a model without switching units whose fastest linear mode exceeds
+    ``STIFF`` times its highest harmonic frequency (explicit steps would be set by that mode,
+    not by the orbit), else ``DOP853_NAME``."""
+    if not expflow.applies(model):
+        return DOP853_NAME
+    fastest = float(np.max(np.abs(np.linalg.eigvals(model.A0[:2 * model.n, :2 * model.n]))))
+    return EXP_NAME if fastest > STIFF * harmonics * omega else DOP853_NAME
+
+
 def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     """Orders (the mean first) and ``psi_n = c_n - i s_n`` (orders, n_dof) of coefficients ``q``."""
     orders = np.array(([0] if basis.dc else []) + [int(n) for n in basis.orders])
@@ -229,11 +277,11 @@ def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:
     return orders, psi
 
 
-def forced_flow(system, basis, q, force, omega: float, band: float | None = None):
+def forced_flow(system, basis, q, force, omega: float, band: float | None = None, error: bool = True):
     """``(model, Y, scale, description, model_error)``: the time model of hb's forced orbit
-    ``q`` (the drive DOF's harmonics of ``force``; on :func:`check_model`'s flow, ``band`` as
-    there), its states at the samples and their scales."""
-    red, flow, what, model_error = check_model(system, basis, q, omega, band=band)
+    ``q`` (the drive DOF's harmonics of ``force``; on :func:`check_model`'s flow, ``band`` and
+    ``error`` as there), its states at the samples and their scales."""
+    red, flow, what, model_error = check_model(system, basis, q, omega, band=band, error=error)
     if red is not None:       # hb's orbit and force in the model's coordinates
         q, force = red.project(q), force @ red.T
     d, orders = flow.drive_dof, basis.orders
@@ -245,12 +293,13 @@ def forced_flow(system, basis, q, force, omega: float, band: float | None = None
     return model, Y, scale, what, model_error
 
 
-def check_model(system, basis, q, omega: float, band: float | None = None):
+def check_model(system, basis, q, omega: float, band: float | None = None, error: bool = True):
     """``(reduction, flow, description, model_error)``: ``(None, system, ...)`` to integrate the
     structure itself (error 0), or its Craig-Bampton model and that model's flow when modes above
     ``band`` (default ``CHECK_BAND``) times the highest harmonic frequency exist (module
-    docstring). ``system``: a :class:`System`, or a flow made of one (``structure``) that makes its
-    reduced counterpart (``reduced``): hb.epmc's autonomous flow."""
+    docstring; without ``error`` the model's error is not computed and NaN). ``system``: a
+    :class:`System`, or a flow made of one (``structure``) that makes its reduced counterpart
+    (``reduced``): hb.epmc's autonomous flow."""
     itself = None, system, "the structure", 0.0
     structure = system if isinstance(system, System) else system.structure
     if structure.n_dof - structure.interface_dofs.size < REDUCE_MIN:
@@ -263,11 +312,14 @@ def check_model(system, basis, q, omega: float, band: float | None = None):
     if not np.isfinite(red.omega_dropped):
         return itself
     flow = red.system if structure is system else system.reduced(red.system)
+    if not error:
+        return red, flow, _description(red, structure), np.nan
     orders, psi = _psi(basis, q)
     M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
     Mr, Cr, Kr = (np.asarray(a, dtype=float) for a in (flow.M, flow.C, flow.K))
     W = (orders * omega)[:, None, None]
-    f = ((K - W * W * M + 1j * W * C) @ psi[:, :, None])[:, :, 0]          # the forces of hb's orbit
+    w = W[:, :, 0]
+    f = psi @ K - w * w * (psi @ M) + 1j * w * (psi @ C)                   # the forces of hb's orbit (symmetric M, C, K)
     u = np.linalg.solve(Kr - W * W * Mr + 1j * W * Cr, (f @ red.T)[:, :, None])[:, :, 0]
     d = u - red.project(psi.real) - 1j * red.project(psi.imag)            # (orders, n_reduced)
     error = _windowed_model_defect(flow, orders, d, basis, red.project(q), omega)
@@ -305,19 +357,19 @@ def _windowed_model_defect(model: System, orders, d, basis, q, omega: float) -> 
 
 
 def check(system: System, basis, check_basis, q, force, omega: float, *, sample_check: float,
-          step_tol: float) -> TimeCheck:
+          step_tol: float, response=None) -> TimeCheck:
     """Check one hb orbit (module docstring): displacement and force coefficients ``q``,
     ``force`` (n_coef, n_dof) in ``basis``, omega (rad/s), the residual with twice the samples
     ``sample_check`` and Newton's ``step_tol``; ``check_basis`` has twice the samples (for the
-    truncation estimate)."""
+    truncation estimate); ``response`` as for :func:`truncation_estimate`."""
     floor = FLOOR + basis.harmonics * step_tol
     if not (np.isfinite(omega) and omega > 0.0):
         return verdict(omega=omega, sample_check=sample_check, defect=np.nan, estimate=np.nan, floor=floor)
-    estimate = truncation_estimate(system, check_basis, q, omega)
+    estimate = truncation_estimate(system, check_basis, q, omega, response)
     model, Y, scale, what, model_error = forced_flow(system, basis, q, force, omega)
-    defect = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS))
+    defect, integrator = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS), basis.harmonics)
     return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,
-                   floor=floor + model_error, model=what, model_error=model_error)
+                   floor=floor + model_error, model=what, model_error=model_error, integrator=integrator)
 
 
 def record_entries(problem, z, status, verified: TimeCheck | None = None):
