@@ -172,15 +172,16 @@ class _Problem:
                            response=getattr(self.res, "response", None))
 
     def record(self, z, status: Status, residual: float, iterations: int,
-               verified: TimeCheck | None = None) -> PeriodicSolution:
+               verified: TimeCheck | None = None, reference: bool = False) -> PeriodicSolution:
         """The record of ``z``; a CONVERGED point is verified (``verified``: its check, if done)
-        and becomes NOT_AN_ORBIT when it fails."""
+        and becomes NOT_AN_ORBIT when it fails. ``reference``: the refined solve of an error
+        estimate, whose omega and zeta only are read and which is never returned: not verified."""
         q, fq, omega = self.res.unpack(z)
         N = self.basis.harmonics
         xc, xs = self.basis.to_record(q, N)
         fc, fs = self.basis.to_record(fq, N)
         o = self.options
-        status, checked = record_entries(self, z, status, verified)
+        status, checked = record_entries(self, z, status, verified, reference)
         settings = dict(harmonics=N, n_samples=self.basis.n_samples, odd_only=self.basis.odd_only,
                         resonant=list(self.res.resonant), tol=o.tol, step_tol=o.step_tol,
                         max_iterations=o.max_iterations, mode=o.mode, iterations=int(iterations),
@@ -305,14 +306,14 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         raise InputError(f"options must be an hb.HBOptions, got {type(options).__name__}")
     kw = dict(amplitude=amplitude, force=force, voltage=voltage, scenario=scenario, shaker=shaker)
 
-    def solve(N, S, start):
+    def solve(N, S, start, reference=False):
         if start is None:
             return _solve_point(system, **kw, harmonics=N, resonant=resonant, guess=guess,
                                 options=options if S is None else replace(options, n_samples=S))
         # a refinement of ``start``: its forced harmonics (MPPR: those of the first N_h) stay
         forced = tuple(start.settings["resonant"]) if scenario in ("baseline", "mppr") else resonant
         return _solve_point(system, **kw, harmonics=N, resonant=forced, guess=start,
-                            options=replace(options, n_samples=S, tol=options.tol * 1e-2))
+                            options=replace(options, n_samples=S, tol=options.tol * 1e-2), reference=reference)
 
     if auto:
         S0, degree = options.n_samples, polynomial_degree(system)
@@ -322,12 +323,14 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         sol = refine.solve_auto(solve, S0, tol, system.M, resample=degree is None or options.n_samples is not None,
                                 switching=any(e.smooth == "switching" for e in system.elements))
     else:
-        sol = refine.with_estimate(solve, solve(harmonics, None, None), system.M)
+        # the estimate's refined solve is read for omega and zeta only: no time check of its own
+        sol = refine.with_estimate(lambda N, S, start: solve(N, S, start, reference=True),
+                                   solve(harmonics, None, None), system.M)
     return with_stability(system, sol)
 
 
 def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
-                 options) -> PeriodicSolution:
+                 options, reference: bool = False) -> PeriodicSolution:
     """:func:`solve_point` at ``harmonics``, without the error estimate and stability."""
     given = [v is not None for v in (amplitude, force, voltage)]
     if sum(given) != 1:
@@ -359,7 +362,7 @@ def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, reso
             X0 = _voltage_guess_amplitude(p, target)
         z0 = p.first_order_guess(X0)
     r = p.solve(z0, index, target)
-    return p.record(r.z, r.status, r.residual, r.iterations)
+    return p.record(r.z, r.status, r.residual, r.iterations, reference=reference)
 
 
 def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:

@@ -207,7 +207,7 @@ class ECProblem:
         return q, f, omega
 
     def record(self, z, status: Status, residual: float, iterations: int,
-               verified: TimeCheck | None = None) -> PeriodicSolution:
+               verified: TimeCheck | None = None, reference: bool = False) -> PeriodicSolution:
         """The record of ``z``; a CONVERGED point is verified (``verified``: its check, if done)
         and becomes NOT_AN_ORBIT when it fails."""
         r, b = self.res, self.basis
@@ -224,7 +224,7 @@ class ECProblem:
             c, s = b.to_record(a[:, None], N)
             signals[name] = (c[:, 0], s[:, 0])
         o = self.options
-        status, checked = record_entries(self, z, status, verified)
+        status, checked = record_entries(self, z, status, verified, reference)
         settings = dict(harmonics=N, n_samples=b.n_samples, odd_only=b.odd_only, resonant=[1],
                         tol=o.tol, step_tol=o.step_tol, max_iterations=o.max_iterations, mode=o.mode,
                         iterations=int(iterations), continuation=asdict(o.continuation),

@@ -230,7 +230,7 @@ class EPMCProblem:
                            step_tol=self.options.step_tol)
 
     def record(self, z, status: Status, residual: float, iterations: int,
-               verified: TimeCheck | None = None) -> PeriodicSolution:
+               verified: TimeCheck | None = None, reference: bool = False) -> PeriodicSolution:
         """The record of ``z`` (no force: ``force_amplitude = 0``); ``settings["xi"]`` (1/s)
         and ``settings["zeta_epmc_mode"] = xi / (2 omega)`` carry the modal damping. A CONVERGED
         point is verified and becomes NOT_AN_ORBIT when it fails."""
@@ -238,7 +238,7 @@ class EPMCProblem:
         N = self.basis.harmonics
         xc, xs = self.basis.to_record(q, N)
         o = self.options
-        status, checked = record_entries(self, z, status, verified)
+        status, checked = record_entries(self, z, status, verified, reference)
         settings = dict(harmonics=N, n_samples=self.basis.n_samples, odd_only=self.basis.odd_only,
                         resonant=[], tol=o.tol, step_tol=o.step_tol, max_iterations=o.max_iterations,
                         mode=o.mode, iterations=int(iterations), continuation=asdict(o.continuation),

@@ -372,11 +372,15 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
                    floor=floor + model_error, model=what, model_error=model_error, integrator=integrator)
 
 
-def record_entries(problem, z, status, verified: TimeCheck | None = None):
+def record_entries(problem, z, status, verified: TimeCheck | None = None, reference: bool = False):
     """``(status, settings entries)`` of a record of ``problem`` (:mod:`hb.api`, :mod:`hb.ec`:
     ``verify(z)``, ``sample_check(z)``): a CONVERGED point that fails the check is
     NOT_AN_ORBIT; an unconverged one records its sample check only. ``verified``: the check of
-    ``z`` when already done."""
+    ``z`` when already done. ``reference``: the refined solve of an error estimate
+    (:func:`hb.refine.with_estimate`), read for its omega and zeta and never returned: not
+    checked (a third of a beam point's cost)."""
+    if reference:
+        return status, dict(time_check="not run: the reference solve of an error estimate (never returned)")
     if status is not Status.CONVERGED:
         return status, dict(sample_check=problem.sample_check(z), time_check="not run: Newton did not converge")
     verified = problem.verify(z) if verified is None else verified
