@@ -8,8 +8,8 @@ iterations of a continuation step):
 - **harmonics** N_h = 5..63 on the Duffing oscillator at X1 = 0.8 m and on the Jenkins
   oscillator at 0.36 m (the large-slip branch);
 - **DOFs**: a chain of n = 2..64 unit masses (unit springs, grounded at both ends, C = 0.01 K +
-  0.01 M) with the paper's softening cubic spring at the free end, driven and measured there,
-  X1 = 0.3 m, N_h = 15. Shooting integrates every DOF (``reduce=False``: the dense variational
+  0.01 M) with a hardening cubic spring at the middle mass, driven and measured there, its first
+  mode at X1 = 0.3 sqrt(2 / n) m (the same 1.4 % stiffening at every n), N_h = 15. Shooting integrates every DOF (``reduce=False``: the dense variational
   equations the issue measured) and, as a second line, its default Craig-Bampton model;
 - **switching units per period**: the Iwan preset with n = 2..50 sliders at X1 = 3 mm, and the
   smooth, contact and Jenkins presets for reference.
@@ -46,10 +46,17 @@ SLIDERS = (2, 5, 10, 20, 50)
 
 
 def chain_system(n: int) -> System:
-    """``n`` unit masses in a chain, the softening cubic spring of the Duffing preset at the end."""
+    """``n`` unit masses in a chain with a hardening cubic spring (0.5 N/m^3) at the middle mass,
+    driven and measured there."""
     M, K = chain(n=n, m=1.0, k=1.0)
     return System(name=f"chain{n}", M=M, C=0.01 * K + 0.01 * M, K=K,
-                  elements=(CubicSpring(dof=n - 1, k_nl=0.5),), drive_dof=n - 1)
+                  elements=(CubicSpring(dof=n // 2, k_nl=-0.5),), drive_dof=n // 2)
+
+
+def chain_level(n: int) -> float:
+    """X1 (m) at which the cubic spring stiffens the first mode by about 1.4 % at every ``n``:
+    the modal stiffness seen at the middle mass falls as ~5 / n."""
+    return 0.3 * (2.0 / n) ** 0.5
 
 
 def _time(solver, system, level, repeats, **kw) -> float:
@@ -101,11 +108,11 @@ def main(repeats: int = 3, quick: bool = False, say=print) -> dict:
         ("shooting, Duffing", lambda n: _time(shooting, duffing, 0.8, repeats, harmonics=n)),
         ("shooting, Jenkins", lambda n: _time(shooting, jenkins, 0.36, repeats, harmonics=n)),
     ], say)}
-    out["dofs"] = _sweep("cost against DOFs (a chain, N_h = 15, X1 = 0.3 m)", dofs, [
-        ("hb (condensed)", lambda n: _time(hb, chain_system(n), 0.3, repeats)),
-        ("shooting, every DOF", lambda n: _time(shooting, chain_system(n), 0.3, max(1, repeats // 3) if n > 16 else repeats,
-                                                options=full)),
-        ("shooting, default reduction", lambda n: _time(shooting, chain_system(n), 0.3, repeats)),
+    out["dofs"] = _sweep("cost against DOFs (a chain, N_h = 15, first mode)", dofs, [
+        ("hb (condensed)", lambda n: _time(hb, chain_system(n), chain_level(n), repeats)),
+        ("shooting, every DOF", lambda n: _time(shooting, chain_system(n), chain_level(n),
+                                                max(1, repeats // 3) if n > 16 else repeats, options=full)),
+        ("shooting, default reduction", lambda n: _time(shooting, chain_system(n), chain_level(n), repeats)),
     ], say)
     out["sliders"] = _sweep("cost against switching units (Iwan, X1 = 3 mm, N_h = 15)", sliders, [
         ("hb", lambda n: _time(hb, make_system("iwan", n_sliders=n), 0.003, repeats)),
