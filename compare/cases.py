@@ -23,6 +23,7 @@ import numpy as np
 from systems import Branch, PeriodicSolution, make_system
 from systems.scenarios import amplitude_range
 
+from .solvers import ORBIT_ONLY
 from .solvers import solver as registered
 
 
@@ -139,7 +140,7 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
     if continuation and hb.continuation:
         lo, hi = float(np.min(grid)), float(np.max(grid))
         branch = mod.continuation(system, scenario=scenario, harmonics=harmonics,
-                                  start_amplitude=lo, stop_amplitude=hi)
+                                  start_amplitude=lo, stop_amplitude=hi, stability=False)
     if branch is not None and len(branch) >= 2:
         matches = branch_matches(branch, grid)
     else:
@@ -148,13 +149,13 @@ def run_hb(system_name: str, scenario: str, grid, *, harmonics: int = 15, solver
     if matches:
         for X, k, guess in matches:
             sol, msg = _solve(mod, system, guess=guess, amplitude=X, scenario=scenario,
-                              harmonics=harmonics)
+                              harmonics=harmonics, **ORBIT_ONLY["hb"])
             points.append(Point(amplitude=X, match=k, solution=sol, message=msg))
     else:  # no usable curve: march along the grid, each point from the previous one
         guess = None
         for X in grid:
             sol, msg = _solve(mod, system, guess=guess, amplitude=float(X), scenario=scenario,
-                              harmonics=harmonics)
+                              harmonics=harmonics, **ORBIT_ONLY["hb"])
             points.append(Point(amplitude=float(X), match=0, solution=sol, message=msg))
             if Point(amplitude=float(X), match=0, solution=sol).ok:
                 guess = sol
@@ -205,7 +206,7 @@ def run_following(solver: str, hb_points, *, harmonics: int = 15, resonant=None,
     for p in hb_points:
         if not p.ok:
             continue
-        kw = dict(scenario=scenario, harmonics=harmonics, **extra)
+        kw = dict(scenario=scenario, harmonics=harmonics, **extra, **ORBIT_ONLY.get(solver, {}))
         sol, msg = _solve(mod, system, guess=p.solution, amplitude=p.amplitude, **kw)
         pt = Point(amplitude=p.amplitude, match=p.match, solution=sol, message=msg)
         if not pt.ok or abs(sol.omega - p.solution.omega) > ORBIT_MATCH * p.solution.omega:
@@ -273,14 +274,15 @@ def run_shooting(hb_points, ref_points, *, harmonics: int = 15, solvers=None, pr
         r = refs.get((round(p.amplitude, 12), p.match))
         target = r.solution if r is not None and r.ok else p.solution
         window = max(MATCH_FACTOR * abs(p.solution.omega - target.omega), MATCH_FLOOR * target.omega)
-        kw = dict(scenario=scenario, harmonics=harmonics, amplitude=p.amplitude)
+        kw = dict(scenario=scenario, harmonics=harmonics, amplitude=p.amplitude, **ORBIT_ONLY["shooting"])
         tried, best, last = [], None, target
         guesses = (target, p.solution) + tuple(_bracketing(curves, p.amplitude, target.omega)[:3]) \
             + FINE_HARMONICS
         for guess in guesses:
             if isinstance(guess, int):  # a closer guess: hb at more harmonics
                 fine, _ = _solve(hb_mod, system, guess=last, amplitude=p.amplitude, scenario=scenario,
-                                 harmonics=guess, resonant=tuple(target.settings.get("resonant", (1,))))
+                                 harmonics=guess, resonant=tuple(target.settings.get("resonant", (1,))),
+                                 **ORBIT_ONLY["hb"])
                 if fine is None or not fine.converged:
                     break
                 guess = last = fine
@@ -395,7 +397,7 @@ def run_curves(system_name: str = "jenkins", *, solvers=None, progress=None) -> 
     (shooting starts the large-slip branches from hb's orbit)."""
     t0 = time.perf_counter()
     system = make_system(system_name)
-    hbc = curve_branches(registered("hb", solvers).load(), system, harmonics=CURVE_HARMONICS)
+    hbc = curve_branches(registered("hb", solvers).load(), system, harmonics=CURVE_HARMONICS, stability=False)
     out = {"hb": hbc,
            "shooting": curve_branches(registered("shooting", solvers).load(), system, guess=hbc["large_down"][0])}
     messages = {}

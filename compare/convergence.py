@@ -23,7 +23,7 @@ from systems import make_system
 
 from .cases import _solve
 from .metrics import relative
-from .solvers import load
+from .solvers import ORBIT_ONLY, load
 
 # One amplitude (m) per system: Duffing and contact high in the paper's range (strong
 # harmonics); Jenkins in the slipping regime below the amplitudes where its curve turns back.
@@ -80,19 +80,19 @@ def study(system_name: str, harmonics=(1, 3, 5, 7, 9, 11, 15, 21, 31), *, solver
     nan = np.full(N.shape, np.nan)
     base = dict(system=system_name, amplitude=X, harmonics=N)
     hb, shoot = load("hb", solvers), load("shooting", solvers)
-    start, msg = _solve(hb, system, amplitude=X, harmonics=15)
+    start, msg = _solve(hb, system, amplitude=X, harmonics=15, **ORBIT_ONLY["hb"])
     if start is None or not start.converged:
         return Convergence(**base, error=nan, model="none", rate=np.nan, algebraic_rate=np.nan,
                            reference="", seconds=time.perf_counter() - t0,
                            message=f"hb at N_h = 15 failed ({msg})")
-    ref, msg = _solve(shoot, system, amplitude=X, harmonics=15, guess=start)
+    ref, msg = _solve(shoot, system, amplitude=X, harmonics=15, guess=start, **ORBIT_ONLY["shooting"])
     if ref is None or not ref.converged:
         return Convergence(**base, error=nan, model="none", rate=np.nan, algebraic_rate=np.nan,
                            reference="", seconds=time.perf_counter() - t0,
                            message=f"reference failed ({msg})")
     err = []
     for n in N:
-        sol, _ = _solve(hb, system, amplitude=X, harmonics=int(n), guess=start)
+        sol, _ = _solve(hb, system, amplitude=X, harmonics=int(n), guess=start, **ORBIT_ONLY["hb"])
         err.append(relative(sol.omega, ref.omega) if sol is not None and sol.converged else np.nan)
     err = np.array(err, dtype=float)
     model, rate, p = fit_rates(N, err)

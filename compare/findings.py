@@ -25,7 +25,7 @@ from systems import make_system
 from . import analytic
 from .cases import _solve
 from .metrics import IDENTIFIERS, relative
-from .solvers import load
+from .solvers import ORBIT_ONLY, load
 
 SYSTEMS = ("duffing", "contact", "jenkins")
 
@@ -160,7 +160,7 @@ def duffing_force_maximum(results, solvers=None) -> Finding:
     system = make_system("duffing")
     Fs = []
     for k in range(i - 1, i + 2):
-        sol, _ = _solve(shoot, system, amplitude=float(X[k]), harmonics=15, guess=br[k])
+        sol, _ = _solve(shoot, system, amplitude=float(X[k]), harmonics=15, guess=br[k], **ORBIT_ONLY["shooting"])
         Fs.append(sol.force_amplitude if sol is not None and sol.converged else np.nan)
     if np.all(np.isfinite(Fs)):
         sxm, sfm = _parabola_max(xs, np.array(Fs))

@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from compare.identifiers import identify, zeta_epmc, zeta_frf, zeta_modal
-from compare.solvers import load
+from compare.solvers import ORBIT_ONLY, load
 from systems import PeriodicSolution, System, make_system
 
 # preset -> (amplitudes of the drive DOF (m), non-collocated output DOF, sensor DOFs)
@@ -77,10 +77,10 @@ def study(name: str, system: System | None = None, scenario: str = "baseline") -
     rows, failed = [], []
     guess = guess_m = None
     for X in amplitudes:
-        sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, guess=g)
+        sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, guess=g, **ORBIT_ONLY["hb"])
                      for sc, g in ((scenario, guess), ("epmc", guess_m)))
         if not (sol.converged and mode.converged):   # a step too far for the neighbour's guess
-            sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc)
+            sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, **ORBIT_ONLY["hb"])
                          for sc in (scenario, "epmc"))
         if not (sol.converged and mode.converged):
             bad = sol if not sol.converged else mode

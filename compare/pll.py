@@ -12,7 +12,7 @@ import time
 from systems import make_system
 
 from .cases import CaseResult, Point, subset
-from .solvers import load
+from .solvers import ORBIT_ONLY, load
 
 
 def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonics: int = 15,
@@ -41,7 +41,7 @@ def run_pll(system_name: str, scenario: str, hb_points, *, levels: int, harmonic
     for p in pll.points:
         if p.ok:
             sol = shoot.solve_point(system, force=p.solution.force_amplitude, scenario=scenario,
-                                    harmonics=harmonics, guess=p.solution)
+                                    harmonics=harmonics, guess=p.solution, **ORBIT_ONLY["shooting"])
             ref_pts.append(Point(amplitude=p.amplitude, match=0, solution=sol, message=sol.status.value))
     ref = CaseResult(**base, solver="shooting", available=True, points=tuple(ref_pts))
     if progress:

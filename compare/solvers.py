@@ -68,6 +68,15 @@ REGISTRY = {
 }
 
 
+# Keywords of each solver's solve_point for a caller that reads only the orbit, as the report
+# does: no error estimate (one more solve per point: hb at twice the harmonics and samples, the
+# refined hb's at 127 harmonics; shooting at 100x tighter tolerances) and no hb stability verdict
+# (Hill's method, or a monodromy integration on the non-smooth systems). Neither enters a check,
+# a table or a figure; the orbits are the same (docs/dev/solver-api.md). hb's continuation takes
+# ``stability`` too.
+ORBIT_ONLY = {"hb": {"estimate": False, "stability": False}, "shooting": {"estimate": False}}
+
+
 def solver(name: str, solvers: dict | None = None) -> Solver:
     """The entry ``name`` of ``solvers`` (a registry like :data:`REGISTRY`, e.g. a test's), or
     of :data:`REGISTRY`."""

@@ -32,7 +32,7 @@ from systems.limits import check_harmonics, check_hb_size, check_level, check_sa
 from systems.oscillators import System
 from systems.shaker import ShakerParams, make_shaker
 from systems.scenarios import amplitude_range, check_scenario, resonant_set
-from systems.accuracy import continuation_points
+from systems.accuracy import continuation_points, not_asked
 from systems.solution import Branch, PeriodicSolution, Status
 
 from . import refine
@@ -267,7 +267,8 @@ def _voltage_guess_amplitude(p: ECProblem, voltage: float) -> float:
 
 def solve_point(system: System, *, amplitude=None, force=None, voltage=None, scenario: str = "baseline",
                 harmonics: int | str = 15, resonant=None, shaker=None, guess: PeriodicSolution | None = None,
-                options: HBOptions | None = None, tol: float | None = None) -> PeriodicSolution:
+                options: HBOptions | None = None, tol: float | None = None, estimate: bool = True,
+                stability: bool = True) -> PeriodicSolution:
     """One phase-resonant orbit at a prescribed fundamental amplitude (m) or force (N).
 
     Exactly one of ``amplitude`` (> 0, drive-DOF ``X_{1,s}``), ``force`` (> 0, ``F_{1,c}``; in
@@ -286,6 +287,9 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
     A converged record carries ``error_estimate`` (:mod:`hb.refine`: the relative change of omega
     and zeta at twice the harmonics and samples, from one more solve started from the orbit),
     None with ``settings["error_estimate_method"]`` saying why when that solve fails.
+    ``estimate=False`` skips that solve (the record carries None; not with ``"auto"``, which
+    chooses N_h by it); ``stability=False`` skips the stability verdict (:func:`with_stability`:
+    Hill's method or a monodromy integration), ``stable`` and ``floquet`` stay None.
 
     Returns a :class:`PeriodicSolution` (``solver="hb"``) whose status says whether Newton
     converged. Raises ``InputError`` for bad input.
@@ -297,6 +301,8 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
         raise InputError(f"harmonics must be an integer, got {harmonics!r} (or 'auto': chosen to the tolerance tol)")
     if tol is not None and not auto:
         raise InputError(f"tol applies only with harmonics='auto', got harmonics={harmonics!r}")
+    if auto and not estimate:
+        raise InputError("estimate=False does not apply with harmonics='auto' (it chooses N_h by the estimate)")
     if auto:
         tol = refine.check_tol("tol", refine.AUTO_TOL if tol is None else tol)
     options = HBOptions() if options is None else options
@@ -320,9 +326,11 @@ def solve_point(system: System, *, amplitude=None, force=None, voltage=None, sce
             S0 = (default_samples(refine.AUTO_START, True, degree) if degree is not None
                   else refine.AUTO_SAMPLE_FACTOR * default_samples(refine.AUTO_START, False))
         sol = refine.solve_auto(solve, S0, tol, system.M)
-    else:
+    elif estimate:
         sol = refine.with_estimate(solve, solve(harmonics, None, None), system.M)
-    return with_stability(system, sol)
+    else:
+        sol = not_asked(solve(harmonics, None, None))
+    return with_stability(system, sol) if stability else without_stability(sol)
 
 
 def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, resonant, shaker, guess,
@@ -392,10 +400,19 @@ def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
                              "monodromy": m.settings()})
 
 
+def without_stability(sol: PeriodicSolution) -> PeriodicSolution:
+    """``sol`` without a stability verdict because its caller asked for none (``stability=False``);
+    an unconverged point as it is."""
+    if not sol.converged:
+        return sol
+    return replace(sol, settings={**sol.settings, "stability": "not computed: not asked for (stability=False)"})
+
+
 @continuation_points
 def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,
                  shaker=None, start_amplitude=None, stop_amplitude=None, max_points=None,
-                 options: HBOptions | None = None, progress=None, stop_omega=None) -> Branch:
+                 options: HBOptions | None = None, progress=None, stop_omega=None,
+                 stability: bool = True) -> Branch:
     """The phase-resonance backbone by pseudo-arclength continuation.
 
     Starts with a point solve at ``start_amplitude`` (m; default: the low end of
@@ -408,7 +425,8 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
     (``NOT_AN_ORBIT``); ``Branch.stop`` and ``message`` say which. The points of the last two
     are not returned: every returned point is CONVERGED and verified.
 
-    ``progress`` is an optional callable taking one line of text.
+    ``progress`` is an optional callable taking one line of text. Every point carries the
+    stability verdict of :func:`with_stability`, unless ``stability=False``.
     """
     p = _problem(system, scenario, harmonics, resonant, shaker, options)
     lo, hi = amplitude_range(system)
@@ -475,6 +493,6 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
             points[-1], iters[-1], resids[-1] = land.z, land.iterations, land.residual
         else:
             message += " (landing exactly on it failed; the last point lies beyond)"
-    sols = tuple(with_stability(system, p.record(z, Status.CONVERGED, r, i, checks[z.tobytes()]))
-                 for z, r, i in zip(points, resids, iters))
+    judge = (lambda s: with_stability(system, s)) if stability else without_stability
+    sols = tuple(judge(p.record(z, Status.CONVERGED, r, i, checks[z.tobytes()])) for z, r, i in zip(points, resids, iters))
     return Branch(solutions=sols, stop=run.status, message=message)

@@ -61,6 +61,13 @@ def not_estimated(sol: PeriodicSolution, why: str) -> PeriodicSolution:
                    settings={**sol.settings, "error_estimate_method": f"not computed: {why}"})
 
 
+def not_asked(sol: PeriodicSolution) -> PeriodicSolution:
+    """``sol`` without an estimate because its caller asked for none (``solve_point(...,
+    estimate=False)``: a caller that reads only the orbit, as ``nfa report`` does, saves the
+    one more solve per point); an unconverged record as it is (it never carries one)."""
+    return not_estimated(sol, "not asked for (estimate=False)") if sol.converged else sol
+
+
 def continuation_points(continuation):
     """Decorate a solver's ``continuation``: the points of its Branch carry no estimate, and
     their settings say why (:data:`CONTINUATION`)."""

@@ -20,7 +20,7 @@ from systems.limits import check_harmonics, check_level
 from systems.reduction import Reduction, craig_bampton
 from systems.scenarios import amplitude_range, check_scenario, onset, resonant_set
 from systems.shaker import ShakerParams
-from systems.accuracy import continuation_points, not_estimated, relative_change
+from systems.accuracy import continuation_points, not_asked, not_estimated, relative_change
 from systems.solution import Branch, PeriodicSolution, Status
 
 from .marching import ArcStep, arc
@@ -308,7 +308,8 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
 
 
 def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="baseline",
-                harmonics=15, resonant=None, shaker=None, guess=None, options=None) -> PeriodicSolution:
+                harmonics=15, resonant=None, shaker=None, guess=None, options=None,
+                estimate: bool = True) -> PeriodicSolution:
     """One phase-resonant orbit at the fundamental drive amplitude ``amplitude`` (m) or the
     fundamental force amplitude ``force`` (N); see ``docs/dev/solver-api.md``.
 
@@ -321,7 +322,8 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     Craig-Bampton model (``reduce``), twice its fixed-interface modes (beam_cubic, F1 = 0.5 N:
     5 modes are 1.4e-5 off hb in omega, 10 modes 5.9e-7); None, with
     ``settings["error_estimate_method"]`` saying why, when that solve fails or the tolerances
-    are already at the integrator's floor.
+    are already at the integrator's floor. ``estimate=False`` skips that solve (the record
+    carries None).
 
     Raises
     ------
@@ -333,6 +335,8 @@ def solve_point(system, *, amplitude=None, force=None, voltage=None, scenario="b
     kw = dict(amplitude=amplitude, force=force, voltage=voltage, scenario=scenario, harmonics=harmonics,
               resonant=resonant, shaker=shaker)
     sol = _solve_point(system, **kw, guess=guess, options=options)
+    if not estimate:
+        return not_asked(sol)
     if not sol.converged:
         return sol
     o = _DEFAULT_OPTIONS if options is None else options
