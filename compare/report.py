@@ -116,6 +116,14 @@ def _run_all(pool, jobs, say, seconds):
     return out
 
 
+# CPU seconds of the report's jobs (warm numba cache, one BLAS thread; 2026-12-21, the 2-core
+# machine of benchmarks/bench_report.py): the order in which they are handed to the workers
+JOB_SECONDS = {"case jenkins/baseline": 9.2, "curve organization: jenkins/baseline": 8.0, "case contact/ec": 3.1,
+               "mdof: where the identifiers part ways": 2.9, "case duffing/ec": 2.3, "case jenkins/ec": 2.0,
+               "case contact/mppr": 1.8, "case contact/baseline": 1.7, "case jenkins/mppr": 1.1,
+               "case duffing/baseline": 0.9, "case duffing/mppr": 0.3}
+
+
 def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, scenarios=SCENARIOS,
           mdof_section: bool = True) -> Report:
     """Compute everything (see the module docstring). ``progress`` takes one line of text;
@@ -128,20 +136,18 @@ def build(plan: Plan = FULL, *, solvers=None, progress=None, systems=SYSTEMS, sc
     say = progress or (lambda line: None)
     t0 = time.perf_counter()
     seconds = {}
+    jobs = {}
+    for name, scenario in ((n, s) for n in systems for s in scenarios):
+        jobs[f"case {name}/{scenario}"] = (run_caseset, (name, scenario, plan), dict(solvers=solvers))
+    if "jenkins" in systems and "baseline" in scenarios:
+        jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
+    jobs.update({f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
+                 for name in systems})
+    if mdof_section:
+        jobs["mdof: where the identifiers part ways"] = (mdof.run_all, (), {})
+    # one batch, the costliest first, so that the two workers end together
+    jobs = dict(sorted(jobs.items(), key=lambda job: -JOB_SECONDS.get(job[0], 0.0)))
     with _pool() as pool:
-        # one batch, the costliest first (measured): the winding Jenkins baseline (the PLL at its
-        # light damping), the shaker cases (shooting with the shaker), the curve organization
-        jobs = {}
-        cost = {("jenkins", "baseline"): 0, "ec": 1}
-        for name, scenario in sorted(((n, s) for n in systems for s in scenarios),
-                                     key=lambda c: cost.get(c, cost.get(c[1], 3))):
-            jobs[f"case {name}/{scenario}"] = (run_caseset, (name, scenario, plan), dict(solvers=solvers))
-            if (name, scenario) == ("jenkins", "baseline"):
-                jobs["curve organization: jenkins/baseline"] = (run_curves, ("jenkins",), dict(solvers=solvers))
-        jobs.update({f"convergence study: {name}": (study, (name, plan.convergence_harmonics), dict(solvers=solvers))
-                     for name in systems})
-        if mdof_section:
-            jobs["mdof: where the identifiers part ways"] = (mdof.run_all, (), {})
         done = _run_all(pool, jobs, say, seconds)
     convergence = {name: done[f"convergence study: {name}"] for name in systems}
     curves = done.get("curve organization: jenkins/baseline")

@@ -217,6 +217,14 @@ def events(tau, u, fp, ip, modes, g):
             g[mo + i] = E.event(et, fp, po, cnt, i, x, v, w, modes[mo + i])
 
 
+# The vector field on either side of a switch, for the saltation: compiled once and called, not
+# inlined twice into _switch (an event is rare; the inlined copies took half of the structure's
+# numba compile time on a cold start, ~8 s)
+@njit(RHS_SIG, cache=True, _nrt=False)
+def _field(tau, u, fp, ip, modes, out):
+    base_rhs(tau, u, fp, ip, modes, out)
+
+
 @njit(cache=True)
 def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
     """Switch unit ``i`` of element ``e``; with sensitivities, apply the saltation matrix
@@ -235,9 +243,9 @@ def _switch(tau, u, fp, ip, modes, e, i, f_minus, f_plus):
         modes[k] = E.switch(et, x, w, old)
         return
     gx, gv, gw = E.event_grad(et, fp, po, cnt, i, x, v, w, old)
-    base_rhs(tau, u, fp, ip, modes, f_minus)
+    _field(tau, u, fp, ip, modes, f_minus)
     modes[k] = E.switch(et, x, w, old)
-    base_rhs(tau, u, fp, ip, modes, f_plus)
+    _field(tau, u, fp, ip, modes, f_plus)
     den = gx * rel(f_minus, 0, dof, dof2) + gv * rel(f_minus, n, dof, dof2)
     if ws >= 0:
         den += gw * f_minus[ws]
