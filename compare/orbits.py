@@ -164,8 +164,9 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
                      f"over X1 = {lo:g}..{hi:g} m (once per process)")
         up = mod.continuation(system, harmonics=n, start_amplitude=lo, stop_amplitude=hi, **kw)
         reached = len(up) and up[-1].amplitude >= hi * (1 - 1e-9)
+        # the range's top is the ceiling: a sheet climbing above it has left the range
         down = None if reached else mod.continuation(system, harmonics=n, start_amplitude=hi,
-                                                     stop_amplitude=lo, **kw)
+                                                     stop_amplitude=lo, ceiling=hi, **kw)
         c = Curve(solver=solver, scenario=scenario, harmonics=n, span=(lo, hi), up=up, down=down,
                   joined=down is not None and _ends_meet(up, down))
         if c.covered:

@@ -52,6 +52,11 @@ from .timecheck import TimeCheck, check as check_orbit, record_entries
 
 # Condense by default when at least this many DOFs leave the balance (HBOptions.condense)
 CONDENSE_MIN = 4
+# A branch followed downward stops when it climbs above RISE_LIMIT times its start (or the
+# ``ceiling`` given): near its start it may pass a fold above it (the Jenkins large-slip segment
+# from 0.1239 m rises to its fold at 0.1353 m first); a neighbouring sheet reached past a
+# corner goes on climbing.
+RISE_LIMIT = 2.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -416,7 +421,7 @@ def without_stability(sol: PeriodicSolution) -> PeriodicSolution:
 def continuation(system: System, *, scenario: str = "baseline", harmonics: int = 15, resonant=None,
                  shaker=None, start_amplitude=None, stop_amplitude=None, max_points=None,
                  options: HBOptions | None = None, progress=None, stop_omega=None,
-                 stability: bool = True) -> Branch:
+                 stability: bool = True, ceiling=None) -> Branch:
     """The phase-resonance backbone by pseudo-arclength continuation.
 
     Starts with a point solve at ``start_amplitude`` (m; default: the low end of
@@ -425,7 +430,8 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
     start, the branch is followed downward). Stops when the amplitude reaches ``stop_amplitude``
     (the last point is solved exactly there), when omega crosses ``stop_omega`` (rad/s, optional),
     at ``max_points``, when the step collapses, when omega or the amplitude leaves (0, inf)
-    (``BOUNDARY``), or at the first point that fails the check of :mod:`hb.timecheck`
+    (``BOUNDARY``; followed downward also above ``ceiling``, m, default ``RISE_LIMIT`` times the
+    start), or at the first point that fails the check of :mod:`hb.timecheck`
     (``NOT_AN_ORBIT``); ``Branch.stop`` and ``message`` say which. The points of the last two
     are not returned: every returned point is CONVERGED and verified.
 
@@ -460,6 +466,7 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
         return Branch(solutions=(sol,), stop=Status.NOT_AN_ORBIT,
                       message=f"the start point is not an orbit: {start.reason}")
     w_start = first.z[-1]
+    top = RISE_LIMIT * a0 if ceiling is None else check_positive("ceiling", ceiling)
 
     def stop(z):
         # the first two verdicts end the branch before z: it is not returned
@@ -471,9 +478,9 @@ def continuation(system: System, *, scenario: str = "baseline", harmonics: int =
         if not c.passed:
             return Stop(Status.NOT_AN_ORBIT, f"the next point, X1 = {A:g} m, is not an orbit: {c.reason}",
                         Reason.NOT_AN_ORBIT)
-        if not up and A > a0 * (1.0 + 1e-9):   # left the range it was asked to follow
-            return Stop(Status.BOUNDARY, f"the branch rose past its start {a0:g} m (to {A:g} m)",
-                        Reason.BOUNDARY)
+        if not up and A > top * (1.0 + 1e-9):   # left the range it was asked to follow
+            return Stop(Status.BOUNDARY, f"the branch followed down from {a0:g} m rose above {top:g} m "
+                        f"(to {A:g} m)", Reason.BOUNDARY)
         if (A >= a1) if up else (A <= a1):
             return Stop(Status.TARGET_REACHED, f"amplitude reached {a1:g} m", Reason.AMPLITUDE)
         if w_stop is not None and (w - w_stop) * (w_start - w_stop) <= 0.0:

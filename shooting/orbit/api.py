@@ -273,7 +273,7 @@ def _record(system, scenario, resonant, harmonics, options, res: NewtonResult, m
 
 
 def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_force=None,
-              progress=None, max_points=None, start=None):
+              progress=None, max_points=None, start=None, ceiling=None):
     lo = amplitude_range(system)[0]
     if start is None:
         start = _linear_guess(system, model, resonant, amplitude=x_lo)
@@ -303,7 +303,8 @@ def _march_to(system, model, resonant, options, harmonics, x_lo, x_hi, *, stop_f
     out = arc(solve, lambda r: r.period.x_sin[1, model.drive_dof], first, x_lo, x_hi,
               control=control, force_floor=FORCE_FLOOR * k_ref * x_lo,
               max_points=max_points or options.max_points, progress=progress,
-              stop_when=None if stop_force is None else (lambda r: r.point.forces[0] >= stop_force))
+              stop_when=None if stop_force is None else (lambda r: r.point.forces[0] >= stop_force),
+              ceiling=ceiling)
     return out, first
 
 
@@ -434,9 +435,11 @@ def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, reso
 @continuation_points
 def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, shaker=None,
                  start_amplitude=None, stop_amplitude=None, max_points=None, options=None,
-                 progress=None, guess=None) -> Branch:
+                 progress=None, guess=None, ceiling=None) -> Branch:
     """Backbone of phase-resonant orbits from ``start_amplitude`` to ``stop_amplitude`` (m;
-    defaults: ``systems.scenarios.amplitude_range``); see ``docs/dev/solver-api.md``.
+    defaults: ``systems.scenarios.amplitude_range``); see ``docs/dev/solver-api.md``. A branch
+    followed downward stops (``BOUNDARY``) above ``ceiling`` (m; default
+    ``shooting.orbit.marching.RISE_LIMIT`` times its start; baseline and MPPR).
 
     Baseline and MPPR curves are followed past folds in the amplitude
     (``shooting.orbit.marching.arc``). ``guess`` (a ``PeriodicSolution`` of either solver, optional)
@@ -471,13 +474,14 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
         br = continuation(red.system, scenario=scenario, harmonics=harmonics, resonant=resonant,
                           start_amplitude=x0, stop_amplitude=x1, max_points=max_points,
                           options=replace(options, reduce=False), progress=progress,
-                          guess=None if guess is None else _project(red, guess))
+                          guess=None if guess is None else _project(red, guess), ceiling=ceiling)
         return Branch(solutions=tuple(_expand(red, s, options) for s in br.solutions),
                       stop=br.stop, message=br.message)
     model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,
-                           progress=progress, max_points=max_points, start=start)
+                           progress=progress, max_points=max_points, start=start,
+                           ceiling=None if ceiling is None else check_positive("ceiling", ceiling))
     if out is None:
         return Branch(solutions=(), stop=first.status,
                       message=f"no converged start point at X = {x0:.6g} m: {first.status.value}")

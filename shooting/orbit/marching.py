@@ -28,8 +28,18 @@ EASY_ITERATIONS = 4
 # A leap over a corner may change ln omega by at most max(its ln X change, LEAP_OMEGA): the
 # sheets of a winding curve lie further apart than that (Jenkins: >= 0.05)
 LEAP_OMEGA = 1e-2
-# Orbits to accept between two leaps over corners (the Jenkins curve's corners lie >= 40 apart)
+# Leaps over corners closer than LEAP_SPACING orbits to the last one form a run, and a run ends
+# the march after MAX_LEAP_RUN leaps: an Iwan joint's sliders start slipping one after another
+# (two corners one orbit apart at 0.0374 and 0.0377 m), while next to the Duffing separatrix
+# leaps one after another crept along a curve the steps could not follow (133 leaps of 1e-5 m,
+# 160 s). The Jenkins curve's corners lie >= 40 orbits apart.
 LEAP_SPACING = 4
+MAX_LEAP_RUN = 3
+# A branch followed downward stops when it climbs above RISE_LIMIT times its start (or the
+# ``ceiling`` given): near its start it may pass a fold above it (the Jenkins large-slip segment
+# from 0.1239 m rises to its fold at 0.1353 m first), while a neighbouring sheet reached past a
+# corner climbed to X = 6e6 m.
+RISE_LIMIT = 2.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,9 +174,10 @@ def _land(solve, x_stop: float, x_a: float, a, x_b: float, b, residual_tol: floa
 
 def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: float, *, control: ArcStep,
         force_floor: float, max_points: int, progress: Callable[[str], None] | None = None,
-        stop_when: Callable | None = None) -> MarchResult:
+        stop_when: Callable | None = None, ceiling: float | None = None) -> MarchResult:
     """Follow the curve through the converged ``first`` (at ``x_start``) past folds in X, until
-    the amplitude crosses ``x_stop``.
+    the amplitude crosses ``x_stop``; followed downward, it stops (``BOUNDARY``) above
+    ``ceiling`` (m; default ``RISE_LIMIT`` times ``x_start``).
 
     Each step predicts along the secant of the last two points in ``p = (ln X, ln omega,
     ln(F_1 + force_floor))`` by ``h`` (``force_floor`` > 0, N: below it force changes count as
@@ -191,16 +202,18 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
     notes = []
     up = x_stop >= x_start
     h = min(control.step, control.max_step)
-    last_leap = -LEAP_SPACING
+    last_leap, leap_run = -LEAP_SPACING, 0
+    top = RISE_LIMIT * x_start if ceiling is None else ceiling
     while True:
         if len(xs) >= max_points:
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.MAX_POINTS,
                                message=f"stopped after {max_points} points" + "".join(notes))
         if h < control.min_step:
-            # a corner is passed once; leaps one after another creep along a curve the steps
-            # cannot follow (Duffing next to its separatrix: 133 leaps of 1e-5 m, 160 s)
+            # a few corners in a row are passed; more creep along a curve the steps cannot follow
+            near = len(xs) - last_leap < LEAP_SPACING
+            leap_run = leap_run + 1 if near else 1
             leapt = (_leap(solve, amplitude, rs, ps, control, force_floor)
-                     if len(xs) > 1 and len(xs) - last_leap >= LEAP_SPACING else None)
+                     if len(xs) > 1 and leap_run <= MAX_LEAP_RUN else None)
             last_leap = len(xs)
             if leapt is None:
                 return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.STEP_TOO_SMALL,
@@ -257,13 +270,10 @@ def arc(solve: Callable, amplitude: Callable, first, x_start: float, x_stop: flo
         if len(xs) > 1 and _turn(p_new - ps[-1], d) > control.max_turn:
             h *= 0.5
             continue
-        if not up and x_new > x_start * (1.0 + 1e-9):
-            # a branch followed downward that climbs past its start has left the range it was
-            # asked for (on the Jenkins curve: a neighbouring sheet reached past a corner, which
-            # then climbed to X = 6e6 m)
+        if not up and x_new > top * (1.0 + 1e-9):   # RISE_LIMIT
             return MarchResult(amplitudes=tuple(xs), results=tuple(rs), stop=Status.BOUNDARY,
-                               message=f"the branch rose past its start X = {x_start:.6g} m (to "
-                                       f"{x_new:.6g} m) after X = {xs[-1]:.6g} m" + "".join(notes))
+                               message=f"the branch followed down from X = {x_start:.6g} m rose above "
+                                       f"{top:.6g} m (to {x_new:.6g} m) after X = {xs[-1]:.6g} m" + "".join(notes))
         if (x_new - x_stop) * (xs[-1] - x_stop) <= 0.0:
             land = _land(solve, x_stop, xs[-1], rs[-1], x_new, res, control.residual_tol)
             if land is None:
