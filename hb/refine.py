@@ -166,20 +166,22 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = 
         ref, why = _refine(solve, sol, mass, (N1, S1))
         if ref is None:
             break
-        est, how = relative_change(sol, ref, mass), f"hb at N_h = {sol.harmonics}, {sol.settings['n_samples']} samples"
+        N0, S0 = sol.harmonics, sol.settings["n_samples"]
+        est, how = relative_change(sol, ref, mass), f"the relative change to this orbit from hb at N_h = {N0} ({S0} samples"
         if resample:
             again, why = _resampled(solve, sol, S1)
             if again is None:
                 break
             est = {k: max(v, relative_change(sol, again, mass)[k]) for k, v in est.items()}
-            how += f" and at {S1} samples"
+            how += f", and re-solved at {S1}"
+        how += ")"
         if switching and steps:
-            f = (sol.harmonics / ref.harmonics) ** ENVELOPE_RATE
+            f = (N0 / N1) ** ENVELOPE_RATE
             est = {k: max(v, f * steps[-1][k]) for k, v in est.items()}
-            how += f"; at least (N_h ratio)^{ENVELOPE_RATE:g} times the step before's"
+            how += f", at least ({N0}/{N1})^{ENVELOPE_RATE:g} times the step before's"
         cand = replace(ref, error_estimate=est, settings={
-            **ref.settings, "error_estimate_method": f"the relative change from the step before ({how}) to this orbit: "
-                                                     "an upper estimate of its error where the error halves per step"})
+            **ref.settings, "error_estimate_method": how + ": an upper estimate of its error where the error halves "
+                                                           "per step"})
         steps.append({"harmonics": cand.harmonics, "n_samples": cand.settings["n_samples"], **est})
         if max(est.values()) <= tol:
             return _auto(cand, tol, steps, Status.CONVERGED, f"met at N_h = {cand.harmonics}")

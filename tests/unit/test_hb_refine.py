@@ -94,7 +94,7 @@ def test_auto_resamples_where_truncation_and_sampling_cancel():
     assert steps[1]["harmonics"] == 63 and steps[1]["omega"] > 1e-6   # the resampling saw it
     true_w, true_z = _true(a, s, system)
     assert true_w <= a.error_estimate["omega"] and true_z <= a.error_estimate["zeta"]
-    assert "samples" in a.settings["error_estimate_method"].split(":")[0]
+    assert "re-solved at 32768" in a.settings["error_estimate_method"]
 
 
 def test_auto_stops_at_the_first_step_when_it_meets_the_tolerance():
@@ -102,7 +102,7 @@ def test_auto_stops_at_the_first_step_when_it_meets_the_tolerance():
     assert a.converged and a.harmonics == 31 and a.stable is not None   # the refined orbit
     assert a.settings["harmonics_auto"]["outcome"] == "met at N_h = 31"
     assert len(a.settings["harmonics_auto"]["steps"]) == 1
-    assert " and at " not in a.settings["error_estimate_method"]   # a polynomial AFT is exact: no resampling
+    assert "re-solved" not in a.settings["error_estimate_method"]   # a polynomial AFT is exact: no resampling
 
 
 def test_auto_past_the_cap_is_not_converged_and_says_why():
