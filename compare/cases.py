@@ -16,7 +16,7 @@ solvers are then started from the hb solution of that match, so they converge to
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -365,30 +365,19 @@ def junction(stuck: Branch, large_down: Branch) -> tuple | None:
     return None
 
 
-def _below_start(branch: Branch, start: float) -> Branch:
-    """The downward branch up to where it first rises past its start amplitude: past a corner
-    (a slip interval nucleating at a fold) shooting's continuation can leap onto a neighbouring
-    sheet that climbs back up, genuine orbits but not the branch it was asked to follow."""
-    above = np.flatnonzero(branch.amplitude > start * (1.0 + 1e-9))
-    if above.size == 0:
-        return branch
-    k = int(above[0])
-    return replace(branch[:k], message=f"{branch.message}; cut at X1 = {branch.amplitude[k]:.4g} m, where it "
-                                       f"rose past its start {start:g} m (a neighbouring sheet)")
-
-
 def curve_branches(mod, system, *, guess=None, **kw) -> dict:
     """The branches of one solver module ``mod`` (``continuation`` with the keywords ``kw``): from
     the small-amplitude end upward ("stuck"), and from ``LARGE_SLIP_START`` (from the orbit
-    ``guess`` when given) down to the small end ("large_down", cut by :func:`_below_start`) and up
-    to the large end ("large_up")."""
+    ``guess`` when given) down to the small end ("large_down", stopped where it rises past its
+    start: past a corner, a slip interval nucleating at a fold, shooting's continuation can leap
+    onto a neighbouring sheet that climbs back up, genuine orbits but not the branch it was asked
+    to follow) and up to the large end ("large_up")."""
     lo, hi = amplitude_range(system)
     out = {"stuck": mod.continuation(system, start_amplitude=lo, stop_amplitude=hi, **kw)}
     extra = {} if guess is None else {"guess": guess}
-    for name, stop in (("large_down", lo), ("large_up", hi)):
-        out[name] = mod.continuation(system, start_amplitude=LARGE_SLIP_START, stop_amplitude=stop,
-                                     **kw, **extra)
-    out["large_down"] = _below_start(out["large_down"], LARGE_SLIP_START)
+    out["large_down"] = mod.continuation(system, start_amplitude=LARGE_SLIP_START, stop_amplitude=lo,
+                                         ceiling=LARGE_SLIP_START, **kw, **extra)
+    out["large_up"] = mod.continuation(system, start_amplitude=LARGE_SLIP_START, stop_amplitude=hi, **kw, **extra)
     return out
 
 
