@@ -36,9 +36,10 @@ than ``ENVELOPE_RATE``: at least ``(N / N')^5`` times the step before's (1/32 pe
 a rate above the fastest mean rates measured. With both guards every level of the grid of
 ``benchmarks/orbit_grid.py`` agrees with shooting within the estimate (``docs/findings.md``).
 
-The ladder ends at 255 harmonics, the bound of ``--harmonics``, or earlier when a solve exceeds the memory budget of ``systems.limits`` or does not converge. Then
-the last estimated orbit is returned with status ``TOLERANCE_NOT_MET`` (not converged: the
-accuracy asked for was not reached) and ``settings["message"]`` says why.
+The ladder ends at 255 harmonics, the bound of ``--harmonics``, or earlier when a solve exceeds
+the memory budget of ``systems.limits`` or does not converge. Then the last estimated orbit is
+returned with status ``TOLERANCE_NOT_MET`` (not converged: the accuracy asked for was not
+reached) and ``settings["message"]`` says why.
 """
 from __future__ import annotations
 
