@@ -57,11 +57,19 @@ def code_fingerprint(solver: str) -> str:
 
 
 def key(solver: str, parts: tuple) -> str:
-    """The store key of a curve: ``parts`` (hashable, bytes or reprs) and the code's fingerprint."""
+    """The store key of a curve: ``parts`` (a tuple of bytes, reprs and such tuples: the
+    in-process key of ``compare.orbits``) and the code's fingerprint."""
     h = hashlib.sha256(code_fingerprint(solver).encode())
-    for p in parts:
-        h.update(p if isinstance(p, bytes) else repr(p).encode())
+
+    def add(p):
+        if isinstance(p, tuple):
+            for q in p:
+                add(q)
+        else:
+            h.update(p if isinstance(p, bytes) else repr(p).encode())
         h.update(b"\0")
+
+    add(parts)
     return h.hexdigest()[:32]
 
 

@@ -142,11 +142,11 @@ def curve(solver: str, system, *, scenario: str = "baseline", harmonics: int = 1
         raise InputError(f"--solver {solver} has no continuation: it has no curve to list orbits on")
     lo, hi = amplitude_range(system)
     hi = max(hi, top or 0.0)
-    key = (solver, _content(system), scenario, harmonics, hi, repr(shaker))
+    key = curve_key(solver, system, scenario, harmonics, hi, shaker)
     hit = _CURVES.get(key)
     if hit is not None:
         return hit
-    stored = curve_store.key(solver, (solver, *_content(system), scenario, harmonics, hi, repr(shaker)))
+    stored = curve_store.key(solver, key)
     c = _stored(stored, solver, scenario)
     if c is not None:
         if announce:
@@ -185,6 +185,12 @@ def _stored(k: str, solver: str, scenario: str) -> Curve | None:
     header, up, down = got
     return Curve(solver=solver, scenario=scenario, harmonics=int(header["harmonics"]),
                  span=tuple(header["span"]), up=up, down=down, joined=bool(header["joined"]))
+
+
+def curve_key(solver: str, system, scenario: str, harmonics: int, top: float, shaker) -> tuple:
+    """What a curve depends on besides the code: the key of the process's cache and, hashed with
+    the code's fingerprint, of the store on disk."""
+    return (solver, _content(system), scenario, harmonics, top, repr(shaker))
 
 
 def _content(system) -> tuple:

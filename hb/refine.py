@@ -126,18 +126,19 @@ def _estimated(sol: PeriodicSolution, ref: PeriodicSolution, mass) -> PeriodicSo
     return replace(sol, error_estimate=est, settings={**sol.settings, "error_estimate_method": how})
 
 
-def _refine(solve: Solve, sol: PeriodicSolution, mass, to: tuple[int, int] | None = None
+def _refine(solve: Solve, sol: PeriodicSolution, to: tuple[int, int] | None = None
             ) -> tuple[PeriodicSolution | None, str]:
-    """``(refined orbit, "")`` at ``to`` = ``(N', S')`` (default :func:`refinement`), or
-    ``(None, why not)``."""
+    """``(sol's level solved at to = (N', S'), "")`` (default :func:`refinement`; at N' = N a
+    resampling), or ``(None, why not)``."""
     N1, S1 = to or refinement(sol.harmonics, int(sol.settings["n_samples"]))
+    what = (f"the resampling of N_h = {N1} to {S1} samples" if N1 == sol.harmonics
+            else f"the refinement to N_h = {N1} at {S1} samples")
     why = _too_large(sol.n_dof, N1, S1)
     if why:
-        return None, f"the refinement to N_h = {N1} at {S1} samples is too large ({why})"
+        return None, f"{what} is too large ({why})"
     ref = solve(N1, S1, sol)
     if not ref.converged:
-        return None, (f"the refinement to N_h = {N1} did not converge ({ref.status.value}"
-                      + (f": {ref.reason}" if ref.reason else "") + ")")
+        return None, (f"{what} did not converge ({ref.status.value}" + (f": {ref.reason}" if ref.reason else "") + ")")
     return ref, ""
 
 
@@ -147,7 +148,7 @@ def with_estimate(solve: Solve, sol: PeriodicSolution, mass) -> PeriodicSolution
     ``mass`` (kg, (n_dof, n_dof)) weighs the damping ratio."""
     if not sol.converged:
         return sol
-    ref, why = _refine(solve, sol, mass)
+    ref, why = _refine(solve, sol)
     return _estimated(sol, ref, mass) if ref is not None else not_estimated(sol, why)
 
 
@@ -164,14 +165,16 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = 
         if not sol.converged:
             break
         S1 = n_samples * (N1 + 1) // (AUTO_START + 1)
-        ref, why = _refine(solve, sol, mass, (N1, S1))
+        ref, failed = _refine(solve, sol, (N1, S1))
         if ref is None:
+            why = failed
             break
         N0, S0 = sol.harmonics, sol.settings["n_samples"]
         est, how = relative_change(sol, ref, mass), f"the relative change to this orbit from hb at N_h = {N0} ({S0} samples"
         if resample:
-            again, why = _resampled(solve, sol, S1)
+            again, failed = _refine(solve, sol, (sol.harmonics, S1))
             if again is None:
+                why = failed
                 break
             est = {k: max(v, relative_change(sol, again, mass)[k]) for k, v in est.items()}
             how += f", and re-solved at {S1}"
@@ -187,7 +190,6 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = 
         if max(est.values()) <= tol:
             return _auto(cand, tol, steps, Status.CONVERGED, f"met at N_h = {cand.harmonics}")
         best, sol = cand, ref
-        why = f"N_h = {LADDER[-1]} is its last step"
     if best is None:   # the first orbit failed, or could not be refined
         if not sol.converged:
             return _auto(sol, tol, steps, sol.status, f"the solve at N_h = {sol.harmonics} did not converge")
@@ -196,17 +198,6 @@ def solve_auto(solve: Solve, n_samples: int, tol: float, mass, resample: bool = 
     return _auto(best, tol, steps, Status.TOLERANCE_NOT_MET,
                  f"the estimate at N_h = {best.harmonics} is {e['omega']:.3g} in omega, {e['zeta']:.3g} in "
                  f"zeta, above the tolerance {tol:g}; the ladder ends: {why}")
-
-
-def _resampled(solve: Solve, sol: PeriodicSolution, S1: int) -> tuple[PeriodicSolution | None, str]:
-    """``sol``'s level re-solved at its harmonics and ``S1`` samples, or ``(None, why not)``."""
-    why = _too_large(sol.n_dof, sol.harmonics, S1)
-    if why:
-        return None, f"the resampling of N_h = {sol.harmonics} to {S1} samples is too large ({why})"
-    again = solve(sol.harmonics, S1, sol)
-    if not again.converged:
-        return None, f"the resampling of N_h = {sol.harmonics} to {S1} samples did not converge ({again.status.value})"
-    return again, ""
 
 
 def _auto(sol: PeriodicSolution, tol: float, steps: list, status: Status, outcome: str) -> PeriodicSolution:

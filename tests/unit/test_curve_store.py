@@ -41,13 +41,17 @@ def test_a_stored_curve_reads_back_exactly(store, monkeypatch):
 
 def test_the_key_follows_the_system_and_the_code(store, monkeypatch):
     a, b = make_system("duffing"), make_system("duffing", k_nl=-0.4)
-    parts = lambda s: ("hb", *orbits._content(s), "baseline", 15, 1.3, "None")
-    assert curve_store.key("hb", parts(a)) == curve_store.key("hb", parts(make_system("duffing")))
-    assert curve_store.key("hb", parts(a)) != curve_store.key("hb", parts(b))
-    assert curve_store.key("hb", parts(a)) != curve_store.key("shooting", parts(a))
-    before = curve_store.key("hb", parts(a))
+    def stored(solver, s, **kw):
+        args = dict(scenario="baseline", harmonics=15, top=1.3, shaker=None) | kw
+        return curve_store.key(solver, orbits.curve_key(solver, s, **args))
+
+    assert stored("hb", a) == stored("hb", make_system("duffing"))
+    assert stored("hb", a) != stored("hb", b)
+    assert stored("hb", a) != stored("shooting", a)
+    assert stored("hb", a) != stored("hb", a, harmonics=31) != stored("hb", a, top=1.4)
+    before = stored("hb", a)
     monkeypatch.setattr(curve_store, "code_fingerprint", lambda solver: "edited source")
-    assert curve_store.key("hb", parts(a)) != before
+    assert stored("hb", a) != before
 
 
 def test_off_unreadable_and_too_large_are_skipped(store, monkeypatch):
