@@ -41,7 +41,7 @@ from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .hill import hill
 from .laws import polynomial_degree
-from .monodromy import monodromy
+from .monodromy import monodromy, monodromy_ec, monodromy_epmc
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -379,28 +379,33 @@ def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, reso
 
 
 def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
-    """``sol`` with ``stable`` and ``floquet`` when it is a converged forced orbit (baseline,
-    MPPR). Smooth laws (every element ``polynomial`` or ``C1``): Hill's method (:mod:`hb.hill`).
-    A switching law, or a Hill matrix beyond ``hb.hill.MAX_SIZE``: the monodromy of hb's time
-    flow (:mod:`hb.monodromy`), which locates the switches as events: a slider's tangent
-    remembers its last slip (Hill's method does not apply), and a gap's kink leaves Hill's
-    matrix slowly converging Fourier coefficients (contact at X1 = 1 m, N_h = 15: moduli 0.8795
-    twice against shooting's 0.9083 and 0.8516; the monodromy 0.9076 and 0.8523). Both give the
-    verdict by :func:`hb.hill.verdict`, shooting's rule. ``settings["stability"]`` says which
-    method, or why there is none (EC couples the shaker's states, EPMC is autonomous); an
-    unconverged point is returned as it is."""
+    """``sol`` with ``stable`` and ``floquet`` when it is a converged orbit. Forced orbits
+    (baseline, MPPR) with smooth laws (every element ``polynomial`` or ``C1``): Hill's method
+    (:mod:`hb.hill`). A switching law, or a Hill matrix beyond ``hb.hill.MAX_SIZE``: the
+    monodromy of hb's time flow (:mod:`hb.monodromy`), which locates the switches as events: a
+    slider's tangent remembers its last slip (Hill's method does not apply), and a gap's kink
+    leaves Hill's matrix slowly converging Fourier coefficients (contact at X1 = 1 m, N_h = 15:
+    moduli 0.8795 twice against shooting's 0.9083 and 0.8516; the monodromy 0.9076 and 0.8523).
+    EC: the monodromy of the closed loop of structure, stinger, armature and coil
+    (:mod:`hb.closedloop`). EPMC: the monodromy of its autonomous flow, the time shift's
+    multiplier deflated (:func:`hb.monodromy.monodromy_epmc`). Each gives the verdict by
+    :func:`hb.hill.verdict`, shooting's rule. ``settings["stability"]`` says which method, or why
+    there is none (an integration of the flow failed); an unconverged point is returned as it
+    is."""
     if not sol.converged:
         return sol
-    if sol.scenario not in ("baseline", "mppr"):
-        why = "the shaker's states are not in hb's flow" if sol.scenario == "ec" else "an autonomous orbit"
-        return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}"})
     switching = [e.kind for e in system.elements if e.smooth == "switching"]
-    h = None if switching else hill(system, sol)
-    if h is not None:
-        return replace(sol, stable=h.stable, floquet=h.multipliers,
-                       settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
-    why = (f"switching element {', '.join(sorted(set(switching)))}" if switching else "Hill's matrix too large")
-    m = monodromy(system, sol)
+    if sol.scenario in ("ec", "epmc"):
+        why = ("the closed loop of structure, stinger, armature and coil" if sol.scenario == "ec"
+                        else "the EPMC's autonomous flow, the time shift deflated")
+        m = (monodromy_ec if sol.scenario == "ec" else monodromy_epmc)(system, sol)
+    else:
+        h = None if switching else hill(system, sol)
+        if h is not None:
+            return replace(sol, stable=h.stable, floquet=h.multipliers,
+                           settings={**sol.settings, "stability": "Hill's method", "hill_spread": h.spread})
+        why = f"switching element {', '.join(sorted(set(switching)))}" if switching else "Hill's matrix too large"
+        m = monodromy(system, sol)
     if m is None:
         return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}, and the time flow's "
                                       "integration from hb's orbit failed"})

@@ -50,14 +50,14 @@ STABLE_TOL = 1e-6
 MAX_SIZE = 600
 
 
-def verdict(mu) -> bool:
+def verdict(mu, tol: float = STABLE_TOL) -> bool:
     """The stability verdict of multipliers ``mu``, the rule of shooting's
     ``shooting.orbit.floquet.is_stable`` at its default ``stability_tol``: stable when every
-    ``|mu| <= 1 + STABLE_TOL``. A multiplier on the unit circle within the tolerance (a neutral
+    ``|mu| <= 1 + tol``. A multiplier on the unit circle within the tolerance (a neutral
     direction) counts as stable; the exact neutral directions of the model (a slider that never
     slips) are left out of ``mu`` by both solvers before the verdict."""
     mu = np.asarray(mu)
-    return bool(np.max(np.abs(mu), initial=0.0) <= 1.0 + STABLE_TOL)
+    return bool(np.max(np.abs(mu), initial=0.0) <= 1.0 + tol)
 
 
 @dataclass(frozen=True)

@@ -49,10 +49,14 @@ import numpy as np
 
 from systems.solution import PeriodicSolution
 
+from systems.shaker import ShakerParams
+
 from .basis import HBBasis
+from .closedloop import ClosedLoop
+from .epmc import Autonomous
 from .hill import verdict
 from .expflow import ExpFlow, steps_per_window
-from .timecheck import ATOL_FRACTION, BLOWUP, DOP853_NAME, forced_flow, integrator_for
+from .timecheck import ATOL_FRACTION, BLOWUP, DOP853_NAME, check_model, forced_flow, integrator_for, sampled_states
 from .timeflow import OK, TimeModel
 
 # The Craig-Bampton model of a large linear part keeps the fixed-interface modes below BAND x the
@@ -76,6 +80,15 @@ STEPS_PER_WINDOW = 16
 # smooth model (hb.timecheck.integrator_for) the exact derivative of hb.expflow's one-period map
 DIFFERENCES = f"central differences of {DOP853_NAME}"
 TANGENT = "the derivative of the exponential collocation's one-period map"
+# An autonomous orbit's time-shift multiplier 1 (MonodromyResult.time_shift)
+DEFLATED = "deflated: the multipliers of the Poincare map (hb.monodromy.deflated)"
+# An autonomous orbit is stable when every |mu| <= 1 + AUTONOMOUS_TOL. The conservative EPMC
+# orbits (SDOF, viscous damping: xi = c / m exactly) have the family's exact multiplier 1; along
+# hb's truncated orbit the differences give it to 2e-8 at Duffing X1 = 1 m, 2.3e-6 at 1.3 m (the
+# top of the preset range), 1.1e-5 at 1.4 m; near the separatrix the truncation shows (1.5 m:
+# 1.0012 at N_h = 15, 0.99999 at N_h = 31), the start state's error amplified by the map (|Phi|
+# ~ 474 there)
+AUTONOMOUS_TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -95,12 +108,16 @@ class MonodromyResult:
     dropped: tuple
     model: str
     method: str = DIFFERENCES
+    time_shift: str | None = None
 
     def settings(self) -> dict:
         """The record's ``settings["monodromy"]`` (JSON-serializable)."""
-        return dict(start_sample=self.start, windows=self.windows,
-                    clearance=self.margin if np.isfinite(self.margin) else None,
-                    neutral_sliders=list(self.dropped), model=self.model, method=self.method)
+        out = dict(start_sample=self.start, windows=self.windows,
+                   clearance=self.margin if np.isfinite(self.margin) else None,
+                   neutral_sliders=list(self.dropped), model=self.model, method=self.method)
+        if self.time_shift is not None:
+            out["time_shift"] = self.time_shift
+        return out
 
 
 def _directions(model: TimeModel):
@@ -144,9 +161,7 @@ def embedding(model: TimeModel, mode, fixed=()) -> tuple[np.ndarray, np.ndarray]
 def _model(system, sol: PeriodicSolution):
     """hb's time model of ``sol``, its states at the samples, their scales and the model's
     description."""
-    N = sol.harmonics
-    S = int(sol.settings["n_samples"])
-    basis = HBBasis(system.n_dof, N, S, bool(sol.settings.get("odd_only", False)))
+    basis = _record_basis(system.n_dof, sol)
     q = basis.from_record(sol.x_cos, sol.x_sin)
     force = basis.from_record(sol.f_cos, sol.f_sin)
     model, Y, scale, what, _ = forced_flow(system, basis, q, force, float(sol.omega), band=BAND, error=False)
@@ -156,8 +171,9 @@ def _model(system, sol: PeriodicSolution):
 class _Flow:
     """hb's orbit in the time flow: the samples' modes and clearances, and window Jacobians."""
 
-    def __init__(self, model, Y, scale, period: float, eps: float):
+    def __init__(self, model, Y, scale, period: float, eps: float, ignored=()):
         self.model, self.Y, self.scale, self.period, self.eps = model, Y, scale, period, eps
+        self.ignored = tuple(ignored)
         self.S = Y.shape[0]
         self.modes = model.modes_at(Y)
         self.clear = clearance(model, Y, scale, self.modes)
@@ -194,8 +210,8 @@ class _Flow:
         fails."""
         m, S = self.model, self.S
         ja, jb = a % S, b % S
-        E, keep_a = embedding(m, self.modes[ja], fixed)
-        _, keep_b = embedding(m, self.modes[jb], fixed)
+        E, keep_a = embedding(m, self.modes[ja], tuple(fixed) + self.ignored)
+        _, keep_b = embedding(m, self.modes[jb], tuple(fixed) + self.ignored)
         t0, t1 = a * self.period / S, b * self.period / S
         h = self.eps * self.scale[keep_a]
         J = np.empty((int(keep_b.sum()), E.shape[1]))
@@ -239,11 +255,110 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
     """Floquet multipliers of hb's forced orbit ``sol`` of ``system`` (module docstring); None
     when an integration of the flow fails."""
     model, Y, scale, what = _model(system, sol)
-    if integrator_for(model, sol.harmonics, float(sol.omega)) != DOP853_NAME:
-        tangent = _tangent(model, Y, scale, float(sol.omega), sol.harmonics, what)
+    return _floquet(model, Y, scale, float(sol.omega), sol.harmonics, what, eps=eps)
+
+
+def monodromy_ec(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyResult | None:
+    """Floquet multipliers of hb's EC orbit ``sol``: the monodromy of the closed loop of
+    :mod:`hb.closedloop` (structure, stinger, armature, coil), the coil's charge left out (its
+    exact multiplier 1); None when an integration fails."""
+    model, Y, scale, what, charge = _loop_model(system, sol)
+    return _floquet(model, Y, scale, float(sol.omega), sol.harmonics, what, eps=eps,
+                    ignored=() if charge is None else (charge,))
+
+
+def monodromy_epmc(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyResult | None:
+    """Floquet multipliers of hb's EPMC orbit ``sol``: the monodromy of its autonomous flow
+    (damping ``C - xi M``, no force; :class:`hb.epmc.Autonomous`), the time shift's multiplier 1
+    deflated (:func:`deflated`); None when an integration fails."""
+    basis = _record_basis(system.n_dof, sol)
+    q = basis.from_record(sol.x_cos, sol.x_sin)
+    flow = Autonomous.of(system, float(sol.settings["xi"]))
+    model, Y, scale, what, _ = forced_flow(flow, basis, q, np.zeros_like(q), float(sol.omega), band=BAND,
+                                           error=False)
+    return _floquet(model, Y, scale, float(sol.omega), sol.harmonics, what, eps=eps, autonomous=True)
+
+
+def deflated(Phi, scale) -> np.ndarray:
+    """The Jacobian of the Poincare map of an autonomous orbit's monodromy ``Phi`` (coordinates
+    of scales ``scale``): ``Q2^T Phi Q2`` on the complement of the flow direction ``v``, the
+    null vector of ``Phi - I`` (its smallest right singular vector, in scaled coordinates).
+    Its eigenvalues are the multipliers without the time shift's exact 1. Dropping the
+    eigenvalue nearest 1 instead fails on a conservative orbit (an EPMC with ``xi`` balancing a
+    viscous damping exactly): there the amplitude family makes 1 a Jordan block of size 2, whose
+    perturbed eigenvalues split as ``1 +- sqrt(noise)``; the Poincare map keeps the family's 1
+    as a simple eigenvalue, perturbed by the noise itself."""
+    D = np.asarray(scale, dtype=float)
+    P = Phi * D[None, :] / D[:, None]            # D^-1 Phi D
+    k = P.shape[0]
+    v = np.linalg.svd(P - np.eye(k))[2][-1]
+    Q = np.linalg.qr(np.column_stack([v, np.eye(k)]))[0]
+    Q2 = Q[:, 1:k]
+    return Q2.T @ P @ Q2
+
+
+def _record_basis(n_dof: int, sol: PeriodicSolution) -> HBBasis:
+    return HBBasis(n_dof, sol.harmonics, int(sol.settings["n_samples"]), bool(sol.settings.get("odd_only", False)))
+
+
+def _loop_model(system, sol: PeriodicSolution):
+    """``(model, Y, scale, description, charge)``: the closed loop of EC orbit ``sol`` in hb's
+    time flow (on the structure's Craig-Bampton model when :func:`hb.timecheck.check_model`
+    reduces it), hb's states at the samples, a scale per coordinate, and the charge's state
+    index (None without inductance).
+
+    The stinger deflection's scales are those of the stinger mode under the armature's largest
+    force term ``F`` (the coil's ``G i`` and the suspension's ``k_s1 x_a``, 1156 N each for
+    contact at X1 = 0.5 m, against a stinger force of 0.025 N): ``F / k_s2`` and
+    ``F / sqrt(k_s2 m_a)``, not the orbit's own ``u`` (6e-9 m there). A perturbation of the
+    structure by ``EPS`` of its scale rings the stinger mode at ~1e3 times the orbit's ``u'``,
+    which the orbit's scale would take for a blow-up (and for growth to split windows at); and
+    ``u''`` is the small difference of those forces, whose round-off (~``eps F / k_s2`` in
+    ``u``, 6e-20 m) DOP853's error estimate cannot go below: at ``1e-14`` of the orbit's ``u``
+    its steps shrink without end (2e6 steps for 1/16 of the period). At ``F / k_s2`` one period
+    takes 0.17 s."""
+    omega = float(sol.omega)
+    basis = _record_basis(system.n_dof, sol)
+    q = basis.from_record(sol.x_cos, sol.x_sin)
+    red, structure, what, _ = check_model(system, basis, q, omega, band=BAND, error=False)
+    xs = q if red is None else red.project(q)
+    loop = ClosedLoop.of(structure, ShakerParams(**sol.settings["shaker"]))
+    n = structure.n_dof
+    signal = {k: basis.from_record(c[:, None], s[:, None])[:, 0] for k, (c, s) in sol.signals.items()}
+    cols = [xs, (signal["armature"] - q[:, system.drive_dof])[:, None]]
+    if loop.charge is not None:         # q: the integral of the current, mean 0 (least squares)
+        cols.append(np.linalg.lstsq(omega * basis.derivative_matrix(), signal["current"], rcond=None)[0][:, None])
+    lb = HBBasis(loop.n_dof, basis.harmonics, basis.n_samples, basis.odd_only)
+    vq, orders = signal["voltage"], basis.orders
+    vc = np.array([vq[basis.cos_index(int(k))] for k in orders])
+    vs = np.array([vq[basis.sin_index(int(k))] for k in orders])
+    keep = (vc != 0.0) | (vs != 0.0)
+    model = TimeModel(loop, omega, orders[keep], vc[keep], vs[keep], drive=loop.drive)
+    Y, scale = sampled_states(model, lb, np.hstack(cols), omega)
+    m, s = loop.n_dof, loop.shaker
+    peak = np.max(np.abs(Y), axis=0)
+    x, v = np.max(peak[:n]), np.max(peak[m:m + n])
+    scale[:n], scale[m:m + n], scale[2 * m:] = x, v, x        # the structure's (and sliders')
+    force = np.abs(loop.K[n]) @ peak[:m] + np.abs(loop.C[n]) @ peak[m:2 * m]
+    scale[n], scale[m + n] = force / s.k_s2, force / np.sqrt(s.k_s2 * s.m_a)
+    for k in range(n + 1, m):                                  # the charge and current: their own
+        scale[k], scale[m + k] = peak[k], peak[m + k]
+    scale = np.where(scale > 0.0, scale, 1.0)
+    what = f"{what} closed by the shaker (stinger deflection{', coil charge' if loop.charge is not None else ''})"
+    return model, Y, scale, what, (None if loop.charge is None else int(loop.charge))
+
+
+def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: float = EPS, ignored=(),
+             autonomous: bool = False) -> MonodromyResult | None:
+    """The multipliers of hb's orbit ``Y`` in ``model``: the tangent of :mod:`hb.expflow` on a
+    stiff smooth model, else the central differences of the module docstring; the state indices
+    ``ignored`` (neutral coordinates) are no coordinates; ``autonomous``: the time shift deflated."""
+    if integrator_for(model, harmonics, omega) != DOP853_NAME:
+        tangent = _tangent(model, Y, scale, omega, harmonics, what, ignored, autonomous)
         if tangent is not None:
             return tangent
-    flow = _Flow(model, Y, scale, 2.0 * np.pi / float(sol.omega), eps)
+    ignored = tuple(int(i) for i in ignored)
+    flow = _Flow(model, Y, scale, 2.0 * np.pi / omega, eps, ignored)
     # sliders hb's march never moves: no coordinates, if the flow keeps them stuck too
     fixed = [s for u, _, s in _directions(model) if u[0] == "slider" and np.ptp(Y[:, s]) == 0.0
              and not np.any(flow.modes[:, model.slider.tolist().index(s)])]
@@ -255,7 +370,7 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
         Phi, starts, still = flow.product(j0, fixed)
     if Phi is None:
         return None
-    _, keep0 = embedding(model, flow.modes[j0], fixed)
+    _, keep0 = embedding(model, flow.modes[j0], tuple(fixed) + ignored)
     rows = np.flatnonzero(keep0)
     dropped = [s - model.i_w for s in fixed]
     # a slider the march moved but the flow kept stuck: its row of Phi is its unit row
@@ -270,18 +385,32 @@ def monodromy(system, sol: PeriodicSolution, *, eps: float = EPS) -> MonodromyRe
                 cut.append(c)
     keep = np.setdiff1d(np.arange(Phi.shape[0]), cut)
     Phi = Phi[np.ix_(keep, keep)]
-    mu = np.linalg.eigvals(Phi) if Phi.size else np.zeros(0, dtype=complex)
-    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    mu = _eigenvalues(Phi, scale[rows[keep]], autonomous)
     margin = float(min(flow.clear[a % flow.S] for a in starts))
-    return MonodromyResult(multipliers=mu, stable=verdict(mu), matrix=Phi, start=int(j0), windows=len(starts),
-                           margin=margin, dropped=tuple(sorted(dropped)), model=what)
+    return MonodromyResult(multipliers=mu, stable=_verdict(mu, autonomous), matrix=Phi, start=int(j0), windows=len(starts),
+                           margin=margin, dropped=tuple(sorted(dropped)), model=what,
+                           time_shift=DEFLATED if autonomous else None)
 
 
-def _tangent(model, Y, scale, omega: float, harmonics: int, what: str) -> MonodromyResult | None:
+def _verdict(mu, autonomous: bool) -> bool:
+    return verdict(mu, AUTONOMOUS_TOL) if autonomous else verdict(mu)
+
+
+def _eigenvalues(Phi, scale, autonomous: bool) -> np.ndarray:
+    """The multipliers of ``Phi`` sorted by decreasing modulus (``autonomous``: of its
+    :func:`deflated` map)."""
+    A = deflated(Phi, scale) if autonomous and Phi.size else Phi
+    mu = np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+def _tangent(model, Y, scale, omega: float, harmonics: int, what: str, ignored=(),
+             autonomous: bool = False) -> MonodromyResult | None:
     """The monodromy of a smooth model from sample 0 (shooting's ``tau = 0``): the derivative of
     :mod:`hb.expflow`'s map over one period (its steps as the time check's), no switches to
-    straddle and no sliders; None (the differences of DOP853 then) when a step's collocation
-    does not converge or the drive has no steady response."""
+    straddle and no sliders, the ``ignored`` state indices left out; None (the differences of
+    DOP853 then) when a step's collocation does not converge or the drive has no steady
+    response."""
     steps = steps_per_window(harmonics, 1)
     try:
         _, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
@@ -290,8 +419,8 @@ def _tangent(model, Y, scale, omega: float, harmonics: int, what: str) -> Monodr
         return None
     if outcome != OK:
         return None
-    Phi = phi[0]
-    mu = np.linalg.eigvals(Phi)
-    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
-    return MonodromyResult(multipliers=mu, stable=verdict(mu), matrix=Phi, start=0, windows=1, margin=np.inf,
-                           dropped=(), model=what, method=TANGENT)
+    keep = np.setdiff1d(np.arange(model.n_y), np.asarray(ignored, dtype=int))
+    Phi = phi[0][np.ix_(keep, keep)]
+    mu = _eigenvalues(Phi, scale[keep], autonomous)
+    return MonodromyResult(multipliers=mu, stable=_verdict(mu, autonomous), matrix=Phi, start=0, windows=1, margin=np.inf,
+                           dropped=(), model=what, method=TANGENT, time_shift=DEFLATED if autonomous else None)

@@ -51,12 +51,14 @@ MAX_PARAMETERS = 2              # a smooth unit's parameters at most
 
 class TimeModel:
     """The flow of ``system`` driven on its drive DOF by the force
-    ``mean + sum_k cos_k cos(orders_k omega t) + sin_k sin(orders_k omega t)`` (N).
+    ``mean + sum_k cos_k cos(orders_k omega t) + sin_k sin(orders_k omega t)`` (N), or along the
+    generalized force direction ``drive`` (n_dof,) when given (the shaker's voltage in
+    :mod:`hb.closedloop` acts on more than one coordinate).
 
     Each element enters through the units of its law (:func:`hb.laws.Law.units`): smooth terms
     evaluated pointwise, gaps and Jenkins sliders switching between modes."""
 
-    def __init__(self, system: System, omega: float, orders, cos, sin, mean: float = 0.0):
+    def __init__(self, system: System, omega: float, orders, cos, sin, mean: float = 0.0, drive=None):
         n = system.n_dof
         self.n, self.system = n, system
         units = [(e, u) for e in system.elements for u in law_of(e).units(e.parameters)]
@@ -70,7 +72,8 @@ class TimeModel:
         self.i_w = 2 * n
         self.n_y = 2 * n + sum(u[0] == "slider" for _, u in self.switching)
         self.Minv = np.linalg.inv(np.asarray(system.M, dtype=float))
-        drive = self._force_column(system.drive_dof)
+        drive = (self._force_column(system.drive_dof) if drive is None
+                 else self._image(np.asarray(drive, dtype=float)))
         self.freqs = np.asarray(orders, dtype=float) * omega
         self.Bc = np.outer(drive, np.asarray(cos, dtype=float))
         self.Bs = np.outer(drive, np.asarray(sin, dtype=float))
@@ -102,11 +105,15 @@ class TimeModel:
         self.par_a = np.array([u[1] if u[0] == "slider" else u[2] for _, u in self.switching])
         self.par_b = np.array([u[2] if u[0] == "slider" else 0.0 for _, u in self.switching])
 
+    def _image(self, force) -> np.ndarray:
+        """State-space image of the generalized force ``force`` (n,)."""
+        col = np.zeros(self.n_y)
+        col[self.n:2 * self.n] = self.Minv @ force
+        return col
+
     def _force_column(self, dof: int) -> np.ndarray:
         """State-space image of a unit force on DOF ``dof``."""
-        col = np.zeros(self.n_y)
-        col[self.n:2 * self.n] = self.Minv[:, dof]
-        return col
+        return self._image(np.eye(self.n)[dof])
 
     def _direction(self, e) -> np.ndarray:
         """``b_e`` (n,): the element's displacement is ``b_e . x``, its force acts along ``b_e``."""
@@ -118,9 +125,7 @@ class TimeModel:
 
     def _element_column(self, e) -> np.ndarray:
         """State-space image of a unit force of element ``e`` (``+1`` on dof, ``-1`` on dof2)."""
-        col = np.zeros(self.n_y)
-        col[self.n:2 * self.n] = self.Minv @ self._direction(e)
-        return col
+        return self._image(self._direction(e))
 
     def _matrices(self, active):
         """``(A, c)`` with the switching units ``active`` (closed / slipping) flagged 1."""
