@@ -29,8 +29,22 @@ scenario; the difference column costs two passes per iteration and, at ``FD_STEP
 essentially quadratic and does not move the converged point (the residual is exact).
 
 Every converged orbit is verified periodic in its whole state on the record pass
-(``shooting.orbit.periodicity``), as every shooting orbit. No Floquet multipliers are reported: the
-stability of an orbit of the artificially self-excited flow says nothing about the structure.
+(``shooting.orbit.periodicity``), as every shooting orbit.
+
+Stability: the Floquet multipliers of the periodic orbit of the self-excited autonomous flow at
+its converged ``xi`` (what NNM continuation codes report for the orbits of a conservative
+NNM), not of the structure under a drive: the last Newton iterate's monodromy in free
+coordinates (as the forced orbits'; the final update moves the point by less than
+``newton_tol``), with the time shift's multiplier 1 deflated (``shooting.orbit.floquet.deflated``).
+Its eigenvector, the flow direction ``f(y(0))``, is the omega column of the same pass: in
+``tau = omega t`` the state is ``y(tau) = phi_{tau / omega}(y(0))``, so
+``dy(2 pi)/domega = -(2 pi / omega^2) f(y(2 pi))``, the flow direction at the end of the orbit,
+at its start to the periodicity defect. Unlike the smallest singular vector of ``Phi - I`` it
+stays that direction where another multiplier is near 1 (a lightly damped mode, or the linear
+limit, where ``Phi -> I``). On a conservative orbit (a SDOF with viscous damping: ``xi = c/m``)
+the family's multiplier is then 1 to the integration error; a naive removal of the eigenvalue
+nearest 1 leaves ``1 +- 8e-6`` on the Duffing at X1 = 1.2 m (the Jordan block split by
+``sqrt`` of the error) and a false "unstable".
 """
 from __future__ import annotations
 
@@ -44,6 +58,7 @@ from systems.solution import PeriodicSolution, Status
 
 from ..engine.integrator import IntegratorOptions
 from ..plant.model import StructureModel, check_guess
+from .floquet import deflated
 from .period import prepared_map
 from ..plant.distance import defect
 from .periodicity import size_floor, structure_scales, tolerance
@@ -75,8 +90,9 @@ class EPMCPoint:
 class EPMCResult:
     """Outcome of :func:`solve`: the point, status, the record pass's residual (relative to the
     orbit's sizes: the full-state periodicity defect or the phase / amplitude conditions),
-    Newton iterations, the recorded coefficients (N + 1, n) (None when no record pass ran) and
-    the record pass's whole-state periodicity defect."""
+    Newton iterations, the recorded coefficients (N + 1, n) (None when no record pass ran), the
+    record pass's whole-state periodicity defect and the Floquet multipliers with the time
+    shift's deflated (n_free - 1 of them, decreasing modulus; None unless CONVERGED)."""
 
     point: EPMCPoint
     status: Status
@@ -85,6 +101,7 @@ class EPMCResult:
     x_cos: np.ndarray | None
     x_sin: np.ndarray | None
     periodicity: float
+    floquet: np.ndarray | None
 
 
 class _Flow:
@@ -137,6 +154,9 @@ def solve(model: StructureModel, amplitude: float, start: EPMCPoint, *, integrat
         R = np.concatenate([u[:ny][free] - y0[free], [c[1, d], c[2, d] - amplitude]])
         S = u[ny:].reshape(ny, n_par)
         Jy = np.concatenate([S[free, :ny + 1], c[[1, 2], sens]])
+        # the monodromy (free coordinates) and the flow direction dy(2pi)/domega of this
+        # iterate: at the converged one, the Floquet multipliers (module docstring)
+        mono, flow_dir = (S[free, :ny] if E is None else S[free, :ny] @ E), S[free, ny]
         if E is None:
             Jz = Jy[:, :ny] - np.eye(Jy.shape[0], ny)
         else:
@@ -172,16 +192,24 @@ def solve(model: StructureModel, amplitude: float, start: EPMCPoint, *, integrat
         if size <= newton_tol:
             status = Status.CONVERGED
             break
+    floquet = None
+    if status is Status.CONVERGED:
+        try:
+            floquet = deflated(mono, flow_dir)
+        except np.linalg.LinAlgError:
+            status = Status.NOT_FINITE
     return _record_pass(flow, model, amplitude, EPMCPoint(y0=y0, omega=omega, xi=xi), status, it,
-                        integrator, newton_tol)
+                        integrator, newton_tol, floquet)
 
 
-def _record_pass(flow, model, amplitude, point, status, iterations, integrator, newton_tol) -> EPMCResult:
-    """The record pass at ``point``: coefficients, residual and the whole-state periodicity."""
+def _record_pass(flow, model, amplitude, point, status, iterations, integrator, newton_tol,
+                 floquet) -> EPMCResult:
+    """The record pass at ``point``: coefficients, residual and the whole-state periodicity;
+    ``floquet`` is kept where the point stays CONVERGED."""
     n, d, N = model.n_dof, model.drive_dof, flow.harmonics
     if not (point.omega > 0.0 and np.isfinite(point.y0).all() and math.isfinite(point.xi)):
         return EPMCResult(point=point, status=status, residual=math.nan, iterations=iterations,
-                          x_cos=None, x_sin=None, periodicity=math.nan)
+                          x_cos=None, x_sin=None, periodicity=math.nan, floquet=None)
     (y0, _, _, u, c), ok = flow.run(point.y0, point.omega, point.xi, sensitivities=False, harmonics=N)
     x_cos = c[:N + 1, :n].copy()
     x_sin = np.concatenate([np.zeros((1, n)), c[N + 1:, :n]])
@@ -195,7 +223,8 @@ def _record_pass(flow, model, amplitude, point, status, iterations, integrator, 
     elif status is Status.CONVERGED and not dy <= tolerance(integrator.rtol, integrator.atol, newton_tol):
         status = Status.NOT_PERIODIC
     return EPMCResult(point=replace(point, y0=y0), status=status, residual=residual,
-                      iterations=iterations, x_cos=x_cos, x_sin=x_sin, periodicity=dy)
+                      iterations=iterations, x_cos=x_cos, x_sin=x_sin, periodicity=dy,
+                      floquet=floquet if status is Status.CONVERGED else None)
 
 
 def linear_start(system, model: StructureModel, amplitude: float, mode: int = 0) -> EPMCPoint:
