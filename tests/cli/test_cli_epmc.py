@@ -21,6 +21,12 @@ def test_solve_epmc_record_both_solvers(capsys):
         assert r["zeta_epmc_mode"] == pytest.approx(r["xi"] / (2.0 * r["omega"]), rel=1e-15)
         assert r["xi"] == pytest.approx(0.05, rel=1e-9)     # xi = c / m: EPMC = MPPR on SDOF
     assert recs[0]["zeta_epmc_mode"] == pytest.approx(recs[1]["zeta_epmc_mode"], rel=1e-10)
+    # shooting: the autonomous orbit's multipliers, the time shift's deflated: the conservative
+    # family's 1 (xi = c/m)
+    shot = recs[1]
+    assert shot["stable"] is True and len(shot["floquet"]) == 1
+    assert shot["floquet"][0] == pytest.approx([1.0, 0.0], abs=1e-8)
+    assert "deflated" in shot["settings"]["stability"]
     assert recs[0]["settings"]["time_check"] == "passed"
 
 

@@ -80,6 +80,9 @@ def test_continuation_matches_hb_points():
     b = shooting.continuation(system, scenario="epmc", start_amplitude=0.05, stop_amplitude=1.0)
     assert b.stop.ok and b.amplitude[-1] == pytest.approx(1.0, rel=1e-9)
     assert all(s.converged for s in b)
+    # every record's multiplier (tests/unit/test_shooting_epmc_stability.py): the conservative
+    # family's 1
+    assert all(s.stable is True and abs(s.floquet[0] - 1.0) <= 1e-8 for s in b)
     for s in b.solutions[:: max(1, len(b) // 4)]:
         h = hb.solve_point(system, amplitude=s.amplitude, scenario="epmc")
         assert abs(_zeta(s) - _zeta(h)) <= 1e-10 * _zeta(h)
