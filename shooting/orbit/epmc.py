@@ -43,7 +43,7 @@ at its start to the periodicity defect. Unlike the smallest singular vector of `
 stays that direction where another multiplier is near 1 (a lightly damped mode, or the linear
 limit, where ``Phi -> I``). On a conservative orbit (a SDOF with viscous damping: ``xi = c/m``)
 the family's multiplier is then 1 to the integration error; a naive removal of the eigenvalue
-nearest 1 leaves ``1 +- 8e-6`` on the Duffing at X1 = 1.2 m (the Jordan block split by
+nearest 1 leaves ``1 +- 7.6e-6`` on the Duffing at X1 = 1.2 m (the Jordan block split by
 ``sqrt`` of the error) and a false "unstable".
 """
 from __future__ import annotations

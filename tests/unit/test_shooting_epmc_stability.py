@@ -96,7 +96,7 @@ def test_linear_2dof_nonproportional_damping_closed_form(rtol, tol):
 def test_conservative_sdof_family_multiplier_is_one(name, X):
     """Viscous damping only: xi = c/m and the flow is conservative, so the family's multiplier is
     exactly 1 (a Jordan block with the time shift's). Measured: |mu - 1| <= 2e-10 (the last
-    iterate's xi); the eigenvalue nearest 1 of the undeflated monodromy is 1 +- 8e-6 on the
+    iterate's xi); the eigenvalue nearest 1 of the undeflated monodromy is 1 +- 7.6e-6 on the
     Duffing at 1.2 m."""
     system = make_system(name)
     s = _solve(system, X)
