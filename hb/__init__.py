@@ -9,8 +9,9 @@ autonomous nonlinear mode, scenario ``"epmc"``), :mod:`hb.timecheck` with
 :mod:`hb.timeflow` (the a-posteriori check of every converged point against a time integration
 of the equations of motion), :mod:`hb.refine` (the error estimate of a converged point, and
 ``harmonics="auto"``), :mod:`hb.hill` and :mod:`hb.monodromy` (the stability of every
-converged forced point: Hill's method for smooth laws, the monodromy of hb's time flow for
-switching ones; ``hb.api.with_stability``).
+converged point: Hill's method for smooth laws, the monodromy of hb's time flow for switching
+ones, for EC orbits on the closed loop of :mod:`hb.closedloop` and for EPMC orbits on the
+autonomous flow; ``hb.api.with_stability``).
 """
 from .api import HBOptions, continuation, solve_point
 from .arclength import ContinuationOptions, pseudo_arclength

@@ -40,6 +40,15 @@ shooting's (taken at ``tau = 0``) by such zeros only.
 
 The multipliers are the eigenvalues of ``Phi``, sorted by decreasing modulus; the verdict is the
 rule of :func:`hb.hill.verdict` (shooting's: every ``|mu| <= 1 + STABLE_TOL``).
+
+**EC and EPMC orbits.** An EC orbit's flow is the closed loop of :mod:`hb.closedloop` (structure,
+stinger deflection, coil charge; the charge's exact multiplier 1 left out, as shooting's state has
+no charge), with a scale per coordinate (:func:`_loop_model`). An EPMC orbit's flow is the
+autonomous one with damping ``C - xi M`` (:class:`hb.epmc.Autonomous`); its time shift's exact
+multiplier 1 is deflated (:func:`deflated`), and it is stable when every ``|mu| <= 1 +
+AUTONOMOUS_TOL``. Measured against shooting (tests/unit/test_hb_loop_stability.py): EC
+multipliers above 1e-3 equal to 1e-6; EPMC on duffing2dof to 1e-6, on Jenkins to hb's
+truncation (0.01 m, N_h = 15: 0.36507 against 0.36471; N_h = 63: 1.4e-5 apart).
 """
 from __future__ import annotations
 
@@ -230,6 +239,15 @@ class _Flow:
         growth = float(np.max(np.abs(J * self.scale[keep_a][None, :] / self.scale[keep_b][:, None]), initial=0.0))
         return J, growth, still
 
+    def ends(self, j0: int, last: int, rows):
+        """The flow's directions (its ``rows``) at hb's state at sample ``j0`` and where the
+        window from sample ``last`` to ``j0 + S`` ends (the product's last window)."""
+        m, S = self.model, self.S
+        t0, t1 = last * self.period / S, (j0 + S) * self.period / S
+        y1, _ = m.integrate(t0, t1, self.Y[last % S], self.scale, rtol=RTOL, atol=self.atol, blowup=BLOWUP,
+                            max_step=(t1 - t0) / STEPS_PER_WINDOW)
+        return m.rhs(j0 * self.period / S, self.Y[j0])[rows], m.rhs(t1, y1)[rows]
+
     def product(self, j0: int, fixed):
         """``(Phi, windows, still)`` over the period from ``j0``, windows split where the flow
         grows a perturbation beyond ``GROWTH``; Phi None when a run fails."""
@@ -279,20 +297,26 @@ def monodromy_epmc(system, sol: PeriodicSolution, *, eps: float = EPS) -> Monodr
     return _floquet(model, Y, scale, float(sol.omega), sol.harmonics, what, eps=eps, autonomous=True)
 
 
-def deflated(Phi, scale) -> np.ndarray:
-    """The Jacobian of the Poincare map of an autonomous orbit's monodromy ``Phi`` (coordinates
-    of scales ``scale``): ``Q2^T Phi Q2`` on the complement of the flow direction ``v``, the
-    null vector of ``Phi - I`` (its smallest right singular vector, in scaled coordinates).
-    Its eigenvalues are the multipliers without the time shift's exact 1. Dropping the
-    eigenvalue nearest 1 instead fails on a conservative orbit (an EPMC with ``xi`` balancing a
-    viscous damping exactly): there the amplitude family makes 1 a Jordan block of size 2, whose
-    perturbed eigenvalues split as ``1 +- sqrt(noise)``; the Poincare map keeps the family's 1
-    as a simple eigenvalue, perturbed by the noise itself."""
+def deflated(Phi, scale, start, end) -> np.ndarray:
+    """The Jacobian of the Poincare map of an autonomous orbit from its monodromy ``Phi``
+    (coordinates of scales ``scale``) and the flow directions ``start`` and ``end`` at the ends of
+    the integrated period: the return map to the section through the start normal to ``start``,
+    ``(I - end start^T / (start^T end)) Phi`` on that section (scaled coordinates). Its
+    eigenvalues are the multipliers without the time shift's exact 1.
+
+    Why not the eigenvalues of ``Phi`` without the one nearest 1: on a conservative orbit (an
+    EPMC with ``xi`` balancing a viscous damping exactly) the amplitude family makes 1 a Jordan
+    block of size 2, whose perturbed eigenvalues split as ``1 +- sqrt(noise)``. Why the flow at
+    both ends rather than an eigenvector of ``Phi``: hb's truncated orbit is not exactly periodic
+    in the flow, so one period from it does not close; the return map projects along the flow
+    where the trajectory ends (for a conservative 2-DOF flow it is exactly 1 however far the
+    start is from the orbit; Duffing X1 = 1.3 m, N_h = 15: 1 + 2.3e-6 by ``Phi``'s null vector)."""
     D = np.asarray(scale, dtype=float)
     P = Phi * D[None, :] / D[:, None]            # D^-1 Phi D
+    a, b = np.asarray(start) / D, np.asarray(end) / D
+    P = P - np.outer(b, a @ P) / (a @ b)
     k = P.shape[0]
-    v = np.linalg.svd(P - np.eye(k))[2][-1]
-    Q = np.linalg.qr(np.column_stack([v, np.eye(k)]))[0]
+    Q = np.linalg.qr(np.column_stack([a, np.eye(k)]))[0]
     Q2 = Q[:, 1:k]
     return Q2.T @ P @ Q2
 
@@ -385,7 +409,8 @@ def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: f
                 cut.append(c)
     keep = np.setdiff1d(np.arange(Phi.shape[0]), cut)
     Phi = Phi[np.ix_(keep, keep)]
-    mu = _eigenvalues(Phi, scale[rows[keep]], autonomous)
+    ends = flow.ends(j0, starts[-1], rows[keep]) if autonomous else None
+    mu = _eigenvalues(Phi, scale[rows[keep]], ends)
     margin = float(min(flow.clear[a % flow.S] for a in starts))
     return MonodromyResult(multipliers=mu, stable=_verdict(mu, autonomous), matrix=Phi, start=int(j0), windows=len(starts),
                            margin=margin, dropped=tuple(sorted(dropped)), model=what,
@@ -396,10 +421,10 @@ def _verdict(mu, autonomous: bool) -> bool:
     return verdict(mu, AUTONOMOUS_TOL) if autonomous else verdict(mu)
 
 
-def _eigenvalues(Phi, scale, autonomous: bool) -> np.ndarray:
-    """The multipliers of ``Phi`` sorted by decreasing modulus (``autonomous``: of its
-    :func:`deflated` map)."""
-    A = deflated(Phi, scale) if autonomous and Phi.size else Phi
+def _eigenvalues(Phi, scale, ends=None) -> np.ndarray:
+    """The multipliers of ``Phi`` sorted by decreasing modulus; with the flow directions
+    ``ends = (start, end)`` of an autonomous orbit, of its :func:`deflated` map."""
+    A = deflated(Phi, scale, *ends) if ends is not None and Phi.size else Phi
     mu = np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
@@ -413,14 +438,15 @@ def _tangent(model, Y, scale, omega: float, harmonics: int, what: str, ignored=(
     response."""
     steps = steps_per_window(harmonics, 1)
     try:
-        _, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
-                                                                            tangent=True)
+        y1, outcome, phi = ExpFlow(model, 2.0 * np.pi / (omega * steps)).run([0.0], Y[:1], steps, scale, BLOWUP,
+                                                                             tangent=True)
     except np.linalg.LinAlgError:             # no steady response to the drive
         return None
     if outcome != OK:
         return None
     keep = np.setdiff1d(np.arange(model.n_y), np.asarray(ignored, dtype=int))
     Phi = phi[0][np.ix_(keep, keep)]
-    mu = _eigenvalues(Phi, scale[keep], autonomous)
+    ends = (model.rhs(0.0, Y[0])[keep], model.rhs(2.0 * np.pi / omega, y1[0])[keep]) if autonomous else None
+    mu = _eigenvalues(Phi, scale[keep], ends)
     return MonodromyResult(multipliers=mu, stable=_verdict(mu, autonomous), matrix=Phi, start=0, windows=1, margin=np.inf,
                            dropped=(), model=what, method=TANGENT, time_shift=DEFLATED if autonomous else None)

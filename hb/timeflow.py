@@ -175,6 +175,14 @@ class TimeModel:
                 m[:, k] = np.where((np.abs(f) >= u[2] * (1.0 - tol)) & (f * dr > 0.0), np.sign(f), 0)
         return m
 
+    def rhs(self, t: float, y) -> np.ndarray:
+        """``y'`` at ``(t, y)`` in the mode of ``y`` (:meth:`mode_at`): the kernels' right-hand side."""
+        y = np.array(y, dtype=float)
+        A, c, out = np.empty((self.n_y, self.n_y)), np.empty(self.n_y), np.empty(self.n_y)
+        _assemble(self.mode_at(y), self.A0, self.c0, self.dA, self.dc, A, c)
+        _rhs(float(t), y, A, c, self.Bc, self.Bs, self.freqs, (self.sm_cols, self.sm_int, self.sm_par, self.n), out)
+        return out
+
     def integrate(self, t0: float, t1: float, y0, scale, *, rtol: float, atol, blowup: float, max_step: float):
         """Integrate from ``(t0, y0)`` to ``t1``. Returns ``(y1, outcome)`` (``OK``, ``DIVERGED``:
         a component beyond ``blowup`` scales, ``STEP_UNDERFLOW``, ``TOO_MANY_STEPS``)."""

@@ -77,14 +77,9 @@ def test_large_hill_matrix_falls_back_to_the_monodromy(monkeypatch):
     assert np.abs(_sorted(sol.floquet) - _sorted(ref.floquet)).max() < 1e-6
 
 
-def test_no_verdict_without_a_forced_orbit():
-    """EC (the shaker's states are not in hb's flow), EPMC (autonomous) and an unconverged point
-    carry none, and say why (the first two)."""
-    system = make_system("duffing")
-    ec = hb.solve_point(system, amplitude=0.5, scenario="ec")
-    epmc = hb.solve_point(system, amplitude=0.5, scenario="epmc")
-    assert ec.converged and ec.stable is None and ec.settings["stability"].startswith("not computed")
-    assert epmc.converged and epmc.stable is None and epmc.settings["stability"].startswith("not computed")
+def test_no_verdict_without_an_orbit():
+    """An unconverged point carries no verdict (EC and EPMC orbits do:
+    tests/unit/test_hb_loop_stability.py)."""
     failed = hb.solve_point(make_system("jenkins"), amplitude=0.05)
     assert failed.status is not Status.CONVERGED and failed.stable is None and failed.floquet is None
 
