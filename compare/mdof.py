@@ -37,6 +37,10 @@ MODES = 2
 # the shaker in the loop (hb's EC balance is not condensed: the 40-DOF beam's point takes
 # 0.3-1.4 s, its time check on the beam's Craig-Bampton model)
 EC_CASES = ("duffing2dof", "chain3_joint", "beam_cubic")
+# The lowest MAC of a forced orbit's fundamental shape against its mode's (the EPMC orbit at the
+# same drive amplitude) that is one mode: measured at least 0.97 over every case (beam_cubic EC
+# at 3 mm: the stinger's harmonics), 0.007 .. 0.02 for the fourth mode found there by a bad guess.
+SAME_MODE_MAC = 0.9
 
 
 @dataclass(frozen=True)
@@ -57,6 +61,33 @@ def _mac(a: np.ndarray, b: np.ndarray) -> float:
     return float(abs(a @ b) ** 2 / ((a @ a) * (b @ b)))
 
 
+def _shape(sol: PeriodicSolution) -> np.ndarray:
+    """The fundamental deflection shape (n_dof,), signed by the sine part."""
+    return np.hypot(sol.x_cos[1], sol.x_sin[1]) * np.sign(sol.x_sin[1])
+
+
+def _mode_of(hb, system: System, sol: PeriodicSolution, X: float) -> tuple[PeriodicSolution | None, str]:
+    """The EPMC orbit of the nonlinear mode that ``sol`` (a converged forced orbit) sits on, at its
+    drive amplitude ``X`` (m), and ``""``; or None and why there is none.
+
+    Newton starts from ``sol`` itself: the forced orbit is the mode's nearest known point (beam_cubic
+    at 3 mm: baseline omega 415.456 against the mode's 415.495 rad/s, MAC 0.99999; EC 379.67, MAC
+    0.973). Started from the mode at the previous amplitude instead (2 mm, 282.8 rad/s, across
+    the 3:1 internal resonance with the second mode, where the backbone folds twice between 1.5
+    and 2.65 mm), Newton wandered for 39-40 iterations to the fourth mode (5127 rad/s, zeta
+    0.00997 against the first mode's 0.00714), and whether it stopped there within the iteration
+    limit depended on the round-off of the BLAS's thread count. A result whose fundamental shape
+    is not the orbit's (MAC below :data:`SAME_MODE_MAC`) is another mode, never tabulated."""
+    mode = hb.solve_point(system, amplitude=X, scenario="epmc", guess=sol, **ORBIT_ONLY["hb"])
+    if not mode.converged:
+        return None, f"the epmc orbit did not converge ({mode.status.value})"
+    mac = _mac(_shape(mode), _shape(sol))
+    if mac < SAME_MODE_MAC:
+        return None, (f"the epmc orbit found (omega {mode.omega:.5g} rad/s) is another mode than the "
+                      f"{sol.scenario} orbit's (MAC {mac:.3f} of their fundamental shapes)")
+    return mode, ""
+
+
 def _sensor_view(sol: PeriodicSolution, sensors) -> PeriodicSolution:
     """The record at the sensor DOFs only (the drive DOF first among them)."""
     idx = list(sensors)
@@ -75,25 +106,25 @@ def study(name: str, system: System | None = None, scenario: str = "baseline") -
     phi_s = modes.phi[list(sensors), :MODES]
     hb = load("hb")
     rows, failed = [], []
-    guess = guess_m = None
+    guess = None
     for X in amplitudes:
-        sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, guess=g, **ORBIT_ONLY["hb"])
-                     for sc, g in ((scenario, guess), ("epmc", guess_m)))
-        if not (sol.converged and mode.converged):   # a step too far for the neighbour's guess
-            sol, mode = (hb.solve_point(system, amplitude=float(X), scenario=sc, **ORBIT_ONLY["hb"])
-                         for sc in (scenario, "epmc"))
-        if not (sol.converged and mode.converged):
-            bad = sol if not sol.converged else mode
-            failed.append(f"X1 = {X:g} m: the {bad.scenario} orbit did not converge ({bad.status.value})")
+        sol = hb.solve_point(system, amplitude=float(X), scenario=scenario, guess=guess, **ORBIT_ONLY["hb"])
+        if not sol.converged and guess is not None:   # a step too far for the neighbour's guess
+            sol = hb.solve_point(system, amplitude=float(X), scenario=scenario, **ORBIT_ONLY["hb"])
+        if not sol.converged:
+            failed.append(f"X1 = {X:g} m: the {scenario} orbit did not converge ({sol.status.value})")
             continue
-        guess, guess_m = sol, mode
+        guess = sol
+        mode, why = _mode_of(hb, system, sol, float(X))
+        if why:
+            failed.append(f"X1 = {X:g} m: {why}")
+            continue
         z = identify(sol, system)
         view = _sensor_view(sol, sensors)
-        psi = np.hypot(sol.x_cos[1], sol.x_sin[1]) * np.sign(sol.x_sin[1])
         rows.append(Row(amplitude=float(X), omega=sol.omega, epmc=z["epmc"], modal=z["modal"], frf=z["frf"],
                         frf_nc=zeta_frf(sol, phi=modes.phi, output_dof=nc),
                         epmc_s=zeta_epmc(view, phi=phi_s), modal_s=zeta_modal(view, phi=phi_s),
-                        mode=float(mode.settings["zeta_epmc_mode"]), mac=_mac(psi, phi1)))
+                        mode=float(mode.settings["zeta_epmc_mode"]), mac=_mac(_shape(sol), phi1)))
     return rows, failed
 
 
