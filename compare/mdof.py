@@ -10,7 +10,8 @@ For each amplitude of a structure's phase-resonance backbone (hb) this tabulates
   first ``MODES`` linear modes at them (experimental mass of Eq. 10, modal filter of Eq. 13),
   where the filter leaks the unmeasured modes;
 - ``mode``: the damping ratio of the nonlinear mode at the same drive amplitude, by the EPMC
-  backbone (``hb``, scenario ``epmc``: the reference the identifiers try to measure);
+  (``hb``, scenario ``epmc``: the reference the identifiers try to measure), solved from the
+  forced orbit of the row so that it is that orbit's mode (:func:`_mode_of`);
 - ``mac``: the MAC of the fundamental deflection shape against the first linear mode, the
   measure of how far the mode shape has changed.
 
