@@ -99,7 +99,8 @@ def _sensor_view(sol: PeriodicSolution, sensors) -> PeriodicSolution:
 
 def study(name: str, system: System | None = None, scenario: str = "baseline") -> tuple[list[Row], list[str]]:
     """The rows of preset ``name`` in ``scenario`` (``baseline`` or ``ec``: the default shaker)
-    and a line per amplitude that did not converge (``system``: overrides the preset)."""
+    and a line per amplitude without a row: an orbit did not converge, or the EPMC orbit found is
+    another mode than the forced orbit's (``system``: overrides the preset)."""
     amplitudes, nc, sensors = CASES[name]
     system = make_system(name) if system is None else system
     modes = system.linear_modes()
