@@ -41,7 +41,7 @@ from .arclength import ContinuationOptions, Reason, Stop, pseudo_arclength
 from .firstorder import first_order
 from .hill import hill
 from .laws import polynomial_degree
-from .monodromy import monodromy, monodromy_ec, monodromy_epmc
+from .monodromy import MAX_EXPLICIT_STEPS, monodromy, monodromy_ec, monodromy_epmc
 from .newton import solve_at
 from .ec import ECProblem
 from .condensed import CondensedResidual, retained_dofs
@@ -408,7 +408,8 @@ def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
         m = monodromy(system, sol)
     if m is None:
         return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}, and the time flow's "
-                                      "integration from hb's orbit failed"})
+                                      "integration from hb's orbit failed or would take more than "
+                                      f"{MAX_EXPLICIT_STEPS:.0e} explicit steps (hb.monodromy.explicit_steps)"})
     return replace(sol, stable=m.stable, floquet=m.multipliers,
                    settings={**sol.settings, "stability": f"monodromy of hb's time flow ({why})",
                              "monodromy": m.settings()})

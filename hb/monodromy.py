@@ -89,6 +89,13 @@ STEPS_PER_WINDOW = 16
 # smooth model (hb.timecheck.integrator_for) the exact derivative of hb.expflow's one-period map
 DIFFERENCES = f"central differences of {DOP853_NAME}"
 TANGENT = "the derivative of the exponential collocation's one-period map"
+# The differences are not integrated when one period would take more than MAX_EXPLICIT_STEPS
+# DOP853 steps (explicit_steps; DOP853 is stable for |h lambda| up to ~DOP853_BOUND on the real
+# axis): 2 * coordinates runs of it. The EC closed loop of contact with the sandia_50lbf shaker
+# needs ~1e4 (its fastest mode 9.4e3 rad/s); a shaker with a 2 ug armature (its stinger mode at
+# 4e7 rad/s) ~5e7, minutes per run
+MAX_EXPLICIT_STEPS = 2e5
+DOP853_BOUND = 6.0
 # An autonomous orbit's time-shift multiplier 1 (MonodromyResult.time_shift)
 DEFLATED = "deflated: the multipliers of the Poincare map (hb.monodromy.deflated)"
 # An autonomous orbit is stable when every |mu| <= 1 + AUTONOMOUS_TOL. The conservative EPMC
@@ -381,6 +388,8 @@ def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: f
         tangent = _tangent(model, Y, scale, omega, harmonics, what, ignored, autonomous)
         if tangent is not None:
             return tangent
+    if explicit_steps(model, omega) > MAX_EXPLICIT_STEPS:
+        return None
     ignored = tuple(int(i) for i in ignored)
     flow = _Flow(model, Y, scale, 2.0 * np.pi / omega, eps, ignored)
     # sliders hb's march never moves: no coordinates, if the flow keeps them stuck too
@@ -415,6 +424,17 @@ def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: f
     return MonodromyResult(multipliers=mu, stable=_verdict(mu, autonomous), matrix=Phi, start=int(j0), windows=len(starts),
                            margin=margin, dropped=tuple(sorted(dropped)), model=what,
                            time_shift=DEFLATED if autonomous else None)
+
+
+def explicit_steps(model, omega: float) -> float:
+    """DOP853 steps one period of ``model`` takes at least: its fastest linear mode (every
+    switching unit off, and every one on) times the period over the method's stability bound
+    ``DOP853_BOUND`` (a stiff mode far above the orbit sets the step, not the orbit)."""
+    n = model.n
+    fastest = 0.0
+    for A in (model.A0, model.A0 + model.dA.sum(axis=0)):
+        fastest = max(fastest, float(np.max(np.abs(np.linalg.eigvals(A[:2 * n, :2 * n])), initial=0.0)))
+    return fastest * 2.0 * np.pi / omega / DOP853_BOUND
 
 
 def _verdict(mu, autonomous: bool) -> bool:

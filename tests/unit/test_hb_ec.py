@@ -161,8 +161,10 @@ def test_soft_shaker_tends_to_the_baseline(name, X):
 
 @pytest.mark.parametrize("name", ["duffing", "contact", "jenkins"])
 def test_continuation_covers_the_paper_range(name):
+    """Coverage only: no stability (the closed loop's monodromy costs ~1 s a point on contact
+    and Jenkins: tests/unit/test_hb_loop_stability.py)."""
     system = make_system(name)
-    br = continuation(system, scenario="ec")
+    br = continuation(system, scenario="ec", stability=False)
     lo, hi = amplitude_range(system)
     assert br.stop is Status.TARGET_REACHED, br.message
     assert br.amplitude[0] == pytest.approx(lo) and br.amplitude[-1] == pytest.approx(hi)
