@@ -171,11 +171,12 @@ def lock_tolerances(args) -> dict:
 
 def _reference(system, run, shaker):
     """hb's backbone over the amplitudes the run reached, to plot the PLL points on (None when
-    nothing settled)."""
+    nothing settled); no stability verdicts (a line on a plot; with the shaker each costs a
+    closed-loop monodromy, ~1 s a point on contact)."""
     amps = [s.amplitude for s in run.branch]
     if not amps:
         return None
     lo = min(amplitude_range(system)[0], min(amps))
     hb = REGISTRY["hb"].load()
     return hb.continuation(system, scenario="ec" if shaker is not None else "baseline", shaker=shaker,
-                           start_amplitude=lo, stop_amplitude=1.05 * max(amps))
+                           start_amplitude=lo, stop_amplitude=1.05 * max(amps), stability=False)
