@@ -50,7 +50,8 @@ integrate its Craig-Bampton model (:mod:`systems.reduction`, the modes below tha
 from hb's orbit projected onto it. The model's own error, ``model_error``, is computed exactly
 per harmonic: the reduced model's response to the forces of hb's orbit, ``D_r(n w)^-1 T^T
 D(n w) psi_n``, against the projection of ``psi_n`` (scaled and summed as the estimate below).
-It is added to the floor and recorded, so the check is as sharp as the model is exact.
+It is added to the floor, with ``MODEL_MARGIN`` of itself to spare, and recorded, so the check is
+as sharp as the model is exact.
 
 Stiff smooth models (:func:`integrator_for`): the model of a large linear part is still stiff
 (the 40-element beam's keeps modes up to 9.7e4 rad/s), so without switching elements its windows
@@ -61,7 +62,7 @@ forces through 8 Gauss nodes per step), which agrees with DOP853 to ~2e-12 per w
 The rule (:func:`verdict`): a point is not CONVERGED when omega is not a positive finite
 frequency, when ``sample_check > SAMPLE_LIMIT``, when the integration diverges, or when
 ``time_defect > min(MARGIN * truncation_estimate + floor, CEILING)``, ``floor = FLOOR +
-N_h * step_tol + model_error``.
+N_h * step_tol + (1 + MODEL_MARGIN) model_error``.
 """
 from __future__ import annotations
 
@@ -100,6 +101,12 @@ CEILING = 0.5
 # floor = FLOOR + N_h * step_tol: the integrator (above, with a factor 5e3 to spare) plus what
 # Newton's step tolerance may leave in N_h harmonics, velocity-weighted.
 FLOOR = 1e-8
+# The model error is that of the reduced model's steady linear response to hb's forces; the
+# windows integrate the reduced model with the elements' forces, so their defect differs from it
+# by more than the floor: beam_cubic EPMC, defect - model_error from -7.4e-6 (3 mm, model error
+# 1.16e-4) to +1.6e-7 (0.774 mm, model error 3.0e-5, where the continuation stopped as "not an
+# orbit" at a defect 3.5e-9 over the limit). The floor takes this fraction of it to spare.
+MODEL_MARGIN = 0.1
 # Residual at twice the AFT samples above which the sampling has not converged: measured at
 # most 1.4e-4 (contact, N_h = 1) and 3e-8 .. 5e-6 at N_h = 15; round-off for the cubic law.
 SAMPLE_LIMIT = 1e-3
@@ -369,7 +376,8 @@ def check(system: System, basis, check_basis, q, force, omega: float, *, sample_
     model, Y, scale, what, model_error = forced_flow(system, basis, q, force, omega)
     defect, integrator = time_defect(model, Y, scale, omega, gcd(basis.n_samples, WINDOWS), basis.harmonics)
     return verdict(omega=omega, sample_check=sample_check, defect=defect, estimate=estimate,
-                   floor=floor + model_error, model=what, model_error=model_error, integrator=integrator)
+                   floor=floor + (1.0 + MODEL_MARGIN) * model_error, model=what, model_error=model_error,
+                   integrator=integrator)
 
 
 def record_entries(problem, z, status, verified: TimeCheck | None = None, reference: bool = False):

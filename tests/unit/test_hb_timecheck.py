@@ -283,3 +283,18 @@ def test_the_nonlinear_mode_of_a_beam_is_checked_on_its_reduced_flow():
     st = sol.settings
     assert sol.status is Status.CONVERGED and st["time_check_model"].startswith("its Craig-Bampton model")
     assert st["time_check_model_error"] == pytest.approx(st["time_defect"], rel=0.05)
+
+
+def test_a_reduced_models_error_is_taken_with_a_margin():
+    """beam_cubic EPMC at X1 = 0.774 mm: the Craig-Bampton model's error (3.0e-5) makes almost all
+    of the defect; the defect exceeds it by 1.6e-7, more than the floor's 1.6e-7 for hb's own
+    error, though the orbit is resolved (truncation estimate 2.6e-12). The continuation stopped
+    there as "not an orbit" before the margin on the model error."""
+    from hb.timecheck import MODEL_MARGIN
+
+    sol = hb.solve_point(make_system("beam_cubic"), amplitude=0.000773758, scenario="epmc", estimate=False,
+                         stability=False)
+    st = sol.settings
+    assert sol.converged, st.get("time_check")
+    assert st["time_defect"] > st["time_check_model_error"] + 1e-7
+    assert st["time_defect"] < (1.0 + MODEL_MARGIN) * st["time_check_model_error"]
