@@ -66,9 +66,11 @@ def test_ec_without_inductance():
 
 @pytest.mark.parametrize("name, X", [("jenkins", 0.005), ("jenkins", 0.01), ("duffing2dof", 0.1)])
 def test_ec_agrees_with_shooting(name, X):
-    """hb's closed loop against shooting's EC Floquet multipliers: equal (1e-6) where above 1e-3;
-    shooting's EC monodromy has a floor near 3e-4 (its other multipliers, 1.8e-4 .. 6e-4, where
-    hb has < 1e-6 and the linear limit 1.2e-9: test above)."""
+    """hb's closed loop against shooting's EC Floquet multipliers: equal (1e-6) where above 1e-3.
+    Below, shooting's EC monodromy is a forward difference of its period map (shooting.orbit.ec),
+    whose truncation leaves multipliers of 2e-4 .. 6e-4 whatever the integrator's tolerance,
+    where hb has < 1e-6 and the linear limit is 1.2e-9 (test above; shooting's fixed DOP853 step
+    itself damps that slowest root to 1.236e-9 per period)."""
     system = make_system(name)
     h = hb.solve_point(system, amplitude=X, scenario="ec", estimate=False)
     s = shooting.solve_point(system, amplitude=X, scenario="ec")
