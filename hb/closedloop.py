@@ -19,7 +19,7 @@ the potential ``x^T K x / 2 + k_s1 (x_d + u)^2 / 2 + k_s2 u^2 / 2``, the dissipa
 (``e`` the drive DOF's unit vector), driven by ``G_A v(t)`` on ``q``. Its ``u`` row is the
 armature's equation, the drive DOF's row minus it is the structure's, the ``q`` row the coil's.
 ``C_cl`` is not symmetric (the coil's gyroscopic ``+-G``), so the loop is no
-:class:`systems.System`; like :class:`hb.epmc.Autonomous` it offers what the time flow reads.
+:class:`systems.System`; like :class:`hb.epmc.Autonomous` it is a :class:`hb.timeflow.Flow`.
 
 The charge is neutral: nothing depends on ``q`` itself (no stiffness), so its column of the
 monodromy matrix is its unit column, an exact multiplier 1 that shooting's state (``x, v, u, u',
@@ -37,26 +37,18 @@ import numpy as np
 from systems.oscillators import System
 from systems.shaker import ShakerParams
 
+from .timeflow import Flow
+
 
 @dataclass(frozen=True)
-class ClosedLoop:
+class ClosedLoop(Flow):
     """The closed loop of the module docstring: ``M, C, K`` (n + 2 or, with ``L = 0``, n + 1),
     the structure's ``elements``, ``drive`` the voltage's generalized force per volt (n_dof,),
     ``charge`` the index of ``q`` (None when ``L = 0``), ``shaker`` what it was made of."""
 
-    name: str
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    elements: tuple
-    drive_dof: int
     drive: np.ndarray
     charge: int | None
     shaker: ShakerParams
-
-    @property
-    def n_dof(self) -> int:
-        return self.M.shape[0]
 
     @classmethod
     def of(cls, structure: System, shaker: ShakerParams) -> "ClosedLoop":

@@ -52,6 +52,7 @@ from .firstorder import first_order
 from .newton import solve_at
 from .residual import PhaseResonanceResidual
 from .timecheck import TimeCheck, check as check_orbit, record_entries
+from .timeflow import Flow
 
 # xi is measured against max(|xi|, XI_FLOOR omega): below it changes are absolute (zeta 5e-4),
 # so an undamped conservative system (xi = 0 on the whole branch) keeps a finite scale
@@ -121,24 +122,14 @@ class EPMCResidual:
 
 
 @dataclass(frozen=True)
-class Autonomous:
+class Autonomous(Flow):
     """The EPMC flow as the structure the time check integrates: damping ``C - xi M``, no
     force (:class:`systems.System` would refuse the indefinite damping matrix). ``structure``
     and ``xi`` are what it was made of, so that the check can reduce the structure
     (:func:`hb.timecheck.check_model`) and make the reduced model's flow (:meth:`reduced`)."""
 
-    name: str
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    elements: tuple
-    drive_dof: int
     structure: System
     xi: float
-
-    @property
-    def n_dof(self) -> int:
-        return self.M.shape[0]
 
     @classmethod
     def of(cls, system: System, xi: float) -> "Autonomous":

@@ -27,6 +27,8 @@ segment between switches is integrated at the method's order.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from scipy.integrate import DOP853
@@ -47,6 +49,24 @@ MAX_STEPS = 2_000_000
 # the kernels' switching unit codes (the smooth ones are hb.laws.SMOOTH_UNITS)
 SWITCHING = {"gap": 0, "slider": 1}
 MAX_PARAMETERS = 2              # a smooth unit's parameters at most
+
+
+@dataclass(frozen=True)
+class Flow:
+    """What :class:`TimeModel` reads of a :class:`systems.System`, for flows that are no
+    structure (a damping matrix a System refuses): the EPMC's ``C - xi M``
+    (:class:`hb.epmc.Autonomous`), the shaker's closed loop (:class:`hb.closedloop.ClosedLoop`)."""
+
+    name: str
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    elements: tuple
+    drive_dof: int
+
+    @property
+    def n_dof(self) -> int:
+        return self.M.shape[0]
 
 
 class TimeModel:
