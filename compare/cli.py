@@ -204,6 +204,11 @@ def _print_estimate(rec) -> None:
               + " and ".join(f"{k} ({_num(v, '.2e')})" for k, v in big.items()) + hint)
 
 
+# What "stable" is of, where it is not the structure under a fixed drive
+STABILITY_OF = {"ec": " (the closed loop with the shaker, voltage held)",
+                "epmc": " (the orbit of the EPMC's self-excited autonomous flow)"}
+
+
 def _print_solution(rec, why=""):
     """The human output of ``nfa solve``; ``why``: the failed solve's reason beyond its status."""
     z = rec["zeta"]
@@ -225,7 +230,8 @@ def _print_solution(rec, why=""):
     if z:
         print(f"  zeta: EPMC {z['epmc']:.10g}  modal {z['modal']:.10g}  FRF {z['frf']:.10g}")
     note = f"  ({rec['warnings']})" if "warnings" in rec else ""
-    print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}{note}")
+    of = STABILITY_OF.get(rec["scenario"], "")
+    print(f"  status: {rec['status']}  residual {rec['residual']:.3g}  stable {rec['stable']}{of}{note}")
     _print_estimate(rec)
     info = rec["settings"].get("pll_stability")
     if info is not None:
