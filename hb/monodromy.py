@@ -96,6 +96,8 @@ TANGENT = "the derivative of the exponential collocation's one-period map"
 # 4e7 rad/s) ~5e7, minutes per run
 MAX_EXPLICIT_STEPS = 2e5
 DOP853_BOUND = 6.0
+# The largest step |h lambda_max| the differences' integrations take (inside DOP853_BOUND)
+STIFF_STEP = 4.0
 # An autonomous orbit's time-shift multiplier 1 (MonodromyResult.time_shift)
 DEFLATED = "deflated: the multipliers of the Poincare map (hb.monodromy.deflated)"
 # An autonomous orbit is stable when every |mu| <= 1 + AUTONOMOUS_TOL. The conservative EPMC
@@ -190,6 +192,11 @@ class _Flow:
     def __init__(self, model, Y, scale, period: float, eps: float, ignored=()):
         self.model, self.Y, self.scale, self.period, self.eps = model, Y, scale, period, eps
         self.ignored = tuple(ignored)
+        # steps kept inside DOP853's stability region (STIFF_STEP): where a stiff mode sets the
+        # step, error control at its edge rejects most steps (the EC closed loop of contact at
+        # X1 = 0.5 m: one period in 2.2 s, 0.09 s with the bound, the same end state to 3e-14)
+        rate = fastest_rate(model)
+        self.stiff_step = STIFF_STEP / rate if rate > 0.0 else np.inf
         self.S = Y.shape[0]
         self.modes = model.modes_at(Y)
         self.clear = clearance(model, Y, scale, self.modes)
@@ -237,7 +244,7 @@ class _Flow:
             ends = []
             for sgn in (1.0, -1.0):
                 y1, outcome = m.integrate(t0, t1, self.Y[ja] + sgn * h[c] * E[:, c], self.scale, rtol=RTOL,
-                                          atol=self.atol, blowup=BLOWUP, max_step=(t1 - t0) / STEPS_PER_WINDOW)
+                                          atol=self.atol, blowup=BLOWUP, max_step=self.max_step(t0, t1))
                 if outcome != OK:
                     return None, np.inf, still
                 still = still and bool(np.all(y1[fixed] == self.Y[ja][fixed]))
@@ -246,13 +253,16 @@ class _Flow:
         growth = float(np.max(np.abs(J * self.scale[keep_a][None, :] / self.scale[keep_b][:, None]), initial=0.0))
         return J, growth, still
 
+    def max_step(self, t0: float, t1: float) -> float:
+        return min((t1 - t0) / STEPS_PER_WINDOW, self.stiff_step)
+
     def ends(self, j0: int, last: int, rows):
         """The flow's directions (its ``rows``) at hb's state at sample ``j0`` and where the
         window from sample ``last`` to ``j0 + S`` ends (the product's last window)."""
         m, S = self.model, self.S
         t0, t1 = last * self.period / S, (j0 + S) * self.period / S
         y1, _ = m.integrate(t0, t1, self.Y[last % S], self.scale, rtol=RTOL, atol=self.atol, blowup=BLOWUP,
-                            max_step=(t1 - t0) / STEPS_PER_WINDOW)
+                            max_step=self.max_step(t0, t1))
         return m.rhs(j0 * self.period / S, self.Y[j0])[rows], m.rhs(t1, y1)[rows]
 
     def product(self, j0: int, fixed):
@@ -426,15 +436,19 @@ def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: f
                            time_shift=DEFLATED if autonomous else None)
 
 
-def explicit_steps(model, omega: float) -> float:
-    """DOP853 steps one period of ``model`` takes at least: its fastest linear mode (every
-    switching unit off, and every one on) times the period over the method's stability bound
-    ``DOP853_BOUND`` (a stiff mode far above the orbit sets the step, not the orbit)."""
+def fastest_rate(model) -> float:
+    """The largest ``|lambda|`` (1/s) of ``model``'s linear modes, every switching unit off and
+    every one on."""
     n = model.n
-    fastest = 0.0
-    for A in (model.A0, model.A0 + model.dA.sum(axis=0)):
-        fastest = max(fastest, float(np.max(np.abs(np.linalg.eigvals(A[:2 * n, :2 * n])), initial=0.0)))
-    return fastest * 2.0 * np.pi / omega / DOP853_BOUND
+    return max(float(np.max(np.abs(np.linalg.eigvals(A[:2 * n, :2 * n])), initial=0.0))
+               for A in (model.A0, model.A0 + model.dA.sum(axis=0)))
+
+
+def explicit_steps(model, omega: float) -> float:
+    """DOP853 steps one period of ``model`` takes at least: its fastest linear mode times the
+    period over the method's stability bound ``DOP853_BOUND`` (a stiff mode far above the orbit
+    sets the step, not the orbit)."""
+    return fastest_rate(model) * 2.0 * np.pi / omega / DOP853_BOUND
 
 
 def _verdict(mu, autonomous: bool) -> bool:
