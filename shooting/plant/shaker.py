@@ -17,7 +17,7 @@ fastest eigenvalue: ``~2 pi |lambda_max| / (omega r_stab STABILITY_SAFETY)`` ste
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,6 +66,8 @@ class ShakerModel:
     structure: StructureModel
     shaker: ShakerParams
     system_name: str
+    # the stability radius in time (s) per tableau, computed once (fixed_step)
+    _radius: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def from_system(cls, system, shaker: ShakerParams) -> "ShakerModel":
@@ -140,8 +142,14 @@ class ShakerModel:
         return np.linalg.eigvals(A)
 
     def fixed_step(self, omega: float, tableau: str) -> float:
-        """Step in ``tau`` (module docstring): an integer number of steps per period."""
-        h = STABILITY_SAFETY * _stability_radius(tableau, self.linear_eigenvalues() / omega)
+        """Step in ``tau`` (module docstring): an integer number of steps per period. The
+        stability radius of the eigenvalues in time is computed once per tableau (a scan and
+        bisection, 44 ms: a quarter of an EC point's march when it was redone per period map);
+        in ``tau = omega t`` it is ``omega`` times that."""
+        r = self._radius.get(tableau)
+        if r is None:
+            r = self._radius[tableau] = _stability_radius(tableau, self.linear_eigenvalues())
+        h = STABILITY_SAFETY * omega * r
         return 2.0 * np.pi / np.ceil(2.0 * np.pi / h)
 
     def consistent_state(self, y0):

@@ -122,3 +122,13 @@ def test_march_steps_are_sized_by_the_amplitude_they_start_from(monkeypatch):
     assert np.all(x[1:] / x[:-1] <= 1 + ec_api.MAX_STEP_RATIO + 1e-12)
     # once the range's own step is the smaller, it rules (ShootingOptions.max_step of 5 m)
     assert np.diff(x).max() == pytest.approx(0.05 * (5.0 - 1e-3), rel=1e-12)
+
+
+@pytest.mark.parametrize("omega", [0.3, 0.95, 2.0])
+def test_fixed_step_from_the_radius_in_time(omega):
+    """The stability radius computed once in time and scaled by omega is the radius of the
+    eigenvalues in tau (bit for bit here), step count included."""
+    m = ShakerModel.from_system(make_system("duffing"), make_shaker())
+    direct = shaker.STABILITY_SAFETY * _stability_radius("DOP853", m.linear_eigenvalues() / omega)
+    assert m.fixed_step(omega, "DOP853") == pytest.approx(2.0 * np.pi / np.ceil(2.0 * np.pi / direct), rel=1e-13)
+    assert m.fixed_step(omega, "DOP853") == m.fixed_step(omega, "DOP853")
