@@ -371,18 +371,19 @@ def _solve_point(system, *, amplitude, force, voltage, scenario, harmonics, reso
                               harmonics=harmonics, shaker=shaker, guess=guess, options=options)
     if scenario == "epmc":
         check_epmc_inputs(None, None, None, force)
-        return solve_point_epmc(system, amplitude=check_level("amplitude", amplitude), harmonics=harmonics,
-                                guess=guess, options=options, settings=dict(_settings_of(options)))
-    if (amplitude is None) == (force is None):
+    elif (amplitude is None) == (force is None):
         raise InputError(f"give exactly one of amplitude or force, got amplitude={amplitude!r}, "
                          f"force={force!r}")
     red = _reduction(system, harmonics, options)
-    if red is not None:
+    if red is not None:     # the same Craig-Bampton model for forced orbits and the EPMC
         sol = _solve_point(red.system, amplitude=amplitude, force=force, voltage=None, scenario=scenario,
-                           harmonics=harmonics, resonant=resonant, shaker=None,
+                           harmonics=harmonics, resonant=resonant or None, shaker=None,
                            guess=None if guess is None else _project(red, guess),
                            options=replace(options, reduce=False))
         return _expand(red, sol, options)
+    if scenario == "epmc":
+        return solve_point_epmc(system, amplitude=check_level("amplitude", amplitude), harmonics=harmonics,
+                                guess=guess, options=options, settings=dict(_settings_of(options)))
     model = model_of(system)
     if amplitude is not None:
         amplitude = check_level("amplitude", amplitude)
@@ -465,18 +466,18 @@ def continuation(system, *, scenario="baseline", harmonics=15, resonant=None, sh
             raise InputError("guess applies to scenarios 'baseline' and 'mppr', not 'ec'")
         return continuation_ec(system, harmonics=harmonics, shaker=shaker, x0=x0, x1=x1,
                                options=options, progress=progress, max_points=max_points)
-    if scenario == "epmc":
-        return continuation_epmc(system, harmonics=harmonics, x0=x0, x1=x1, guess=guess, options=options,
-                                 settings=dict(_settings_of(options)), progress=progress,
-                                 max_points=max_points)
     red = _reduction(system, harmonics, options)
-    if red is not None:
-        br = continuation(red.system, scenario=scenario, harmonics=harmonics, resonant=resonant,
+    if red is not None:     # the same Craig-Bampton model for forced orbits and the EPMC
+        br = continuation(red.system, scenario=scenario, harmonics=harmonics, resonant=resonant or None,
                           start_amplitude=x0, stop_amplitude=x1, max_points=max_points,
                           options=replace(options, reduce=False), progress=progress,
                           guess=None if guess is None else _project(red, guess), ceiling=ceiling)
         return Branch(solutions=tuple(_expand(red, s, options) for s in br.solutions),
                       stop=br.stop, message=br.message)
+    if scenario == "epmc":
+        return continuation_epmc(system, harmonics=harmonics, x0=x0, x1=x1, guess=guess, options=options,
+                                 settings=dict(_settings_of(options)), progress=progress,
+                                 max_points=max_points)
     model = model_of(system)
     start = None if guess is None else _guess_from_solution(guess, model, resonant)
     out, first = _march_to(system, model, resonant, options, harmonics, x0, x1,

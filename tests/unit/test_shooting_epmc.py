@@ -118,3 +118,18 @@ def test_strongly_self_excited_jenkins():
     assert abs(_zeta(s) - _zeta(h63)) <= 3e-5 * _zeta(s) < abs(_zeta(s) - _zeta(h15)) <= 6e-3 * _zeta(s)
     b = shooting.continuation(system, scenario="epmc", options=tight)
     assert b.stop.ok and b.amplitude[-1] == pytest.approx(0.5, rel=1e-9)
+
+
+def test_large_linear_part_is_reduced_as_for_forced_orbits():
+    """beam_cubic (38 DOFs): the EPMC integrates the Craig-Bampton model the forced orbits use
+    (5 fixed-interface modes at N_h = 15; unreduced, minutes a point), within its truncation of hb
+    on the whole beam: omega 1.9e-6 (0.5 mm) and 8.1e-6 (2 mm), zeta 1.4e-6 and 1.1e-4."""
+    system = make_system("beam_cubic")
+    for X, tol_w, tol_z in ((5e-4, 1e-5, 1e-5), (2e-3, 3e-5, 3e-4)):
+        s = shooting.solve_point(system, amplitude=X, scenario="epmc")
+        h = hb.solve_point(system, amplitude=X, scenario="epmc", estimate=False, stability=False)
+        assert s.converged and h.converged and s.n_dof == system.n_dof
+        assert s.settings["reduction"]["method"] == "craig_bampton"
+        assert s.omega == pytest.approx(h.omega, rel=tol_w)
+        assert s.settings["zeta_epmc_mode"] == pytest.approx(h.settings["zeta_epmc_mode"], rel=tol_z)
+        assert s.stable is True
