@@ -348,7 +348,8 @@ def cmd_orbits(args) -> int:
             print(f"  {'branch':>6s} {'X1 [m]':>12s} {'omega [rad/s]':>14s} {'F1 [N]':>12s} {'zeta EPMC':>11s} "
                   f"{'zeta modal':>11s} {'zeta FRF':>11s} {'stable':>7s} {'PLL':>6s}  status")
         for r in recs:
-            z = r["zeta"] or {}
+            # an EPMC orbit has no force for the identifiers: its own modal damping under "zeta EPMC"
+            z = r["zeta"] or ({"epmc": r["zeta_epmc_mode"]} if r.get("zeta_epmc_mode") is not None else {})
             print(f"  {r['branch']:6d} {r['amplitude']:12.6g} {r['omega']:14.8g} {r['force_amplitude']:12.6g} "
                   f"{z.get('epmc', float('nan')):11.4g} {z.get('modal', float('nan')):11.4g} "
                   f"{z.get('frf', float('nan')):11.4g} {str(r['stable']):>7s} {str(r['pll_stable']):>6s}  {r['status']}")

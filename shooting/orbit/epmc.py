@@ -243,8 +243,15 @@ def linear_start(system, model: StructureModel, amplitude: float, mode: int = 0)
 
 def start_from(sol: PeriodicSolution, model: StructureModel) -> EPMCPoint:
     """An EPMC start from any record: its orbit, and its ``xi`` (an EPMC record's
-    ``settings["xi"]``, else that of its fundamental drive-point power)."""
+    ``settings["xi"]``, else that of its fundamental drive-point power). A shooting EPMC record
+    of an unreduced model starts from its own initial state (``settings["initial_state"]``):
+    the state rebuilt from 15 harmonics is ~1e-3 off on a Jenkins orbit, and a self-excited orbit
+    that amplifies a perturbation 2e3 times a period (X1 = 0.05 m) leaves Newton nowhere near it
+    (iteration limit, at 617 m)."""
     check_guess(sol, model)
+    y0 = sol.settings.get("initial_state") if sol.solver == "shooting" and sol.scenario == "epmc" else None
+    if y0 is not None and "reduction" not in sol.settings and len(y0) == model.n_y:
+        return EPMCPoint(y0=np.array(y0, dtype=float), omega=sol.omega, xi=float(sol.settings["xi"]))
     xi = sol.settings.get("xi") if sol.scenario == "epmc" else None
     if xi is None:
         d = sol.drive_dof

@@ -45,6 +45,7 @@ def _record(system, harmonics, settings, options, res: EPMCResult) -> PeriodicSo
     s = dict(settings, harmonics=harmonics, resonant=[], newton_iterations=res.iterations,
              xi=p.xi, zeta_epmc_mode=p.xi / (2.0 * p.omega), periodicity_defect=res.periodicity,
              xi_derivative=f"central finite difference, step {FD_STEP:g} relative",
+             initial_state=[float(v) for v in p.y0],
              normalization="drive-DOF X_1s", stability=STABILITY)
     stable = None if res.floquet is None else is_stable(res.floquet, options.stability_tol)
     zeros = np.zeros((harmonics + 1, n))

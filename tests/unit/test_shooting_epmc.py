@@ -133,3 +133,19 @@ def test_large_linear_part_is_reduced_as_for_forced_orbits():
         assert s.omega == pytest.approx(h.omega, rel=tol_w)
         assert s.settings["zeta_epmc_mode"] == pytest.approx(h.settings["zeta_epmc_mode"], rel=tol_z)
         assert s.stable is True
+
+
+def test_start_from_a_record_uses_its_initial_state():
+    """Jenkins X1 = 0.05 m (the self-excited orbit amplifies a perturbation ~2e3 times a period):
+    from a neighbouring record of the march, Newton converges at the level from the record's own
+    state; from the state rebuilt from its 15 harmonics it reaches the iteration limit."""
+    from dataclasses import replace
+
+    system = make_system("jenkins")
+    b = shooting.continuation(system, scenario="epmc", start_amplitude=0.001, stop_amplitude=0.06)
+    near = min(b.solutions, key=lambda s: abs(s.amplitude - 0.05))
+    assert near.settings["initial_state"] and abs(near.amplitude - 0.05) > 1e-6
+    s = shooting.solve_point(system, amplitude=0.05, scenario="epmc", guess=near)
+    assert s.converged and s.amplitude == pytest.approx(0.05, rel=1e-9)
+    rebuilt = replace(near, settings={k: v for k, v in near.settings.items() if k != "initial_state"})
+    assert not shooting.solve_point(system, amplitude=0.05, scenario="epmc", guess=rebuilt).converged
