@@ -43,6 +43,7 @@ from numba import njit
 
 from systems.errors import InputError
 from systems.generators import accurate_modes
+from systems.memo import by_content
 from systems.oscillators import System
 
 from .basis import HBBasis
@@ -82,23 +83,12 @@ class ModalReceptance:
         self._P = np.ascontiguousarray(np.einsum("im,jm->mij", phi_R, phi_R).reshape(-1, nR * nR))
 
     @classmethod
-    def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray, schur):
-        """The modal receptance of ``system`` if it reproduces ``schur(orders, omega, False)``
-        (the dense path) at the first and last of ``orders`` to ``MODAL_MATCH``, else None."""
+    def of(cls, system: System, R: np.ndarray, E: np.ndarray, orders: np.ndarray):
+        """The modal receptance of ``system`` if it reproduces the dense Schur complement at the
+        first and last of ``orders`` to ``MODAL_MATCH``, else None (memoized by content: it
+        does not depend on omega, and a backbone's points and a point's refinement ask again)."""
         M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-        try:
-            omega, phi = accurate_modes(M, K)
-        except InputError:
-            return None          # K singular: a free mode has no receptance at Omega = 0
-        modal = cls(omega**2, np.einsum("ir,ij,jr->r", phi, C, phi), phi[R], phi[E])
-        w1 = omega[0]
-        ends = orders[[0, -1]]      # the lowest order (at resonance: the worst) and the highest
-        with np.errstate(all="ignore"):
-            got = modal.orders(ends, w1, derivative=False)[1]
-        want = schur(ends, w1, derivative=False)[1]
-        scale = np.abs(want).max(axis=(1, 2))
-        ok = np.all(np.isfinite(got)) and np.all(np.abs(got - want).max(axis=(1, 2)) <= MODAL_MATCH * scale)
-        return modal if ok else None
+        return _checked_modal(M, C, K, R, E, np.asarray(orders)[[0, -1]])
 
     def orders(self, orders: np.ndarray, omega: float, derivative: bool):
         """``(None, D_c, dD_c/domega)`` stacked over ``orders`` (dD_c None without ``derivative``;
@@ -129,6 +119,23 @@ class ModalReceptance:
         return 1.0 / (self.omega2[None, :] - W * W + 1j * W * self.c[None, :])    # (orders, modes)
 
 
+@by_content
+def _checked_modal(M, C, K, R, E, ends) -> ModalReceptance | None:
+    """:meth:`ModalReceptance.of` for the matrices ``M, C, K`` and the orders ``ends``."""
+    try:
+        omega, phi = accurate_modes(M, K)
+    except InputError:
+        return None          # K singular: a free mode has no receptance at Omega = 0
+    modal = ModalReceptance(omega**2, np.sum(phi * (C @ phi), axis=0), phi[R], phi[E])
+    w1 = omega[0]            # the lowest order (at resonance: the worst) and the highest
+    with np.errstate(all="ignore"):
+        got = modal.orders(ends, w1, derivative=False)[1]
+    want = _schur(_split(M, C, K, R, E), ends, w1, derivative=False)[1]
+    scale = np.abs(want).max(axis=(1, 2))
+    ok = np.all(np.isfinite(got)) and np.all(np.abs(got - want).max(axis=(1, 2)) <= MODAL_MATCH * scale)
+    return modal if ok else None
+
+
 @njit(cache=True)
 def _modal_sums(omega2, c, P, orders, omega, derivative):
     """``H = sum_r P_r / den_r`` and (with ``derivative``) ``dH/domega = sum_r P_r d(1/den_r)/domega``
@@ -149,6 +156,41 @@ def _modal_sums(omega2, c, P, orders, omega, derivative):
                 for k in range(nk):
                     dH[o, k] += P[m, k] * sl
     return H, dH
+
+
+def _split(M, C, K, R, E) -> dict:
+    """The ``RR, RE, ER, EE`` blocks of ``M``, ``C``, ``K``."""
+    return {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
+            for name, a in (("M", M), ("C", C), ("K", K))}
+
+
+def _schur(blocks: dict, orders: np.ndarray, omega: float, derivative: bool):
+    """``(X, D_c, dD_c/domega)`` stacked over ``orders`` by the dense Schur complement of the
+    blocks of :func:`_split`."""
+    W = (orders * omega)[:, None, None]
+
+    def stiffness(block):   # D = K - W^2 M + i W C of one block, stacked over the orders
+        Mb, Cb, Kb = (blocks[name][block] for name in ("M", "C", "K"))
+        return Kb - W * W * Mb + 1j * W * Cb
+
+    DRR, DRE, DER, DEE = (stiffness(b) for b in range(4))
+    X = np.linalg.solve(DEE, DER)
+    Dc = DRR - DRE @ X
+    dDc = None
+    if derivative:
+        # M, C, K are symmetric, so D_RE = D_ER^T and Y = D_RE D_EE^-1 = X^T; with
+        # dD = -2 n W M + i n C per block: dD_c = dD_RR - P - P^T + X^T (dD_EE X), P = dD_RE X
+        n = orders[:, None, None]
+        Xt = np.swapaxes(X, 1, 2)
+
+        def slope_times(block, right):
+            Mb, Cb = blocks["M"][block], blocks["C"][block]
+            return n * (-2.0 * W * _real_times(Mb, right) + 1j * _real_times(Cb, right))
+
+        P = slope_times(1, X)
+        dRR = n * (-2.0 * W * blocks["M"][0] + 1j * blocks["C"][0])
+        dDc = dRR - P - np.swapaxes(P, 1, 2) + Xt @ slope_times(3, X)
+    return X, Dc, dDc
 
 
 def _reduced_system(system: System, R: np.ndarray) -> System:
@@ -190,7 +232,7 @@ class CondensedResidual:
         self._flat_mean = (self._mean * nx + self._mean.T).ravel()
         # ``modal``: the ModalReceptance (or None) of a residual of the same system, which does not
         # depend on the basis; by default computed and checked here
-        self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders(), self._schur)
+        self.modal = (ModalReceptance.of(system, R, self.E, self._basis_orders())
                       if isinstance(modal, str) else modal)
 
     def response(self, w: np.ndarray, f: np.ndarray) -> np.ndarray | None:
@@ -205,10 +247,8 @@ class CondensedResidual:
     @cached_property
     def _blocks(self) -> dict:
         """The ``RR, RE, ER, EE`` blocks of ``M``, ``C``, ``K`` (the dense path's)."""
-        R, E = self.R, self.E
-        mats = {name: np.asarray(getattr(self.system, name), dtype=float) for name in ("M", "C", "K")}
-        return {name: (a[np.ix_(R, R)], a[np.ix_(R, E)], a[np.ix_(E, R)], a[np.ix_(E, E)])
-                for name, a in mats.items()}
+        return _split(*(np.asarray(getattr(self.system, name), dtype=float) for name in ("M", "C", "K")),
+                      self.R, self.E)
 
     # --- layout (the retained DOFs') ------------------------------------------------------------
     @property
@@ -262,30 +302,7 @@ class CondensedResidual:
 
     def _schur(self, orders: np.ndarray, omega: float, derivative: bool):
         """``(X, D_c, dD_c/domega)`` stacked over ``orders`` by the dense Schur complement."""
-        W = (orders * omega)[:, None, None]
-
-        def stiffness(block):   # D = K - W^2 M + i W C of one block, stacked over the orders
-            Mb, Cb, Kb = (self._blocks[name][block] for name in ("M", "C", "K"))
-            return Kb - W * W * Mb + 1j * W * Cb
-
-        DRR, DRE, DER, DEE = (stiffness(b) for b in range(4))
-        X = np.linalg.solve(DEE, DER)
-        Dc = DRR - DRE @ X
-        dDc = None
-        if derivative:
-            # M, C, K are symmetric, so D_RE = D_ER^T and Y = D_RE D_EE^-1 = X^T; with
-            # dD = -2 n W M + i n C per block: dD_c = dD_RR - P - P^T + X^T (dD_EE X), P = dD_RE X
-            n = orders[:, None, None]
-            Xt = np.swapaxes(X, 1, 2)
-
-            def slope_times(block, right):
-                Mb, Cb = self._blocks["M"][block], self._blocks["C"][block]
-                return n * (-2.0 * W * _real_times(Mb, right) + 1j * _real_times(Cb, right))
-
-            P = slope_times(1, X)
-            dRR = n * (-2.0 * W * self._blocks["M"][0] + 1j * self._blocks["C"][0])
-            dDc = dRR - P - np.swapaxes(P, 1, 2) + Xt @ slope_times(3, X)
-        return X, Dc, dDc
+        return _schur(self._blocks, orders, omega, derivative)
 
     def _real(self, G: np.ndarray) -> np.ndarray:
         """The (n_x, n_x) real operator of the per-order complex blocks ``G`` (stacked as

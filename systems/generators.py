@@ -91,7 +91,7 @@ def accurate_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray
     mu, v = eigh(0.5 * (A + A.T))
     mu, v = mu[::-1], v[:, ::-1]
     phi = solve_triangular(Lk.T, v, lower=False)
-    phi = phi / np.sqrt(np.einsum("ir,ij,jr->r", phi, M, phi))
+    phi = phi / np.sqrt(np.sum(phi * (M @ phi), axis=0))   # BLAS: einsum of three operands loops (1 ms at n = 80)
     return 1.0 / np.sqrt(mu), phi
 
 

@@ -1,6 +1,8 @@
 """A content-keyed cache for pure functions of arrays: a point solve asks for the same modes of
 the same matrices several times (the condensed residuals at N_h and at the refinement, the
-Craig-Bampton models of their time checks and of the monodromy)."""
+Craig-Bampton models of their time checks and of the monodromy), and a backbone's points ask
+again. Only what does not depend on omega is cached (a backbone's points share nothing else);
+:func:`cache_clear` empties every cache, as a first point on a new structure finds them."""
 from __future__ import annotations
 
 from collections import OrderedDict
@@ -10,6 +12,8 @@ import numpy as np
 
 # entries kept per function (the most recently used)
 SIZE = 16
+# every memoized function's cache_clear
+_CLEARS = []
 
 
 def _key(a):
@@ -46,4 +50,11 @@ def by_content(fn):
         return value
 
     cached.cache_clear = cache.clear
+    _CLEARS.append(cache.clear)
     return cached
+
+
+def cache_clear() -> None:
+    """Empty the cache of every function memoized by :func:`by_content`."""
+    for clear in _CLEARS:
+        clear()

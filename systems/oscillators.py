@@ -21,6 +21,7 @@ import numpy as np
 from .elements import check_element
 from .errors import InputError, check_int, check_matrix
 from .limits import MAX_MAGNITUDE, MIN_MAGNITUDE
+from .memo import by_content
 
 
 @dataclass(frozen=True)
@@ -132,16 +133,24 @@ class System:
         return None if any(v is None for v in k) else self._plus_elements(k)
 
     def linear_modes(self) -> LinearModes:
-        """Modes of the small-amplitude (underlying linear) system."""
-        from scipy.linalg import eigh
+        """Modes of the small-amplitude (underlying linear) system (memoized by content: the
+        arrays are read-only)."""
+        return LinearModes(*_linear_modes(self.small_amplitude_stiffness(), np.asarray(self.M, dtype=float),
+                                          np.asarray(self.C, dtype=float)))
 
-        lam, phi = eigh(self.small_amplitude_stiffness(), self.M)
-        lam = np.clip(lam, 0.0, None)
-        omega = np.sqrt(lam)
-        phi = phi / np.sqrt(np.einsum("ir,ij,jr->r", phi, self.M, phi))
-        # sign convention: the largest entry of each shape is positive
-        signs = np.sign(phi[np.argmax(np.abs(phi), axis=0), np.arange(phi.shape[1])])
-        phi = phi * signs
-        with np.errstate(divide="ignore", invalid="ignore"):
-            zeta = np.einsum("ir,ij,jr->r", phi, self.C, phi) / (2.0 * omega)
-        return LinearModes(omega=omega, phi=phi, zeta=zeta)
+
+@by_content
+def _linear_modes(K0: np.ndarray, M: np.ndarray, C: np.ndarray):
+    """``(omega, phi, zeta)`` of :meth:`System.linear_modes`."""
+    from scipy.linalg import eigh
+
+    lam, phi = eigh(K0, M)
+    lam = np.clip(lam, 0.0, None)
+    omega = np.sqrt(lam)
+    phi = phi / np.sqrt(np.sum(phi * (M @ phi), axis=0))
+    # sign convention: the largest entry of each shape is positive
+    signs = np.sign(phi[np.argmax(np.abs(phi), axis=0), np.arange(phi.shape[1])])
+    phi = phi * signs
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zeta = np.sum(phi * (C @ phi), axis=0) / (2.0 * omega)
+    return omega, phi, zeta
