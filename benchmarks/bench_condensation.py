@@ -6,8 +6,8 @@ defaults): the Newton solve from the first-order guess (``_Problem.solve``: what
 shrinks) and the whole ``hb.solve_point``: that solve's time check (:mod:`hb.timecheck`), the
 error estimate (a second solve and check at 2 N_h + 1, :mod:`hb.refine`) and the stability
 (Hill's method on Duffing; the monodromy of the beam's Craig-Bampton model, whose Hill matrix
-is too large). The whole point is timed cold, the content-keyed caches of :mod:`systems.memo`
-(the modes) cleared before every call, as a first point on a new structure pays them; a
+is too large). The whole point is timed cold, every content-keyed cache of :mod:`systems.memo`
+(the omega-independent parts: modes, checked modal receptance) cleared before every call, as a first point on a new structure pays them; a
 backbone's later points reuse them (printed as "warm"). Target (issue 14): the condensed beam
 within 2x the Duffing point, printed for the Newton solve and for the whole point; the full
 (uncondensed) balance's costs are printed alongside.
@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from hb.api import HBOptions, _problem, solve_point
 from systems import CubicSpring, System, make_system
-from systems.generators import accurate_modes, beam, modal_damping
+from systems.generators import beam, modal_damping
+from systems.memo import cache_clear
 
 try:   # python -m benchmarks.NAME, or the script itself (run_all.py too)
     from ._timing import best
@@ -37,7 +38,7 @@ def beam_system(elements: int = 40) -> System:
 
 def _cold(fn):
     def run():
-        accurate_modes.cache_clear()
+        cache_clear()
         return fn()
     return run
 

@@ -358,20 +358,22 @@ def _run(U0, OBS_P, OE, OW, Eh, Wh, X, rows, par, limit, P_END, U1, tangent, PHI
                         for j in range(ny):
                             K[a, j] = D[i, 2 * m] * OE[i, 2 * m, j] + D[i, 2 * m + 1] * OE[i, 2 * m + 1, j]
                 _lu_solve(J, piv, K)
+                # S = Eh - Wh K, then P = S P; the products row by row, the inner loops over
+                # contiguous columns (the same sums in the same order, 2x faster than by columns)
                 for i in range(ny):
                     for j in range(ny):
-                        s = Eh[i, j]
-                        for a in range(nf):
-                            s -= Wh[i, a] * K[a, j]
-                        S[i, j] = s
+                        S[i, j] = Eh[i, j]
+                    for a in range(nf):
+                        f = Wh[i, a]
+                        for j in range(ny):
+                            S[i, j] -= f * K[a, j]
                 for i in range(ny):
                     for j in range(ny):
-                        s = 0.0
-                        for a in range(ny):
-                            s += S[i, a] * P[a, j]
-                        unew[j] = s
-                    for j in range(ny):
-                        PHI[w, i, j] = unew[j]
+                        PHI[w, i, j] = 0.0
+                    for a in range(ny):
+                        f = S[i, a]
+                        for j in range(ny):
+                            PHI[w, i, j] += f * P[a, j]
                 for i in range(ny):
                     for j in range(ny):
                         P[i, j] = PHI[w, i, j]

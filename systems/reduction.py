@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import InputError, check_int, check_positive
 from .generators import accurate_modes
+from .memo import by_content
 from .oscillators import System
 
 
@@ -81,24 +82,48 @@ def craig_bampton(system: System, *, modes: int | None = None, cutoff: float | N
     else:
         cutoff = check_positive("cutoff", cutoff)
     M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-    nR = R.size
-    if E.size:
-        try:
-            Psi = -np.linalg.solve(K[np.ix_(E, E)], K[np.ix_(E, R)])
-        except np.linalg.LinAlgError:
-            raise InputError("the structure held at its interface DOFs must be restrained "
-                             "(K_EE singular): no Craig-Bampton reduction") from None
-        omega, Phi = accurate_modes(M[np.ix_(E, E)], K[np.ix_(E, E)])
-        keep = modes if modes is not None else int(np.searchsorted(omega, cutoff, side="right"))
-    else:
-        Psi, omega, Phi, keep = np.zeros((0, nR)), np.zeros(0), np.zeros((0, 0)), 0
-    T = np.zeros((system.n_dof, nR + keep))
-    T[R, np.arange(nR)] = 1.0
-    T[np.ix_(E, np.arange(nR))] = Psi
-    T[np.ix_(E, np.arange(nR, nR + keep))] = Phi[:, :keep]
+    omega = _fixed_interface(M, K, R)[0]
+    keep = modes if modes is not None else int(np.searchsorted(omega, cutoff, side="right"))
+    T, Mr, Cr, Kr = _reduced(M, C, K, R, keep)
     local = {int(d): i for i, d in enumerate(R)}
     els = tuple(replace(e, dof=local[e.dof], dof2=None if e.dof2 is None else local[e.dof2])
                 for e in system.elements)
+    reduced = System(name=system.name, M=Mr, C=Cr, K=Kr, elements=els,
+                     drive_dof=local[system.drive_dof], response_dof=local[system.response_dof],
+                     parameters=dict(system.parameters), amplitude_range=system.amplitude_range)
+    dropped = float(omega[keep]) if keep < omega.size else float("inf")
+    return Reduction(full=system, system=reduced, T=T, interface=R, omega_kept=omega[:keep].copy(),
+                     omega_dropped=dropped)
+
+
+@by_content
+def _fixed_interface(M: np.ndarray, K: np.ndarray, R: np.ndarray):
+    """``(omega, Psi, Phi)``: the fixed-interface modes (rad/s, ascending; mass-normalized
+    shapes) and the static constraint modes of the interface ``R`` (module docstring); memoized
+    by content, as a point's time check and monodromy and a backbone's points ask again."""
+    E = np.setdiff1d(np.arange(M.shape[0]), R)
+    if not E.size:
+        return np.zeros(0), np.zeros((0, R.size)), np.zeros((0, 0))
+    try:
+        Psi = -np.linalg.solve(K[np.ix_(E, E)], K[np.ix_(E, R)])
+    except np.linalg.LinAlgError:
+        raise InputError("the structure held at its interface DOFs must be restrained "
+                         "(K_EE singular): no Craig-Bampton reduction") from None
+    omega, Phi = accurate_modes(M[np.ix_(E, E)], K[np.ix_(E, E)])
+    return omega, Psi, Phi
+
+
+@by_content
+def _reduced(M: np.ndarray, C: np.ndarray, K: np.ndarray, R: np.ndarray, keep: int):
+    """``(T, M_r, C_r, K_r)`` of the reduction keeping ``keep`` fixed-interface modes (memoized by
+    content)."""
+    _, Psi, Phi = _fixed_interface(M, K, R)
+    E = np.setdiff1d(np.arange(M.shape[0]), R)
+    nR = R.size
+    T = np.zeros((M.shape[0], nR + keep))
+    T[R, np.arange(nR)] = 1.0
+    T[np.ix_(E, np.arange(nR))] = Psi
+    T[np.ix_(E, np.arange(nR, nR + keep))] = Phi[:, :keep]
 
     def congruent(a):
         b = T.T @ a @ T
@@ -106,9 +131,4 @@ def craig_bampton(system: System, *, modes: int | None = None, cutoff: float | N
         b[np.abs(b) < 1e-300] = 0.0     # no denormal round-off (System bounds magnitudes)
         return b
 
-    reduced = System(name=system.name, M=congruent(M), C=congruent(C), K=congruent(K), elements=els,
-                     drive_dof=local[system.drive_dof], response_dof=local[system.response_dof],
-                     parameters=dict(system.parameters), amplitude_range=system.amplitude_range)
-    dropped = float(omega[keep]) if keep < omega.size else float("inf")
-    return Reduction(full=system, system=reduced, T=T, interface=R, omega_kept=omega[:keep].copy(),
-                     omega_dropped=dropped)
+    return T, congruent(M), congruent(C), congruent(K)
