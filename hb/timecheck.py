@@ -72,6 +72,7 @@ from math import gcd
 import numpy as np
 
 from systems.errors import InputError
+from systems.memo import by_content
 from systems.oscillators import System
 from systems.reduction import craig_bampton
 from systems.solution import Status
@@ -272,8 +273,15 @@ def integrator_for(model: TimeModel, harmonics: int, omega: float) -> str:
     not by the orbit), else ``DOP853_NAME``."""
     if not expflow.applies(model):
         return DOP853_NAME
-    fastest = float(np.max(np.abs(np.linalg.eigvals(model.A0[:2 * model.n, :2 * model.n]))))
+    fastest = fastest_mode(np.ascontiguousarray(model.A0[:2 * model.n, :2 * model.n]))
     return EXP_NAME if fastest > STIFF * harmonics * omega else DOP853_NAME
+
+
+@by_content
+def fastest_mode(A: np.ndarray) -> float:
+    """The largest eigenvalue modulus of ``A`` (1/s): a model's linear part, which does not
+    depend on omega (memoized by content: a point's check and monodromy, a backbone's points)."""
+    return float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
 
 
 def _psi(basis, q) -> tuple[np.ndarray, np.ndarray]:

@@ -63,19 +63,7 @@ class System:
         C = check_matrix("C", self.C, n)
         K = check_matrix("K", self.K, n)
         for label, a, strict in (("M", M, True), ("C", C, False), ("K", K, False)):
-            mags = np.abs(a[a != 0.0])
-            if mags.size and not (MIN_MAGNITUDE <= mags.min() and mags.max() <= MAX_MAGNITUDE):
-                raise InputError(f"{label} entries must be 0 or of magnitude in [{MIN_MAGNITUDE:g}, "
-                                 f"{MAX_MAGNITUDE:g}] (systems.limits), got {mags.min():g}..{mags.max():g}")
-            if not np.allclose(a, a.T, rtol=1e-12, atol=0.0):
-                raise InputError(f"{label} must be symmetric")
-            lam = np.linalg.eigvalsh(a).min()
-            scale = max(np.abs(a).max(), 1e-300)
-            if strict and lam <= 0.0:
-                raise InputError(f"{label} must be positive definite (a mass must be positive), "
-                                 f"smallest eigenvalue {lam!r}")
-            if not strict and lam < -1e-12 * scale:
-                raise InputError(f"{label} must be positive semi-definite, smallest eigenvalue {lam!r}")
+            _check_linear(label, a, strict)
         for a in (M, C, K):
             a.setflags(write=False)
         object.__setattr__(self, "M", M)
@@ -154,3 +142,24 @@ def _linear_modes(K0: np.ndarray, M: np.ndarray, C: np.ndarray):
     with np.errstate(divide="ignore", invalid="ignore"):
         zeta = np.sum(phi * (C @ phi), axis=0) / (2.0 * omega)
     return omega, phi, zeta
+
+
+@by_content
+def _check_linear(label: str, a: np.ndarray, strict: bool) -> bool:
+    """Raise ``InputError`` unless ``a``'s entries are 0 or of a bounded magnitude and ``a`` is
+    symmetric, positive definite (``strict``) or semi-definite. Memoized by content (a verdict
+    on the same matrix is the same; a point builds its reduced models' systems several times)."""
+    mags = np.abs(a[a != 0.0])
+    if mags.size and not (MIN_MAGNITUDE <= mags.min() and mags.max() <= MAX_MAGNITUDE):
+        raise InputError(f"{label} entries must be 0 or of magnitude in [{MIN_MAGNITUDE:g}, "
+                         f"{MAX_MAGNITUDE:g}] (systems.limits), got {mags.min():g}..{mags.max():g}")
+    if not np.allclose(a, a.T, rtol=1e-12, atol=0.0):
+        raise InputError(f"{label} must be symmetric")
+    lam = np.linalg.eigvalsh(a).min()
+    scale = max(np.abs(a).max(), 1e-300)
+    if strict and lam <= 0.0:
+        raise InputError(f"{label} must be positive definite (a mass must be positive), "
+                         f"smallest eigenvalue {lam!r}")
+    if not strict and lam < -1e-12 * scale:
+        raise InputError(f"{label} must be positive semi-definite, smallest eigenvalue {lam!r}")
+    return True
