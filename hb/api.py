@@ -24,6 +24,7 @@ with it to the truncation estimate (``settings["time_defect"]``, ``["truncation_
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -111,17 +112,23 @@ class _Problem:
                                  f"system {system.name!r} holds odd harmonics only (set odd_only=False)")
         removable = system.n_dof - retained_dofs(system).size
         condense = removable >= CONDENSE_MIN if options.condense is None else bool(options.condense)
-        # the sample check's residual, at twice the samples, condensed as the solve's is: the
-        # eliminated DOFs are linear, their balance exact at any sampling
         residual = CondensedResidual if condense and removable else PhaseResonanceResidual
         self.res = residual(system, self.basis, resonant)
-        check_basis = HBBasis(system.n_dof, harmonics, 2 * S, odd)
-        self.check = (CondensedResidual(system, check_basis, resonant, modal=self.res.modal)
-                      if residual is CondensedResidual else residual(system, check_basis, resonant))
+        self._check_args = HBBasis(system.n_dof, harmonics, 2 * S, odd), resonant
         K0 = system.small_amplitude_stiffness()
         self.k_abs, self.m_abs = float(np.abs(K0).max()), float(np.abs(system.M).max())
         self.i_amp = self.res.amplitude_index()
         self.i_force = self.res.force_index(1)
+
+    @cached_property
+    def check(self):
+        """The residual with twice the samples (the sample check and the truncation estimate's
+        basis), condensed as the solve's is (the eliminated DOFs are linear, their balance exact
+        at any sampling); made when first asked for: an error estimate's reference solve never is."""
+        basis, resonant = self._check_args
+        if isinstance(self.res, CondensedResidual):
+            return CondensedResidual(self.system, basis, resonant, modal=self.res.modal)
+        return PhaseResonanceResidual(self.system, basis, resonant)
 
     # --- scales -------------------------------------------------------------------------------
     def _amp(self, z) -> float:

@@ -83,9 +83,9 @@ class ExpFlow:
         cols = model.sm_cols                          # (ny, units)
         u = cols.shape[1]
         # the exact steady response to the drive: y_p(t) = Re(sum_k Y_k e^{i w_k t}) + y_c
-        eye = np.eye(ny)
-        self.Yk = np.array([np.linalg.solve(1j * w * eye - A, model.Bc[:, k] - 1j * model.Bs[:, k])
-                            for k, w in enumerate(model.freqs)]).reshape(-1, ny)
+        w = np.asarray(model.freqs, dtype=float)
+        rhs = (np.asarray(model.Bc) - 1j * np.asarray(model.Bs)).T            # (harmonics, ny)
+        self.Yk = np.linalg.solve(1j * w[:, None, None] * np.eye(ny) - A, rhs[:, :, None]).reshape(-1, ny)
         self.yc = -np.linalg.solve(A, model.c0) if np.any(model.c0 != 0.0) else np.zeros(ny)
         # the units' displacement and velocity rows: obs = R y, two rows per unit
         R = np.zeros((2 * u, ny))
