@@ -158,6 +158,26 @@ def test_tangent_is_the_derivative_of_the_map(beam_orbit):
     assert np.max(scaled) < 1e-6
 
 
+def test_tangent_over_steps_is_the_product_of_one_step_tangents(beam_orbit):
+    """The kernel's accumulated tangent (its products row by row) against the product, in numpy,
+    of one-step tangents along the same trajectory: round-off (each step's Newton converges to
+    1e-14 from a different start)."""
+    system, sol, p, q, fq, omega = beam_orbit
+    model, Y, scale, _, _ = forced_flow(system, p.basis, q, fq, omega, band=mono.BAND)
+    T = 2.0 * np.pi / omega
+    steps = 24
+    flow = ExpFlow(model, T / (16 * steps))
+    _, outcome, phi = flow.run([0.0], Y[:1], steps, scale, BLOWUP, tangent=True)
+    assert outcome == OK
+    y, P = Y[:1], np.eye(model.n_y)
+    for k in range(steps):
+        y, out, step = flow.run([k * flow.h], y, 1, scale, BLOWUP, tangent=True)
+        assert out == OK
+        P = step[0] @ P
+    scaled = np.abs(phi[0] - P) * scale[None, :] / scale[:, None]
+    assert np.max(scaled) < 1e-12 * max(1.0, np.max(np.abs(P) * scale[None, :] / scale[:, None]))
+
+
 def test_monodromy_agrees_with_the_differences_of_dop853(beam_orbit, monkeypatch):
     """The beam's multipliers from the tangent map and from DOP853's central differences (the
     path switching laws keep): within 1e-6 (measured 7.8e-9 on the 40-element beam)."""
