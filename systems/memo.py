@@ -5,6 +5,7 @@ again. Only what does not depend on omega is cached (a backbone's points share n
 :func:`cache_clear` empties every cache, as a first point on a new structure finds them."""
 from __future__ import annotations
 
+import hashlib
 from collections import OrderedDict
 from functools import wraps
 
@@ -14,10 +15,15 @@ import numpy as np
 SIZE = 16
 # every memoized function's cache_clear
 _CLEARS = []
+# An array of more bytes is keyed by a digest of them, not a copy: a structure's matrices are keys
+# of several caches (3000 DOFs: 72 MB each), and hashing them is nothing to what they key
+DIGEST_ABOVE = 1 << 16
 
 
 def _key(a):
     if isinstance(a, np.ndarray):
+        if a.nbytes > DIGEST_ABOVE:
+            return (a.dtype.str, a.shape, hashlib.blake2b(np.ascontiguousarray(a), digest_size=32).digest())
         return (a.dtype.str, a.shape, a.tobytes())
     return a
 

@@ -82,3 +82,17 @@ def test_a_failed_check_fails_again():
     for _ in range(2):
         with pytest.raises(InputError, match="K must be positive semi-definite"):
             System(name="t", M=np.eye(2), C=np.zeros((2, 2)), K=-np.eye(2))
+
+
+def test_large_arrays_are_keyed_by_a_digest():
+    """Above DIGEST_ABOVE bytes the key holds a digest, not a copy: equal content hits, one ulp
+    apart misses."""
+    calls = []
+    f = memo.by_content(lambda a: calls.append(1) or float(a.sum()))
+    a = np.random.default_rng(1).normal(size=(memo.DIGEST_ABOVE // 8 + 1,))
+    key = memo._key(a)
+    assert len(key[2]) == 32 and key == memo._key(a.copy())
+    b = a.copy()
+    b[7] = np.nextafter(b[7], np.inf)
+    f(a), f(a.copy()), f(b)
+    assert len(calls) == 2
