@@ -136,16 +136,21 @@ def test_switching_laws_keep_dop853():
     assert s.converged and s.settings["time_check_integrator"] == timecheck.DOP853_NAME
 
 
+def _window_tangent(beam_orbit, steps: int = 24):
+    """The beam orbit's monodromy model, its states and scales, the collocation over one of 16
+    windows in ``steps`` steps, and that window's tangent map."""
+    system, sol, p, q, fq, omega = beam_orbit
+    model, Y, scale, _, _ = forced_flow(system, p.basis, q, fq, omega, band=mono.BAND)
+    flow = ExpFlow(model, 2.0 * np.pi / omega / (16 * steps))
+    _, outcome, phi = flow.run([0.0], Y[:1], steps, scale, BLOWUP, tangent=True)
+    assert outcome == OK
+    return model, Y, scale, flow, steps, phi
+
+
 def test_tangent_is_the_derivative_of_the_map(beam_orbit):
     """The tangent map against central differences of the collocation's own map (step 1e-6 of
     each scale), over one window."""
-    system, sol, p, q, fq, omega = beam_orbit
-    model, Y, scale, _, _ = forced_flow(system, p.basis, q, fq, omega, band=mono.BAND)
-    T = 2.0 * np.pi / omega
-    steps = 24
-    flow = ExpFlow(model, T / (16 * steps))
-    _, outcome, phi = flow.run([0.0], Y[:1], steps, scale, BLOWUP, tangent=True)
-    assert outcome == OK
+    model, Y, scale, flow, steps, phi = _window_tangent(beam_orbit)
     fd = np.empty_like(phi[0])
     for c in range(model.n_y):
         h = 1e-6 * scale[c]
@@ -162,13 +167,7 @@ def test_tangent_over_steps_is_the_product_of_one_step_tangents(beam_orbit):
     """The kernel's accumulated tangent (its products row by row) against the product, in numpy,
     of one-step tangents along the same trajectory: round-off (each step's Newton converges to
     1e-14 from a different start)."""
-    system, sol, p, q, fq, omega = beam_orbit
-    model, Y, scale, _, _ = forced_flow(system, p.basis, q, fq, omega, band=mono.BAND)
-    T = 2.0 * np.pi / omega
-    steps = 24
-    flow = ExpFlow(model, T / (16 * steps))
-    _, outcome, phi = flow.run([0.0], Y[:1], steps, scale, BLOWUP, tangent=True)
-    assert outcome == OK
+    model, Y, scale, flow, steps, phi = _window_tangent(beam_orbit)
     y, P = Y[:1], np.eye(model.n_y)
     for k in range(steps):
         y, out, step = flow.run([k * flow.h], y, 1, scale, BLOWUP, tangent=True)
