@@ -416,7 +416,7 @@ def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
     if m is None:
         return replace(sol, settings={**sol.settings, "stability": f"not computed: {why}, and the time flow's "
                                       "integration from hb's orbit failed or would take more than "
-                                      f"{MAX_EXPLICIT_STEPS:.0e} explicit steps (hb.monodromy.explicit_steps)"})
+                                      f"{MAX_EXPLICIT_STEPS:.0e} explicit steps (hb.monodromy.MAX_EXPLICIT_STEPS)"})
     return replace(sol, stable=m.stable, floquet=m.multipliers,
                    settings={**sol.settings, "stability": f"monodromy of hb's time flow ({why})",
                              "monodromy": m.settings()})

@@ -90,8 +90,8 @@ STEPS_PER_WINDOW = 16
 DIFFERENCES = f"central differences of {DOP853_NAME}"
 TANGENT = "the derivative of the exponential collocation's one-period map"
 # The differences are not integrated when one period would take more than MAX_EXPLICIT_STEPS
-# DOP853 steps (explicit_steps; DOP853 is stable for |h lambda| up to ~DOP853_BOUND on the real
-# axis): 2 * coordinates runs of it. The EC closed loop of contact with the sandia_50lbf shaker
+# DOP853 steps (the fastest mode's rate times the period over DOP853_BOUND: DOP853 is stable for
+# |h lambda| up to ~DOP853_BOUND on the real axis): 2 * coordinates runs of it. The EC closed loop of contact with the sandia_50lbf shaker
 # needs ~1e4 (its fastest mode 9.4e3 rad/s); a shaker with a 2 ug armature (its stinger mode at
 # 4e7 rad/s) ~5e7, minutes per run
 MAX_EXPLICIT_STEPS = 2e5
@@ -189,13 +189,13 @@ def _model(system, sol: PeriodicSolution):
 class _Flow:
     """hb's orbit in the time flow: the samples' modes and clearances, and window Jacobians."""
 
-    def __init__(self, model, Y, scale, period: float, eps: float, ignored=()):
+    def __init__(self, model, Y, scale, period: float, eps: float, ignored=(), rate: float = 0.0):
         self.model, self.Y, self.scale, self.period, self.eps = model, Y, scale, period, eps
         self.ignored = tuple(ignored)
-        # steps kept inside DOP853's stability region (STIFF_STEP): where a stiff mode sets the
-        # step, error control at its edge rejects most steps (the EC closed loop of contact at
-        # X1 = 0.5 m: one period in 2.2 s, 0.09 s with the bound, the same end state to 3e-14)
-        rate = fastest_rate(model)
+        # steps kept inside DOP853's stability region at the fastest rate ``rate`` (1/s;
+        # STIFF_STEP): where a stiff mode sets the step, error control at its edge rejects most
+        # steps (the EC closed loop of contact at X1 = 0.5 m: one period in 2.2 s, 0.09 s with the
+        # bound, the same end state to 3e-14)
         self.stiff_step = STIFF_STEP / rate if rate > 0.0 else np.inf
         self.S = Y.shape[0]
         self.modes = model.modes_at(Y)
@@ -398,10 +398,11 @@ def _floquet(model, Y, scale, omega: float, harmonics: int, what: str, *, eps: f
         tangent = _tangent(model, Y, scale, omega, harmonics, what, ignored, autonomous)
         if tangent is not None:
             return tangent
-    if explicit_steps(model, omega) > MAX_EXPLICIT_STEPS:
+    rate = fastest_rate(model)
+    if rate * 2.0 * np.pi / omega / DOP853_BOUND > MAX_EXPLICIT_STEPS:    # steps a period takes at least
         return None
     ignored = tuple(int(i) for i in ignored)
-    flow = _Flow(model, Y, scale, 2.0 * np.pi / omega, eps, ignored)
+    flow = _Flow(model, Y, scale, 2.0 * np.pi / omega, eps, ignored, rate)
     # sliders hb's march never moves: no coordinates, if the flow keeps them stuck too
     fixed = [s for u, _, s in _directions(model) if u[0] == "slider" and np.ptp(Y[:, s]) == 0.0
              and not np.any(flow.modes[:, model.slider.tolist().index(s)])]
@@ -442,13 +443,6 @@ def fastest_rate(model) -> float:
     n = model.n
     return max(float(np.max(np.abs(np.linalg.eigvals(A[:2 * n, :2 * n])), initial=0.0))
                for A in (model.A0, model.A0 + model.dA.sum(axis=0)))
-
-
-def explicit_steps(model, omega: float) -> float:
-    """DOP853 steps one period of ``model`` takes at least: its fastest linear mode times the
-    period over the method's stability bound ``DOP853_BOUND`` (a stiff mode far above the orbit
-    sets the step, not the orbit)."""
-    return fastest_rate(model) * 2.0 * np.pi / omega / DOP853_BOUND
 
 
 def _verdict(mu, autonomous: bool) -> bool:

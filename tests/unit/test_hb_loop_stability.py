@@ -118,3 +118,15 @@ def test_epmc_agrees_with_shooting(name, X, harmonics, rel):
     mh, ms = _moduli(h), _moduli(s)
     k = min(mh.size, ms.size)
     assert mh[:k] == pytest.approx(ms[:k], rel=rel, abs=1e-9)
+
+
+def test_no_differences_where_a_period_takes_too_many_explicit_steps():
+    """A 0.2 mg armature on the 4e6 N/m stinger (its mode at ~4e6 rad/s) on the contact law (no
+    exponential collocation): one period would take ~3e6 DOP853 steps, so the record says why it
+    has no verdict instead of integrating for minutes."""
+    from hb.monodromy import MAX_EXPLICIT_STEPS
+
+    shaker = make_shaker(m_a=0.227e-6, k_s1=2312.0e-6, c_s1=20.0e-6, G=30.0e-3)
+    sol = hb.solve_point(make_system("contact"), amplitude=2.0, scenario="ec", shaker=shaker, estimate=False)
+    assert sol.converged and sol.stable is None and sol.floquet is None
+    assert sol.settings["stability"].startswith("not computed") and f"{MAX_EXPLICIT_STEPS:.0e}" in sol.settings["stability"]
