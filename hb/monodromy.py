@@ -92,8 +92,8 @@ TANGENT = "the derivative of the exponential collocation's one-period map"
 # The differences are not integrated when one period would take more than MAX_EXPLICIT_STEPS
 # DOP853 steps (the fastest mode's rate times the period over DOP853_BOUND: DOP853 is stable for
 # |h lambda| up to ~DOP853_BOUND on the real axis): 2 * coordinates runs of it. The EC closed loop of contact with the sandia_50lbf shaker
-# needs ~1e4 (its fastest mode 9.4e3 rad/s); a shaker with a 2 ug armature (its stinger mode at
-# 4e7 rad/s) ~5e7, minutes per run
+# needs ~1e4 (its fastest mode 9.4e3 1/s); a shaker with a 0.2 mg armature (its fastest mode at
+# 4.4e7 1/s) 3.5e7, minutes per run
 MAX_EXPLICIT_STEPS = 2e5
 DOP853_BOUND = 6.0
 # The largest step |h lambda_max| the differences' integrations take (inside DOP853_BOUND)

@@ -121,9 +121,9 @@ def test_epmc_agrees_with_shooting(name, X, harmonics, rel):
 
 
 def test_no_differences_where_a_period_takes_too_many_explicit_steps():
-    """A 0.2 mg armature on the 4e6 N/m stinger (its mode at ~4e6 rad/s) on the contact law (no
-    exponential collocation): one period would take ~3e6 DOP853 steps, so the record says why it
-    has no verdict instead of integrating for minutes."""
+    """A 0.2 mg armature on the contact law (no exponential collocation): the closed loop's
+    fastest mode is at 4.4e7 1/s and one period would take 3.5e7 DOP853 steps, so the record
+    says why it has no verdict instead of integrating for minutes."""
     from hb.monodromy import MAX_EXPLICIT_STEPS
 
     shaker = make_shaker(m_a=0.227e-6, k_s1=2312.0e-6, c_s1=20.0e-6, G=30.0e-3)
