@@ -102,10 +102,10 @@ STIFF_STEP = 4.0
 DEFLATED = "deflated: the multipliers of the Poincare map (hb.monodromy.deflated)"
 # An autonomous orbit is stable when every |mu| <= 1 + AUTONOMOUS_TOL. The conservative EPMC
 # orbits (SDOF, viscous damping: xi = c / m exactly) have the family's exact multiplier 1; along
-# hb's truncated orbit the differences give it to 2e-8 at Duffing X1 = 1 m, 2.3e-6 at 1.3 m (the
-# top of the preset range), 1.1e-5 at 1.4 m; near the separatrix the truncation shows (1.5 m:
-# 1.0012 at N_h = 15, 0.99999 at N_h = 31), the start state's error amplified by the map (|Phi|
-# ~ 474 there)
+# hb's truncated orbit the deflated differences give it to 1.8e-8 at Duffing X1 = 1 m, 7.4e-7 at
+# 1.3 m (the top of the preset range; contact within 7.7e-8 over its range), 2.2e-6 at 1.4 m;
+# near the separatrix the truncation shows (1.5 m: 1 + 2.9e-4 at N_h = 15), the start state's
+# error amplified by the map (|Phi| ~ 474 there)
 AUTONOMOUS_TOL = 1e-4
 
 
