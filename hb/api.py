@@ -401,12 +401,12 @@ def with_stability(system: System, sol: PeriodicSolution) -> PeriodicSolution:
     is."""
     if not sol.converged:
         return sol
-    switching = [e.kind for e in system.elements if e.smooth == "switching"]
     if sol.scenario in ("ec", "epmc"):
         why = ("the closed loop of structure, stinger, armature and coil" if sol.scenario == "ec"
                         else "the EPMC's autonomous flow, the time shift deflated")
         m = (monodromy_ec if sol.scenario == "ec" else monodromy_epmc)(system, sol)
     else:
+        switching = [e.kind for e in system.elements if e.smooth == "switching"]
         h = None if switching else hill(system, sol)
         if h is not None:
             return replace(sol, stable=h.stable, floquet=h.multipliers,

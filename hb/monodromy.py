@@ -65,7 +65,8 @@ from .closedloop import ClosedLoop
 from .epmc import Autonomous
 from .hill import verdict
 from .expflow import ExpFlow, steps_per_window
-from .timecheck import ATOL_FRACTION, BLOWUP, DOP853_NAME, check_model, forced_flow, integrator_for, sampled_states
+from .timecheck import (ATOL_FRACTION, BLOWUP, DOP853_NAME, check_model, fastest_mode, forced_flow,
+                        integrator_for, sampled_states)
 from .timeflow import OK, TimeModel
 
 # The Craig-Bampton model of a large linear part keeps the fixed-interface modes below BAND x the
@@ -441,7 +442,7 @@ def fastest_rate(model) -> float:
     """The largest ``|lambda|`` (1/s) of ``model``'s linear modes, every switching unit off and
     every one on."""
     n = model.n
-    return max(float(np.max(np.abs(np.linalg.eigvals(A[:2 * n, :2 * n])), initial=0.0))
+    return max(fastest_mode(np.ascontiguousarray(A[:2 * n, :2 * n]))
                for A in (model.A0, model.A0 + model.dA.sum(axis=0)))
 
 

@@ -91,7 +91,7 @@ def test_agrees_with_dop853_on_the_beams_craig_bampton_model(beam_orbit):
     system, sol, p, q, fq, omega = beam_orbit
     model, Y, scale, what, _ = forced_flow(system, p.basis, q, fq, omega)
     assert what.startswith("its Craig-Bampton model")
-    S, W = Y.shape[0], gcd(p.basis.n_samples, timecheck.WINDOWS)
+    W = gcd(p.basis.n_samples, timecheck.WINDOWS)
     assert timecheck.integrator_for(model, 15, omega) == EXP_NAME
     steps = expflow.steps_per_window(15, W)
     (y1, outcome), j0 = _windows(model, Y, scale, omega, W, steps)
